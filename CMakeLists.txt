@@ -1,0 +1,76 @@
+cmake_minimum_required(VERSION 3.25)
+project(sdmvs VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(SDMVS_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SDMVS_BUILD_BENCH "Build the benchmarks in bench/" ON)
+
+find_package(OpenCL 3.0 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d ximgproc)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+
+# --- kernels: every kernels/*.cl is embedded into the library as a string -------------------
+file(GLOB SDMVS_KERNEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
+set(SDMVS_EMBEDDED_KERNELS ${CMAKE_BINARY_DIR}/generated/embedded_kernels.cpp)
+add_custom_command(
+  OUTPUT ${SDMVS_EMBEDDED_KERNELS}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${SDMVS_EMBEDDED_KERNELS}
+          -DKERNEL_DIR=${CMAKE_SOURCE_DIR}/kernels
+          -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  DEPENDS ${SDMVS_KERNEL_FILES} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+  COMMENT "Embedding OpenCL kernels")
+
+# --- library ---------------------------------------------------------------------------------
+file(GLOB_RECURSE SDMVS_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+add_library(sdmvs STATIC ${SDMVS_SOURCES} ${SDMVS_EMBEDDED_KERNELS})
+target_include_directories(sdmvs PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_compile_definitions(sdmvs PUBLIC SDMVS_VERSION="${PROJECT_VERSION}"
+  PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS)
+target_link_libraries(sdmvs PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
+  Threads::Threads PRIVATE OpenCL::OpenCL)
+target_compile_options(sdmvs PRIVATE -Wall -Wextra)
+
+# --- applications ----------------------------------------------------------------------------
+add_executable(sdmvs_cli apps/sdmvs.cpp)
+set_target_properties(sdmvs_cli PROPERTIES OUTPUT_NAME sdmvs)
+target_link_libraries(sdmvs_cli PRIVATE sdmvs CLI11::CLI11)
+add_executable(sdmvs-synth apps/sdmvs-synth.cpp)
+target_link_libraries(sdmvs-synth PRIVATE sdmvs CLI11::CLI11)
+install(TARGETS sdmvs_cli sdmvs-synth RUNTIME DESTINATION bin)
+
+if(SDMVS_BUILD_BENCH)
+  file(GLOB SDMVS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
+  foreach(src ${SDMVS_BENCH_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE sdmvs CLI11::CLI11)
+  endforeach()
+endif()
+
+# --- tests -----------------------------------------------------------------------------------
+if(SDMVS_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB_RECURSE SDMVS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*_test.cpp)
+  add_executable(sdmvs_tests ${SDMVS_TEST_SOURCES} tests/test_support.cpp)
+  target_include_directories(sdmvs_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/tests)
+  target_compile_definitions(sdmvs_tests PRIVATE
+    SDMVS_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SDMVS_BINARY_DIR="${CMAKE_BINARY_DIR}"
+    CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS)
+  target_link_libraries(sdmvs_tests PRIVATE sdmvs OpenCL::OpenCL GTest::gtest_main)
+  add_dependencies(sdmvs_tests sdmvs_cli sdmvs-synth)
+  gtest_discover_tests(sdmvs_tests
+    PROPERTIES ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;SDMVS_CACHE_DIR=${CMAKE_BINARY_DIR}/kernel-cache"
+    DISCOVERY_TIMEOUT 60)
+endif()

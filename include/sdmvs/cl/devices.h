@@ -1,0 +1,41 @@
+// OpenCL devices as the user sees them (`sdmvs devices`, `--device`). No OpenCL headers here:
+// everything that touches OpenCL objects lives in src/cl and src/mvs.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sdmvs {
+
+struct DeviceInfo {
+  int platform_index = -1;        // position in clGetPlatformIDs order
+  int device_index = -1;          // position within the platform
+  std::string platform;           // platform name, e.g. "Portable Computing Language"
+  std::string name;               // device name
+  std::string vendor;
+  std::string type;               // "cpu" | "gpu" | "accelerator" | "other"
+  std::string device_version;     // CL_DEVICE_VERSION
+  std::string driver_version;     // CL_DRIVER_VERSION
+  std::string opencl_c_version;   // CL_DEVICE_OPENCL_C_VERSION
+  uint64_t global_memory = 0;     // bytes
+  uint64_t max_allocation = 0;    // bytes, CL_DEVICE_MAX_MEM_ALLOC_SIZE
+  uint64_t local_memory = 0;      // bytes
+  int compute_units = 0;
+  size_t max_work_group_size = 0;
+
+  std::string Id() const;          // "<platform>:<device>", the --device spelling
+  std::string Describe() const;    // one line: id, name, type, memory, CUs, OpenCL C
+};
+
+// Every device of every platform; empty when no OpenCL platform is installed.
+std::vector<DeviceInfo> ListDevices();
+
+// `spec` is auto | cpu | gpu | <platform>:<device>. auto prefers a GPU, then any device.
+// Throws Error("--device <spec>: ...") listing the devices present when nothing matches, and
+// Error("no OpenCL platform found: install pocl-opencl-icd ...") when there is none.
+DeviceInfo SelectDevice(const std::string& spec);
+
+// All devices (for SDMVS_DEVICES=all in tests) or the auto choice otherwise.
+std::vector<DeviceInfo> DevicesFromEnvironment();
+
+}  // namespace sdmvs

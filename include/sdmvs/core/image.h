@@ -1,0 +1,23 @@
+// Image loading: any format OpenCV reads (8/16-bit, gray, gray+alpha, RGB, RGBA), converted to
+// the float grayscale 0..255 that matching uses and the 8-bit RGB that fusion colours with.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sdmvs {
+
+struct Image {
+  int width = 0;
+  int height = 0;
+  std::vector<float> gray;    // width * height, row-major, 0..255
+  std::vector<uint8_t> rgb;   // width * height * 3, interleaved R, G, B
+};
+
+// Reads `path`; throws Error("cannot read image '<path>': ...") when missing or corrupt.
+Image LoadImage(const std::string& path);
+
+// Area-resamples to new_width x new_height (both > 0).
+Image ResizeImage(const Image& image, int new_width, int new_height);
+
+}  // namespace sdmvs

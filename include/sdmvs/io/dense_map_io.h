@@ -1,0 +1,14 @@
+// COLMAP dense-map container: ASCII "W&H&C&" then W*H*C little-endian float32, planar.
+#pragma once
+#include <string>
+
+#include "sdmvs/core/dense_map.h"
+
+namespace sdmvs {
+
+DenseMap ReadDenseMap(const std::string& path);                 // throws Error naming path
+void WriteDenseMap(const std::string& path, const DenseMap& map);  // atomic (tmp + rename)
+// True when `path` exists and its header and size are consistent (used for resume).
+bool IsValidDenseMap(const std::string& path);
+
+}  // namespace sdmvs

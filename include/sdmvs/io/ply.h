@@ -1,0 +1,27 @@
+// PLY point clouds: binary little-endian writer (vertex element only: x y z nx ny nz red green
+// blue) with COLMAP's .vis side file, and a reader for ascii / binary LE / binary BE vertex
+// clouds (faces ignored) used by evaluation and tests.
+#pragma once
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sdmvs {
+
+struct PointCloud {
+  std::vector<Eigen::Vector3f> points;
+  std::vector<Eigen::Vector3f> normals;                 // empty or same size as points
+  std::vector<std::array<uint8_t, 3>> colors;           // empty or same size as points
+  std::vector<std::vector<uint32_t>> visibility;        // empty or same size: view indices
+};
+
+void WritePly(const std::string& path, const PointCloud& cloud);       // atomic
+// Writes path (+ ".vis" when cloud.visibility is not empty): uint64 count, then per point
+// uint32 n and n uint32 view indices (COLMAP's fused.ply.vis layout). Atomic.
+void WritePlyVisibility(const std::string& path, const PointCloud& cloud);
+PointCloud ReadPly(const std::string& path);  // throws Error naming path
+std::vector<std::vector<uint32_t>> ReadPlyVisibility(const std::string& vis_path);
+
+}  // namespace sdmvs

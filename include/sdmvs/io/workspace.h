@@ -1,0 +1,45 @@
+// Workspace: what a reconstruction reads (a Model and its per-view Problems) and where it
+// writes (COLMAP's stereo/ layout). Input format auto-detection lives here.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "sdmvs/core/model.h"
+
+namespace sdmvs {
+
+struct WorkspaceOptions {
+  std::string input_format = "auto";   // auto | colmap | mvsnet | middlebury
+  std::string image_path;              // images folder; default <workspace>/images
+  std::string sparse_path;             // sparse model folder; default <workspace>/sparse
+                                       // (or sparse/0); for middlebury the *_par.txt file
+  std::string output_path;             // outputs; default = workspace
+  int max_src_images = 10;             // sources per reference view, 1..32
+  double min_triangulation_angle = 1;  // degrees: shared points below it do not count
+  double depth_min = 0;                // scene units; 0 = from sparse points / cams
+  double depth_max = 0;                // scene units; 0 = from sparse points / cams
+  int max_image_size = 0;              // pixels, longest side; 0 = full resolution
+
+  void Check() const;   // throws Error naming the option
+  void Print() const;   // to stdout, one "  name = value" line per field
+};
+
+struct Workspace {
+  std::string root;               // the workspace folder as given
+  std::string output_root;        // where stereo/ and fused.ply go
+  std::string format;             // the detected or forced input format
+  Model model;                    // cameras at the working resolution (max_image_size)
+  std::vector<Problem> problems;  // one per view, same order as model.views
+
+  std::string DepthMapPath(int view, const std::string& kind) const;   // kind: photometric|geometric
+  std::string NormalMapPath(int view, const std::string& kind) const;
+  std::string CostMapPath(int view, const std::string& kind) const;
+  std::string FusedPath() const;  // <output_root>/fused.ply
+};
+
+// Loads the model, checks every camera, checks each image's header size against its camera
+// (without decoding), applies max_image_size to the cameras, selects sources and depth ranges.
+// Throws Error naming the file or option for every kind of bad input.
+Workspace LoadWorkspace(const std::string& root, const WorkspaceOptions& options);
+
+}  // namespace sdmvs

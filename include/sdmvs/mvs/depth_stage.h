@@ -1,0 +1,35 @@
+// The depth stage of a reconstruction: for every view of a Workspace, PatchMatch on the chosen
+// OpenCL device (photometric pass, then geometric passes that read the other views' latest
+// maps), written as COLMAP depth/normal/cost maps under <output>/stereo/.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "sdmvs/io/workspace.h"
+#include "sdmvs/mvs/patch_match_options.h"
+
+namespace sdmvs {
+
+struct DepthStageOptions {
+  std::string device = "auto";  // auto | cpu | gpu | <platform>:<device>
+  bool overwrite = false;       // recompute views whose outputs already exist and are valid
+  int view_begin = 0;           // first view index of this shard (--views i:j)
+  int view_end = -1;            // one past the last view index; -1 = all
+  bool write_previews = true;   // stereo/previews/<name>.depth.png
+  bool quiet = false;           // no per-view lines
+};
+
+struct DepthStageReport {
+  std::string device;                 // DeviceInfo::Describe()
+  int views_computed = 0;
+  int views_skipped = 0;              // resumed: outputs already valid
+  double seconds = 0;                 // wall time of the whole stage
+  std::vector<double> view_seconds;   // per computed view and pass, in order
+  double evaluations = 0;             // hypothesis x source cost evaluations (all passes)
+  uint64_t peak_device_bytes = 0;
+};
+
+DepthStageReport RunDepthStage(const Workspace& workspace, const PatchMatchOptions& options,
+                               const DepthStageOptions& stage);
+
+}  // namespace sdmvs

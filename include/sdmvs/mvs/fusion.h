@@ -1,0 +1,50 @@
+// Fusion (DESIGN §4, ACMMP's rule): per reference pixel, project into its sources; a source is
+// consistent when reprojection error, relative depth difference and normal angle are all
+// below their thresholds; points seen consistently by >= min_consistent views are kept as
+// the mean of the consistent 3-D points, normals and colours, and the source pixels used are
+// marked consumed.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "sdmvs/core/dense_map.h"
+#include "sdmvs/core/model.h"
+#include "sdmvs/io/ply.h"
+#include "sdmvs/io/workspace.h"
+
+namespace sdmvs {
+
+struct FusionOptions {
+  int min_consistent = 2;            // source views that must agree with the reference
+  double max_reproj_error = 2.0;     // pixels, forward-backward
+  double max_depth_diff = 0.01;      // relative depth difference
+  double max_normal_error = 10.0;    // degrees
+  std::string input_type = "geometric";  // geometric | photometric: which maps to fuse
+  int max_image_size = 0;            // informational; maps carry their own size
+
+  void Check() const;
+  void Print() const;
+};
+
+// One view's inputs to fusion, at the maps' resolution.
+struct FusionView {
+  Camera camera;                 // scaled to the maps' size
+  DenseMap depth;                // 1 channel
+  DenseMap normal;               // 3 channels, camera frame
+  std::vector<uint8_t> rgb;      // width * height * 3, may be empty (grey points)
+};
+
+// Pure fusion over in-memory maps: problems[i].srcs name the sources of view i.
+PointCloud FuseDepthMaps(const std::vector<FusionView>& views, const std::vector<Problem>& problems,
+                         const FusionOptions& options);
+
+struct FusionReport {
+  size_t num_points = 0;
+  double seconds = 0;
+  std::string path;
+};
+
+// Reads the workspace's maps, fuses, writes <output>/fused.ply and fused.ply.vis (atomic).
+FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options, bool overwrite);
+
+}  // namespace sdmvs

@@ -1,0 +1,23 @@
+// Helpers shared by the tests: where the shared real data is, temporary folders, and the
+// OpenCL devices every kernel test runs on (SDMVS_DEVICES=all => every device present).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "sdmvs/cl/devices.h"
+
+namespace sdmvs::test {
+
+// ../shared/data next to the source tree (or $SDMVS_SHARED_DATA); "" when absent.
+std::string SharedDataDir();
+// A fresh empty folder under the build tree, named after the running test.
+std::string TempDir();
+// Devices to run kernel tests on: all with SDMVS_DEVICES=all, else the auto choice; empty
+// (and tests skip) when there is no OpenCL platform.
+std::vector<DeviceInfo> TestDevices();
+// Path of a built executable (sdmvs, sdmvs-synth) in the build tree.
+std::string BinaryPath(const std::string& name);
+// Runs a shell command, returns its exit status; stdout+stderr captured into *output.
+int RunCommand(const std::string& command, std::string* output);
+
+}  // namespace sdmvs::test
