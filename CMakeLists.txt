@@ -57,20 +57,30 @@ if(SDMVS_BUILD_BENCH)
   endforeach()
 endif()
 
-# --- tests -----------------------------------------------------------------------------------
+# --- tests: one executable per folder of tests/ (tests/io -> test_io), so a folder under
+# construction never blocks the others from linking ----------------------------------------
 if(SDMVS_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  file(GLOB_RECURSE SDMVS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*_test.cpp)
-  add_executable(sdmvs_tests ${SDMVS_TEST_SOURCES} tests/test_support.cpp)
-  target_include_directories(sdmvs_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/tests)
-  target_compile_definitions(sdmvs_tests PRIVATE
+  add_library(sdmvs_test_support STATIC tests/test_support.cpp)
+  target_include_directories(sdmvs_test_support PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/tests)
+  target_compile_definitions(sdmvs_test_support PUBLIC
     SDMVS_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SDMVS_BINARY_DIR="${CMAKE_BINARY_DIR}"
     CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS)
-  target_link_libraries(sdmvs_tests PRIVATE sdmvs OpenCL::OpenCL GTest::gtest_main)
-  add_dependencies(sdmvs_tests sdmvs_cli sdmvs-synth)
-  gtest_discover_tests(sdmvs_tests
-    PROPERTIES ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;SDMVS_CACHE_DIR=${CMAKE_BINARY_DIR}/kernel-cache"
-    DISCOVERY_TIMEOUT 60)
+  target_link_libraries(sdmvs_test_support PUBLIC sdmvs OpenCL::OpenCL GTest::gtest_main)
+  file(GLOB SDMVS_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*)
+  foreach(dir ${SDMVS_TEST_DIRS})
+    if(IS_DIRECTORY ${dir})
+      file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${dir}/*_test.cpp)
+      if(srcs)
+        get_filename_component(group ${dir} NAME)
+        add_executable(test_${group} ${srcs})
+        target_link_libraries(test_${group} PRIVATE sdmvs_test_support)
+        gtest_discover_tests(test_${group}
+          PROPERTIES ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;SDMVS_CACHE_DIR=${CMAKE_BINARY_DIR}/kernel-cache"
+          DISCOVERY_TIMEOUT 60)
+      endif()
+    endif()
+  endforeach()
 endif()

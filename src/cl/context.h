@@ -37,6 +37,9 @@ class ClContext {
   // Error with the first lines of the build log and the options used.
   cl::Program& Program(const std::vector<std::string>& files, const std::string& options);
 
+  // Program from literal source text (tests and self-checks); same caching and errors.
+  cl::Program& ProgramFromSource(const std::string& source, const std::string& options);
+
   // Kernel `name` from `program`; throws Error naming the kernel if it does not exist.
   cl::Kernel Kernel(cl::Program& program, const std::string& name);
 
