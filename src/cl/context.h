@@ -1,7 +1,8 @@
 // ClContext: one OpenCL context, device and in-order queue, plus the program cache. Programs
 // are built from embedded kernels/*.cl files with -D defines, once per (files, defines) per
-// process, and their binaries are cached on disk under $SDMVS_CACHE_DIR (default
-// $XDG_CACHE_HOME/sdmvs or ~/.cache/sdmvs), keyed by device, driver, source hash and options.
+// process, and their binaries are cached on disk under DefaultKernelCacheDir() ($SDMVS_CACHE_DIR,
+// else $XDG_CACHE_HOME/sdmvs/kernels, else ~/.cache/sdmvs/kernels), keyed by platform, device,
+// driver, source hash and options.
 // Every OpenCL failure becomes an sdmvs::Error sentence: which call, which kernel, which sizes,
 // and for allocations the memory in use and the device capacity.
 #pragma once
@@ -23,8 +24,20 @@ const std::map<std::string, std::string>& EmbeddedKernelSources();
 // Readable name of an OpenCL error code, e.g. "CL_OUT_OF_RESOURCES (-5)".
 std::string ErrorName(cl_int code);
 
+// The OpenCL device that `info` (from ListDevices) names, and its platform; throws Error when
+// the indices no longer name a device of that name.
+cl::Device FindClDevice(const DeviceInfo& info, cl::Platform* platform = nullptr);
+
+// Folder for cached program binaries, read from the environment at each call; "" when neither
+// $SDMVS_CACHE_DIR, $XDG_CACHE_HOME nor $HOME is set (the disk cache is then off).
+std::string DefaultKernelCacheDir();
+
+// 64-bit FNV-1a of `data`, continuing from `hash` (chain calls to hash several fields).
+uint64_t Fnv1a64(const std::string& data, uint64_t hash = 14695981039346656037ull);
+
 class ClContext {
  public:
+  // The disk cache folder is DefaultKernelCacheDir() at construction time.
   explicit ClContext(const DeviceInfo& device);
 
   const DeviceInfo& info() const { return info_; }
@@ -34,7 +47,8 @@ class ClContext {
 
   // Program from the concatenation of `files` (in order) with `options` such as
   // "-DWINDOW_RADIUS=5 -DNUM_SOURCES=10". Built once per process; on a build failure throws
-  // Error with the first lines of the build log and the options used.
+  // Error with the first lines of the build log and the options used. Each file is preceded
+  // by `#line 1 "<file>"`, so build logs name the file and line.
   cl::Program& Program(const std::vector<std::string>& files, const std::string& options);
 
   // Program from literal source text (tests and self-checks); same caching and errors.
@@ -44,7 +58,8 @@ class ClContext {
   cl::Kernel Kernel(cl::Program& program, const std::string& name);
 
   // Device buffer of `bytes`; `what` names it in errors ("depth maps of view 3"). Tracks the
-  // bytes allocated so that an allocation failure reports in-use / capacity.
+  // bytes allocated so that an allocation failure reports in-use / capacity. Drivers may defer
+  // the real allocation to the first use, so a later Launch/Finish can still run out.
   cl::Buffer Allocate(size_t bytes, const std::string& what, cl_mem_flags flags = CL_MEM_READ_WRITE);
   void Release(size_t bytes);  // bookkeeping when a buffer from Allocate is dropped
   uint64_t bytes_allocated() const { return bytes_allocated_; }
@@ -52,18 +67,49 @@ class ClContext {
 
   // Enqueues `kernel` over `global` (rounded up to a multiple of `local` by the caller) and
   // turns a failure into Error("launch of kernel '<name>' (global AxB, local CxD) failed: ...").
+  // cl::NullRange as `local` lets the driver choose.
   void Launch(cl::Kernel& kernel, const cl::NDRange& global, const cl::NDRange& local);
+
+  // queue().finish(); errors of earlier launches surface here and name `what`.
+  void Finish(const std::string& what);
 
   // Wraps `e` in an Error that names `what`.
   [[noreturn]] void Fail(const cl::Error& e, const std::string& what) const;
 
+  // Disk cache introspection (tests, `sdmvs devices --check`).
+  const std::string& cache_dir() const { return cache_dir_; }
+  // Whether the program most recently returned by Program/ProgramFromSource came from a
+  // cached binary on disk (false when built from source or found in the in-process map).
+  bool last_program_from_cache() const { return last_program_from_cache_; }
+  // Cache file of that program ("" when the disk cache is off).
+  const std::string& last_program_cache_file() const { return last_program_cache_file_; }
+  int programs_built_from_source() const { return programs_built_from_source_; }
+  int programs_loaded_from_cache() const { return programs_loaded_from_cache_; }
+
  private:
+  // Returns the program for `source` + `options`, from the in-process map, the disk cache or a
+  // source build, in that order. `label` names the source in errors ("kernels a.cl, b.cl").
+  cl::Program& GetProgram(const std::string& map_key, const std::string& label,
+                          const std::string& source, const std::string& options);
+  std::unique_ptr<cl::Program> LoadCachedBinary(const std::string& path, const std::string& key,
+                                                const std::string& options);
+  void StoreCachedBinary(const std::string& path, const std::string& key, const cl::Program& program);
+  std::string DeviceLabel() const;  // "<name> (<id>)"
+  std::string MemoryText() const;   // "<used> MiB in use of <global> MiB (max single ...)"
+
   DeviceInfo info_;
+  cl::Platform platform_;
   cl::Context context_;
   cl::Device device_;
   cl::CommandQueue queue_;
+  std::string cache_dir_;
   std::mutex mutex_;
   std::map<std::string, std::unique_ptr<cl::Program>> programs_;
+  std::map<cl_program, std::string> program_labels_;
+  bool last_program_from_cache_ = false;
+  std::string last_program_cache_file_;
+  int programs_built_from_source_ = 0;
+  int programs_loaded_from_cache_ = 0;
   uint64_t bytes_allocated_ = 0;
   uint64_t peak_bytes_allocated_ = 0;
 };

@@ -36,6 +36,13 @@ std::vector<DeviceInfo> ListDevices();
 DeviceInfo SelectDevice(const std::string& spec);
 
 // All devices (for SDMVS_DEVICES=all in tests) or the auto choice otherwise.
+// SDMVS_DEVICES may also hold one spec or a comma-separated list of specs ("0:0,gpu").
 std::vector<DeviceInfo> DevicesFromEnvironment();
+
+// Self-check for `sdmvs devices --check`: builds kernels/runtime_check.cl on `device`, runs
+// saxpy and block_sum on a small input and compares them with the host. Returns one line
+// ("saxpy and block_sum correct, program built in 0.81 s"); throws Error on any mismatch or
+// OpenCL failure.
+std::string CheckDevice(const DeviceInfo& device);
 
 }  // namespace sdmvs
