@@ -41,12 +41,17 @@ target_link_libraries(sdmvs PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::n
 target_compile_options(sdmvs PRIVATE -Wall -Wextra)
 
 # --- applications ----------------------------------------------------------------------------
-add_executable(sdmvs_cli apps/sdmvs.cpp)
-set_target_properties(sdmvs_cli PROPERTIES OUTPUT_NAME sdmvs)
-target_link_libraries(sdmvs_cli PRIVATE sdmvs CLI11::CLI11)
-add_executable(sdmvs-synth apps/sdmvs-synth.cpp)
-target_link_libraries(sdmvs-synth PRIVATE sdmvs CLI11::CLI11)
-install(TARGETS sdmvs_cli sdmvs-synth RUNTIME DESTINATION bin)
+if(EXISTS ${CMAKE_SOURCE_DIR}/apps/sdmvs.cpp)
+  add_executable(sdmvs_cli apps/sdmvs.cpp)
+  set_target_properties(sdmvs_cli PROPERTIES OUTPUT_NAME sdmvs)
+  target_link_libraries(sdmvs_cli PRIVATE sdmvs CLI11::CLI11)
+  install(TARGETS sdmvs_cli RUNTIME DESTINATION bin)
+endif()
+if(EXISTS ${CMAKE_SOURCE_DIR}/apps/sdmvs-synth.cpp)
+  add_executable(sdmvs-synth apps/sdmvs-synth.cpp)
+  target_link_libraries(sdmvs-synth PRIVATE sdmvs CLI11::CLI11)
+  install(TARGETS sdmvs-synth RUNTIME DESTINATION bin)
+endif()
 
 if(SDMVS_BUILD_BENCH)
   file(GLOB SDMVS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
