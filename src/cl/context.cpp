@@ -235,7 +235,10 @@ cl::Program& ClContext::GetProgram(const std::string& map_key, const std::string
   std::lock_guard<std::mutex> lock(mutex_);
   last_program_from_cache_ = false;
   const auto known = programs_.find(map_key);
-  if (known != programs_.end()) return *known->second;
+  if (known != programs_.end()) {
+    last_program_cache_file_ = cache_files_[map_key];
+    return *known->second;
+  }
 
   std::string key;
   try {
@@ -276,6 +279,7 @@ cl::Program& ClContext::GetProgram(const std::string& map_key, const std::string
     if (!last_program_cache_file_.empty()) StoreCachedBinary(last_program_cache_file_, key, *program);
   }
   program_labels_[(*program)()] = label;
+  cache_files_[map_key] = last_program_cache_file_;
   return *(programs_[map_key] = std::move(program));
 }
 

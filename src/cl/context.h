@@ -105,7 +105,8 @@ class ClContext {
   std::string cache_dir_;
   std::mutex mutex_;
   std::map<std::string, std::unique_ptr<cl::Program>> programs_;
-  std::map<cl_program, std::string> program_labels_;
+  std::map<cl_program, std::string> program_labels_;    // for Kernel() errors
+  std::map<std::string, std::string> cache_files_;      // map key -> cache file
   bool last_program_from_cache_ = false;
   std::string last_program_cache_file_;
   int programs_built_from_source_ = 0;

@@ -230,6 +230,9 @@ TEST(ClContext, BinaryCacheIsReusedAndKeyedByDefines) {
     EXPECT_TRUE(fs::is_regular_file(second.last_program_cache_file()));
     second.ProgramFromSource("__kernel void k(__global int* a) { a[0] = 1; }", "");
     EXPECT_NE(second.last_program_cache_file(), file_a);
+    second.Program({"runtime_check.cl"}, Options(2.5f, 64));  // in-process hit
+    EXPECT_FALSE(second.last_program_from_cache());
+    EXPECT_EQ(second.last_program_cache_file(), file_a);
     size_t files = 0;
     for (const auto& entry : fs::directory_iterator(dir)) {
       EXPECT_EQ(entry.path().extension(), ".clbin") << entry.path() << " (temporary left behind?)";
