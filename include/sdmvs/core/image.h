@@ -17,6 +17,10 @@ struct Image {
 // Reads `path`; throws Error("cannot read image '<path>': ...") when missing or corrupt.
 Image LoadImage(const std::string& path);
 
+// Width and height of the image file at `path`, from the header for PNG and JPEG (no
+// decoding), else by decoding it; throws Error("cannot read image '<path>': ...").
+void ReadImageSize(const std::string& path, int* width, int* height);
+
 // Area-resamples to new_width x new_height (both > 0).
 Image ResizeImage(const Image& image, int new_width, int new_height);
 
