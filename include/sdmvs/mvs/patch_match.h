@@ -1,0 +1,62 @@
+// PatchMatch: one OpenCL PatchMatch pass for one reference view (DESIGN §3, ACMMP class). The
+// host class hides every OpenCL object; callers hand in images, cameras and (for geometric
+// passes) the sources' depth maps, and get depth, normal and cost maps back.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "sdmvs/cl/devices.h"
+#include "sdmvs/core/camera.h"
+#include "sdmvs/core/dense_map.h"
+#include "sdmvs/mvs/patch_match_options.h"
+
+namespace sdmvs {
+
+struct PatchMatchView {
+  Camera camera;               // at the image's resolution
+  const float* gray = nullptr;  // camera.width * camera.height, 0..255
+  const DenseMap* depth = nullptr;  // geometric passes: the view's latest depth (channel 0)
+};
+
+struct PatchMatchInput {
+  uint32_t view_id = 0;          // key of the RNG streams (the view's index in the model)
+  PatchMatchView ref;
+  std::vector<PatchMatchView> sources;
+  double depth_min = 0;          // scene units
+  double depth_max = 0;
+  bool geometric = false;        // add the reprojection term (sources' depth needed)
+  int pass = 0;                  // 0 photometric, 1.. geometric: keys the RNG streams
+  const DenseMap* init = nullptr;  // previous pass of ref: 5 channels depth, nx, ny, nz, cost
+};
+
+struct PatchMatchOutput {
+  DenseMap depth;      // 1 channel, unthresholded plane depth
+  DenseMap normal;     // 3 channels, camera frame
+  DenseMap cost;       // 1 channel, aggregated cost
+  double evaluations = 0;  // hypothesis x source cost evaluations
+  double seconds = 0;
+  uint64_t device_bytes = 0;  // bytes this pass allocated on the device
+};
+
+class PatchMatch {
+ public:
+  PatchMatch(const DeviceInfo& device, const PatchMatchOptions& options);
+  ~PatchMatch();
+  PatchMatch(const PatchMatch&) = delete;
+  PatchMatch& operator=(const PatchMatch&) = delete;
+
+  PatchMatchOutput Run(const PatchMatchInput& input);
+
+  // Device bytes one pass needs for a reference of width x height with num_sources sources
+  // of the same size (images, hypotheses, costs, source depths, outputs).
+  static uint64_t EstimateDeviceBytes(int width, int height, int num_sources);
+  const DeviceInfo& device() const;
+  uint64_t peak_device_bytes() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sdmvs

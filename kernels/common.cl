@@ -1,0 +1,185 @@
+// common.cl — building blocks shared by every PatchMatch kernel (OpenCL C 1.2).
+//
+// What it computes: Philox4x32-10 counter-based random numbers keyed by (seed, view, pixel,
+// iteration, purpose); pinhole projection helpers; plane <-> depth conversion; plane-induced
+// homographies from the reference to a source; bilinear sampling clamped to the image edge;
+// uniform random normals (Marsaglia) facing the camera. Each function has a scalar C++ twin in
+// src/mvs/reference/ with the same name and argument order.
+//
+// Conventions (DESIGN §3): pixel (x, y) has its centre at continuous (x + 0.5, y + 0.5); a
+// plane is float4 (n.x, n.y, n.z, d) in the reference camera frame with d = -n.X; images are
+// float gray 0..255, row-major, stored back to back in one buffer.
+//
+// Defines: none required here.
+
+#define COST_MAX 2.0f
+
+// Source-camera parameter block (host: src/mvs/patch_match.cpp, PackSourceParams):
+//   [0..8] R_rs row-major (ref camera -> source camera), [9..11] t_rs,
+//   [12..15] fx, fy, cx, cy of the source.
+#define SRC_PARAM_STRIDE 16
+// Source-view integer block: width, height, image offset, depth-map offset (floats).
+#define SRC_INFO_STRIDE 4
+
+// ---------------------------------------------------------------------------------------------
+// Philox4x32-10 (Salmon et al., SC'11). The 10 rounds use the published multipliers and Weyl
+// constants; mul_hi gives the upper 32 bits of the 64-bit product.
+inline uint4 Philox4x32(uint4 counter, uint2 key) {
+  for (int round = 0; round < 10; ++round) {
+    const uint hi0 = mul_hi(0xD2511F53u, counter.x);
+    const uint lo0 = 0xD2511F53u * counter.x;
+    const uint hi1 = mul_hi(0xCD9E8D57u, counter.z);
+    const uint lo1 = 0xCD9E8D57u * counter.z;
+    counter = (uint4)(hi1 ^ counter.y ^ key.x, lo1, hi0 ^ counter.w ^ key.y, lo0);
+    key.x += 0x9E3779B9u;
+    key.y += 0xBB67AE85u;
+  }
+  return counter;
+}
+
+// Uniform float in [0, 1) from the top 24 bits: exact on every device.
+inline float UniformFromBits(uint bits) { return (float)(bits >> 8) * (1.0f / 16777216.0f); }
+
+// One random stream per (view, pixel, iteration, purpose); `draw` counts the blocks taken.
+typedef struct {
+  uint4 counter;
+  uint2 key;
+  uint4 block;
+  int used;  // how many of block's four words were handed out
+} RandomStream;
+
+inline RandomStream MakeStream(uint seed_lo, uint seed_hi, uint view, uint pixel, uint iteration,
+                               uint purpose) {
+  RandomStream s;
+  s.counter = (uint4)(pixel, iteration, purpose << 16, view);
+  s.key = (uint2)(seed_lo, seed_hi);
+  s.block = (uint4)(0u, 0u, 0u, 0u);
+  s.used = 4;
+  return s;
+}
+
+inline float NextUniform(RandomStream* s) {
+  if (s->used == 4) {
+    s->block = Philox4x32(s->counter, s->key);
+    s->counter.z += 1u;  // next block of the same stream
+    s->used = 0;
+  }
+  uint bits;
+  switch (s->used) {
+    case 0: bits = s->block.x; break;
+    case 1: bits = s->block.y; break;
+    case 2: bits = s->block.z; break;
+    default: bits = s->block.w; break;
+  }
+  s->used += 1;
+  return UniformFromBits(bits);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Geometry. K is float4 (fx, fy, cx, cy).
+
+// Camera-frame viewing ray through continuous image point (u, v), z = 1.
+inline float3 PixelRay(float4 K, float u, float v) {
+  return (float3)((u - K.z) / K.x, (v - K.w) / K.y, 1.0f);
+}
+
+// Depth (camera z) of the plane at continuous image point (u, v); <= 0 or inf if behind/parallel.
+inline float DepthFromPlane(float4 K, float4 plane, float u, float v) {
+  const float3 ray = PixelRay(K, u, v);
+  const float denom = plane.x * ray.x + plane.y * ray.y + plane.z * ray.z;
+  return -plane.w / denom;
+}
+
+// Plane distance d = -n.X for the point at depth `depth` on the ray through (u, v).
+inline float PlaneDistance(float4 K, float3 normal, float u, float v, float depth) {
+  const float3 X = PixelRay(K, u, v) * depth;
+  return -(normal.x * X.x + normal.y * X.y + normal.z * X.z);
+}
+
+// H = K_s (R_rs - t_rs n^T / d) K_r^-1, row-major 3x3 into h[9].
+inline void PlaneHomography(float4 Kr, __global const float* sp, float4 plane, float* h) {
+  const float inv_d = 1.0f / plane.w;
+  float M[9];
+  for (int r = 0; r < 3; ++r) {
+    const float tr = sp[9 + r] * inv_d;
+    M[3 * r + 0] = sp[3 * r + 0] - tr * plane.x;
+    M[3 * r + 1] = sp[3 * r + 1] - tr * plane.y;
+    M[3 * r + 2] = sp[3 * r + 2] - tr * plane.z;
+  }
+  // M * K_r^-1 with K_r^-1 = [1/fx 0 -cx/fx; 0 1/fy -cy/fy; 0 0 1].
+  const float ifx = 1.0f / Kr.x, ify = 1.0f / Kr.y;
+  float A[9];
+  for (int r = 0; r < 3; ++r) {
+    A[3 * r + 0] = M[3 * r + 0] * ifx;
+    A[3 * r + 1] = M[3 * r + 1] * ify;
+    A[3 * r + 2] = M[3 * r + 2] - M[3 * r + 0] * Kr.z * ifx - M[3 * r + 1] * Kr.w * ify;
+  }
+  // K_s * A with K_s = [fx 0 cx; 0 fy cy; 0 0 1].
+  const float fx = sp[12], fy = sp[13], cx = sp[14], cy = sp[15];
+  for (int c = 0; c < 3; ++c) {
+    h[0 + c] = fx * A[0 + c] + cx * A[6 + c];
+    h[3 + c] = fy * A[3 + c] + cy * A[6 + c];
+    h[6 + c] = A[6 + c];
+  }
+}
+
+// Applies h to (u, v, 1); returns (u', v', w) with the un-normalised third coordinate w, which
+// is positive exactly when the plane point lies in front of the source camera.
+inline float3 ApplyHomography(const float* h, float u, float v) {
+  const float w = h[6] * u + h[7] * v + h[8];
+  const float iw = 1.0f / w;
+  return (float3)((h[0] * u + h[1] * v + h[2]) * iw, (h[3] * u + h[4] * v + h[5]) * iw, w);
+}
+
+// Bilinear sample at continuous (u, v) of a width x height image at `image`, clamped to the edge.
+inline float SampleBilinear(__global const float* image, int width, int height, float u, float v) {
+  const float px = clamp(u - 0.5f, 0.0f, (float)(width - 1));
+  const float py = clamp(v - 0.5f, 0.0f, (float)(height - 1));
+  const int x0 = min((int)px, width - 1);
+  const int y0 = min((int)py, height - 1);
+  const int x1 = min(x0 + 1, width - 1);
+  const int y1 = min(y0 + 1, height - 1);
+  const float ax = px - (float)x0;
+  const float ay = py - (float)y0;
+  const float top = image[y0 * width + x0] * (1.0f - ax) + image[y0 * width + x1] * ax;
+  const float bottom = image[y1 * width + x0] * (1.0f - ax) + image[y1 * width + x1] * ax;
+  return top * (1.0f - ay) + bottom * ay;
+}
+
+// Uniform random unit normal (Marsaglia 1972), flipped to face the camera along `ray`.
+inline float3 RandomNormal(RandomStream* rng, float3 ray) {
+  float q1, q2, s;
+  int tries = 0;
+  do {
+    q1 = 2.0f * NextUniform(rng) - 1.0f;
+    q2 = 2.0f * NextUniform(rng) - 1.0f;
+    s = q1 * q1 + q2 * q2;
+    ++tries;
+  } while (s >= 1.0f && tries < 64);
+  if (s >= 1.0f) {  // 64 rejections in a row: probability 0.2146^64; keep it finite anyway
+    q1 = 0.0f; q2 = 0.0f; s = 0.0f;
+  }
+  const float root = sqrt(1.0f - s);
+  float3 n = (float3)(2.0f * q1 * root, 2.0f * q2 * root, 1.0f - 2.0f * s);
+  if (dot(n, ray) > 0.0f) n = -n;
+  return normalize(n);
+}
+
+// Rotates n by small random angles about x, y, z (each in [-max_angle/2, max_angle/2)); a result
+// that faces away from the camera is replaced by n itself (ACMMP's normal perturbation).
+inline float3 PerturbNormal(RandomStream* rng, float3 n, float3 ray, float max_angle) {
+  const float a1 = (NextUniform(rng) - 0.5f) * max_angle;
+  const float a2 = (NextUniform(rng) - 0.5f) * max_angle;
+  const float a3 = (NextUniform(rng) - 0.5f) * max_angle;
+  const float s1 = sin(a1), c1 = cos(a1);
+  const float s2 = sin(a2), c2 = cos(a2);
+  const float s3 = sin(a3), c3 = cos(a3);
+  // R = Rx(a1) * Ry(a2) * Rz(a3)
+  const float r00 = c2 * c3, r01 = -c2 * s3, r02 = s2;
+  const float r10 = c1 * s3 + c3 * s1 * s2, r11 = c1 * c3 - s1 * s2 * s3, r12 = -c2 * s1;
+  const float r20 = s1 * s3 - c1 * c3 * s2, r21 = c3 * s1 + c1 * s2 * s3, r22 = c1 * c2;
+  float3 p = (float3)(r00 * n.x + r01 * n.y + r02 * n.z, r10 * n.x + r11 * n.y + r12 * n.z,
+                      r20 * n.x + r21 * n.y + r22 * n.z);
+  if (dot(p, ray) >= 0.0f) p = n;
+  return normalize(p);
+}

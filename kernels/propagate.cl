@@ -1,0 +1,156 @@
+// propagate.cl — red/black checkerboard propagation with ACMMP's 8 fixed domains, joint view
+// selection and refinement (DESIGN §3.4, §3.6 `--propagation acmmp`, §3.10).
+//
+// What it computes, per pixel of one colour ((x + y) & 1 == color): in each of 8 domains
+// (4 near V-shapes of 7 offsets, 4 far strips of 11 offsets; every offset has odd |dx|+|dy|,
+// so all candidates are of the other colour and are not written by this launch) the candidate
+// with the lowest current cost (ties: lowest offset index); those 8 planes are scored against
+// every source, view weights are drawn, the cheapest candidate replaces the current plane if
+// it is cheaper and in range, then refinement runs with the same view weights.
+//
+// Defines: NUM_SOURCES, NUM_VIEW_SAMPLES, WINDOW_RADIUS, WINDOW_STEP, SIGMA_SPATIAL,
+//          SIGMA_COLOR; REFINE_NONE (defined: skip refinement).
+// Launch: global (ceil(width / 2) rounded up, height rounded up), any local size; work-items
+//         beyond the image return. Every row is visited for odd sizes too.
+
+#define NEAR_DOMAIN_SIZE 7
+#define FAR_DOMAIN_SIZE 11
+
+// Offsets of the "up" domains; the other directions are rotations of them.
+__constant int kNearUp[NEAR_DOMAIN_SIZE][2] = {{0, -1}, {-1, -2}, {1, -2}, {-2, -3},
+                                               {2, -3}, {-3, -4}, {3, -4}};
+
+// Domain order: 0 up-near, 1 down-near, 2 left-near, 3 right-near, 4 up-far, 5 down-far,
+// 6 left-far, 7 right-far.
+inline int AcmmpDomainSize(int domain) { return domain < 4 ? NEAR_DOMAIN_SIZE : FAR_DOMAIN_SIZE; }
+
+inline int2 AcmmpDomainOffset(int domain, int k) {
+  int a, b;  // offset in the "up" frame: a across, b along (negative = up)
+  if (domain < 4) {
+    a = kNearUp[k][0];
+    b = kNearUp[k][1];
+  } else {
+    a = 0;
+    b = -(3 + 2 * k);
+  }
+  switch (domain & 3) {
+    case 0: return (int2)(a, b);     // up
+    case 1: return (int2)(a, -b);    // down
+    case 2: return (int2)(b, a);     // left
+    default: return (int2)(-b, a);   // right
+  }
+}
+
+// Index of the lowest-cost in-image candidate of `domain` around (x, y), or -1 if none.
+inline int AcmmpDomainArgmin(__global const float* costs, int width, int height, int x, int y,
+                             int domain) {
+  int best = -1;
+  float best_cost = FLT_MAX;
+  const int n = AcmmpDomainSize(domain);
+  for (int k = 0; k < n; ++k) {
+    const int2 o = AcmmpDomainOffset(domain, k);
+    const int xx = x + o.x, yy = y + o.y;
+    if (xx < 0 || xx >= width || yy < 0 || yy >= height) continue;
+    const float c = costs[yy * width + xx];
+    if (c < best_cost) {
+      best_cost = c;
+      best = yy * width + xx;
+    }
+  }
+  return best;
+}
+
+__kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global float* costs,
+                                 __global uint* selected, __global uint* evaluations, int color,
+                                 int iteration, uint rng_iteration, uint seed_lo, uint seed_hi,
+                                 uint view_id) {
+  MAKE_PROBLEM(pb);
+  const int y = get_global_id(1);
+  const int x = 2 * get_global_id(0) + ((y & 1) ^ color);
+  if (y >= height || x >= width) return;
+  const int center = y * width + x;
+  uint evals = 0;
+
+  RefPatch patch;
+  BuildRefPatch(images, width, height, x, y, &patch);
+
+  int winner[NUM_CANDIDATES];
+  for (int d = 0; d < NUM_CANDIDATES; ++d) {
+    winner[d] = AcmmpDomainArgmin(costs, width, height, x, y, d);
+  }
+
+  float photo[NUM_CANDIDATES * NUM_SOURCES];
+  float geom[NUM_CANDIDATES * NUM_SOURCES];
+  for (int d = 0; d < NUM_CANDIDATES; ++d) {
+    const float4 plane = winner[d] >= 0 ? planes[winner[d]] : (float4)(0.0f, 0.0f, -1.0f, 1.0f);
+    for (int j = 0; j < NUM_SOURCES; ++j) {
+      float c = COST_MAX, g = geom_max_cost;
+      if (winner[d] >= 0) {
+        c = SourceCost(&patch, K, x, y, plane, src_params, src_info, images, j);
+        g = geometric ? SourceGeometricCost(&pb, x, y, plane, j) : 0.0f;
+        ++evals;
+      }
+      photo[d * NUM_SOURCES + j] = c;
+      geom[d * NUM_SOURCES + j] = g;
+    }
+  }
+
+  float prior[NUM_SOURCES];
+  ViewPrior(selected, width, height, x, y, prior);
+  RandomStream rng = MakeStream(seed_lo, seed_hi, view_id, (uint)center, rng_iteration, 1u);
+  float weights[NUM_SOURCES];
+  float weight_sum = ViewWeights(photo, prior, iteration, &rng, weights);
+  if (!(weight_sum > 0.0f)) {
+    // Every source looks occluded or mismatched: keep the views this pixel used before (all
+    // of them if none), so the cost stays defined instead of dividing by zero.
+    const uint bits = selected[center];
+    weight_sum = 0.0f;
+    for (int j = 0; j < NUM_SOURCES; ++j) {
+      weights[j] = bits == 0u ? 1.0f : (float)((bits >> j) & 1u);
+      weight_sum += weights[j];
+    }
+  }
+
+  int best = -1;
+  float best_cost = FLT_MAX;
+  for (int d = 0; d < NUM_CANDIDATES; ++d) {
+    if (winner[d] < 0) continue;
+    float acc = 0.0f;
+    for (int j = 0; j < NUM_SOURCES; ++j) {
+      if (weights[j] > 0.0f) {
+        acc += weights[j] * (photo[d * NUM_SOURCES + j] +
+                             (geometric ? geom_weight * geom[d * NUM_SOURCES + j] : 0.0f));
+      }
+    }
+    acc /= weight_sum;
+    if (acc < best_cost) {
+      best_cost = acc;
+      best = d;
+    }
+  }
+
+  float4 plane = planes[center];
+  float cost = WeightedCost(&pb, &patch, x, y, plane, weights, weight_sum, &evals);
+  if (best >= 0 && best_cost < cost) {
+    const float4 candidate = planes[winner[best]];
+    const float depth = DepthFromPlane(K, candidate, (float)x + 0.5f, (float)y + 0.5f);
+    if (DepthInRange(&pb, depth)) {
+      plane = candidate;
+      cost = best_cost;
+    }
+  }
+
+#ifndef REFINE_NONE
+  RandomStream refine_rng = MakeStream(seed_lo, seed_hi, view_id, (uint)center, rng_iteration, 2u);
+  RefineAcmmp(&pb, &patch, x, y, &plane, &cost, weights, weight_sum, &refine_rng, &evals);
+#endif
+
+  uint bits = 0u;
+  for (int j = 0; j < NUM_SOURCES; ++j) {
+    if (weights[j] > 0.0f) bits |= 1u << j;
+  }
+  planes[center] = plane;
+  costs[center] = cost;
+  selected[center] = bits;
+  evaluations[center] += evals;
+}

@@ -1,0 +1,278 @@
+// Host driver of the PatchMatch kernels: uploads one problem, runs init, the red/black
+// iterations and the median filter, and reads the maps back (DESIGN §3, §3.10).
+#include "sdmvs/mvs/patch_match.h"
+
+#include <chrono>
+#include <cstdio>
+#include <numeric>
+#include <sstream>
+
+#include "cl/context.h"
+#include "mvs/source_params.h"
+#include "sdmvs/core/error.h"
+
+namespace sdmvs {
+
+namespace {
+
+// Kernel files of one PatchMatch program, in dependency order.
+const std::vector<std::string> kPatchMatchFiles = {
+    "common.cl", "cost.cl",      "problem.cl", "view_selection.cl",
+    "refine.cl", "propagate.cl", "init.cl",    "filter.cl"};
+
+std::string FloatLiteral(float value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.9ef", static_cast<double>(value));
+  return buffer;
+}
+
+size_t RoundUp(size_t value, size_t multiple) { return (value + multiple - 1) / multiple * multiple; }
+
+// Keys of the RNG streams: pass, iteration and colour never collide for < 512 iterations.
+uint32_t RngIteration(int pass, int iteration, int color) {
+  return static_cast<uint32_t>(pass) * 1024u + static_cast<uint32_t>(iteration) * 2u +
+         static_cast<uint32_t>(color) + 1u;
+}
+
+}  // namespace
+
+struct PatchMatch::Impl {
+  PatchMatchOptions options;
+  ocl::ClContext context;
+  uint64_t peak_bytes = 0;
+
+  Impl(const DeviceInfo& device, const PatchMatchOptions& opts) : options(opts), context(device) {}
+
+  std::string ProgramOptions(int num_sources) const {
+    std::ostringstream s;
+    s << "-cl-std=CL1.2 -DNUM_SOURCES=" << num_sources
+      << " -DNUM_VIEW_SAMPLES=" << options.num_view_samples
+      << " -DWINDOW_RADIUS=" << options.window_radius << " -DWINDOW_STEP=" << options.window_step
+      << " -DSIGMA_SPATIAL=" << FloatLiteral(options.sigma_spatial)
+      << " -DSIGMA_COLOR=" << FloatLiteral(options.sigma_color);
+    if (options.refine == "none") s << " -DREFINE_NONE";
+    return s.str();
+  }
+};
+
+PatchMatch::PatchMatch(const DeviceInfo& device, const PatchMatchOptions& options)
+    : impl_(std::make_unique<Impl>(device, options)) {
+  options.Check();
+}
+
+PatchMatch::~PatchMatch() = default;
+
+const DeviceInfo& PatchMatch::device() const { return impl_->context.info(); }
+uint64_t PatchMatch::peak_device_bytes() const { return impl_->peak_bytes; }
+
+uint64_t PatchMatch::EstimateDeviceBytes(int width, int height, int num_sources) {
+  const uint64_t n = static_cast<uint64_t>(width) * height;
+  const uint64_t images = n * (1 + num_sources) * sizeof(float);
+  const uint64_t hypotheses = n * (4 + 1 + 1 + 1) * sizeof(float);  // plane, cost, views, count
+  const uint64_t source_depths = n * num_sources * sizeof(float);
+  const uint64_t init_and_outputs = n * (4 + 5) * sizeof(float);
+  return images + hypotheses + source_depths + init_and_outputs;
+}
+
+PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
+  const auto start = std::chrono::steady_clock::now();
+  const PatchMatchOptions& opt = impl_->options;
+  ocl::ClContext& ctx = impl_->context;
+  const int S = static_cast<int>(in.sources.size());
+  Require(S >= 1 && S <= 32, "view " + std::to_string(in.view_id) + ": " + std::to_string(S) +
+                                 " source views; PatchMatch needs 1 to 32 (--max_src_images)");
+  Require(in.depth_min > 0 && in.depth_max > in.depth_min,
+          "view " + std::to_string(in.view_id) + ": invalid depth range [" +
+              std::to_string(in.depth_min) + ", " + std::to_string(in.depth_max) +
+              "] (set --depth_min/--depth_max)");
+  const int W = in.ref.camera.width, H = in.ref.camera.height;
+  const size_t N = static_cast<size_t>(W) * H;
+
+  // Pack images back to back and the per-source parameter blocks.
+  std::vector<int> info(static_cast<size_t>(S) * kSourceInfoStride, 0);
+  std::vector<float> params(static_cast<size_t>(S) * kSourceParamStride, 0.0f);
+  size_t image_floats = N, depth_floats = 0;
+  for (int j = 0; j < S; ++j) {
+    const Camera& c = in.sources[j].camera;
+    const auto p = PackSourceParams(in.ref.camera, c);
+    std::copy(p.begin(), p.end(), params.begin() + static_cast<size_t>(j) * kSourceParamStride);
+    info[j * kSourceInfoStride + 0] = c.width;
+    info[j * kSourceInfoStride + 1] = c.height;
+    info[j * kSourceInfoStride + 2] = static_cast<int>(image_floats);
+    info[j * kSourceInfoStride + 3] = static_cast<int>(depth_floats);
+    image_floats += static_cast<size_t>(c.width) * c.height;
+    if (in.geometric) depth_floats += static_cast<size_t>(c.width) * c.height;
+  }
+  std::vector<float> images(image_floats);
+  std::copy(in.ref.gray, in.ref.gray + N, images.begin());
+  std::vector<float> depths(std::max<size_t>(depth_floats, 1), 0.0f);
+  for (int j = 0; j < S; ++j) {
+    const Camera& c = in.sources[j].camera;
+    const size_t n = static_cast<size_t>(c.width) * c.height;
+    std::copy(in.sources[j].gray, in.sources[j].gray + n, images.begin() + info[j * kSourceInfoStride + 2]);
+    if (in.geometric) {
+      const DenseMap* d = in.sources[j].depth;
+      Require(d && d->width == c.width && d->height == c.height,
+              "view " + std::to_string(in.view_id) + ": geometric pass needs the depth map of "
+              "source " + std::to_string(j) + " at " + std::to_string(c.width) + "x" +
+              std::to_string(c.height));
+      std::copy(d->Plane(0), d->Plane(0) + n, depths.begin() + info[j * kSourceInfoStride + 3]);
+    }
+  }
+  std::vector<float> init_depth(1, 0.0f), init_normal(3, 0.0f);
+  const bool use_init = in.init != nullptr;
+  if (use_init) {
+    Require(in.init->width == W && in.init->height == H && in.init->channels >= 4,
+            "view " + std::to_string(in.view_id) + ": previous-pass map has the wrong size");
+    init_depth.assign(in.init->Plane(0), in.init->Plane(0) + N);
+    init_normal.assign(in.init->Plane(1), in.init->Plane(1) + 3 * N);
+  }
+
+  cl::Program& program = ctx.Program(kPatchMatchFiles, impl_->ProgramOptions(S));
+  cl::Kernel init_kernel = ctx.Kernel(program, "InitHypotheses");
+  cl::Kernel update_kernel = ctx.Kernel(program, "CheckerboardUpdate");
+  cl::Kernel filter_kernel = ctx.Kernel(program, "CheckerboardMedianFilter");
+  cl::Kernel export_kernel = ctx.Kernel(program, "ExportMaps");
+
+  const uint64_t bytes_before = ctx.bytes_allocated();
+  std::vector<std::pair<cl::Buffer, size_t>> owned;
+  auto make = [&](size_t bytes, const std::string& what) {
+    cl::Buffer b = ctx.Allocate(bytes, what + " of view " + std::to_string(in.view_id));
+    owned.emplace_back(b, bytes);
+    return b;
+  };
+  cl::Buffer d_images = make(images.size() * sizeof(float), "images");
+  cl::Buffer d_params = make(params.size() * sizeof(float), "camera parameters");
+  cl::Buffer d_info = make(info.size() * sizeof(int), "view table");
+  cl::Buffer d_depths = make(depths.size() * sizeof(float), "source depth maps");
+  cl::Buffer d_planes = make(N * sizeof(cl_float4), "plane hypotheses");
+  cl::Buffer d_costs = make(N * sizeof(float), "costs");
+  cl::Buffer d_selected = make(N * sizeof(cl_uint), "selected views");
+  cl::Buffer d_evals = make(N * sizeof(cl_uint), "evaluation counters");
+  cl::Buffer d_init_depth = make(init_depth.size() * sizeof(float), "initial depths");
+  cl::Buffer d_init_normal = make(init_normal.size() * sizeof(float), "initial normals");
+  cl::Buffer d_out_depth = make(N * sizeof(float), "output depths");
+  cl::Buffer d_out_normal = make(3 * N * sizeof(float), "output normals");
+  cl::Buffer d_out_cost = make(N * sizeof(float), "output costs");
+  const uint64_t this_pass_bytes = ctx.bytes_allocated() - bytes_before;
+  impl_->peak_bytes = std::max(impl_->peak_bytes, ctx.peak_bytes_allocated());
+  struct ReleaseGuard {
+    ocl::ClContext& ctx;
+    std::vector<std::pair<cl::Buffer, size_t>>& owned;
+    ~ReleaseGuard() {
+      for (auto& b : owned) ctx.Release(b.second);
+    }
+  } guard{ctx, owned};
+
+  cl::CommandQueue& q = ctx.queue();
+  try {
+    q.enqueueWriteBuffer(d_images, CL_FALSE, 0, images.size() * sizeof(float), images.data());
+    q.enqueueWriteBuffer(d_params, CL_FALSE, 0, params.size() * sizeof(float), params.data());
+    q.enqueueWriteBuffer(d_info, CL_FALSE, 0, info.size() * sizeof(int), info.data());
+    q.enqueueWriteBuffer(d_depths, CL_FALSE, 0, depths.size() * sizeof(float), depths.data());
+    q.enqueueWriteBuffer(d_init_depth, CL_FALSE, 0, init_depth.size() * sizeof(float), init_depth.data());
+    q.enqueueWriteBuffer(d_init_normal, CL_FALSE, 0, init_normal.size() * sizeof(float), init_normal.data());
+    q.enqueueFillBuffer(d_evals, cl_uint(0), 0, N * sizeof(cl_uint));
+  } catch (const cl::Error& e) {
+    ctx.Fail(e, "uploading the images of view " + std::to_string(in.view_id));
+  }
+
+  const cl_float4 K = {{static_cast<float>(in.ref.camera.fx()), static_cast<float>(in.ref.camera.fy()),
+                        static_cast<float>(in.ref.camera.cx()), static_cast<float>(in.ref.camera.cy())}};
+  const cl_uint seed_lo = static_cast<cl_uint>(opt.seed & 0xffffffffu);
+  const cl_uint seed_hi = static_cast<cl_uint>(opt.seed >> 32);
+  const cl_int geometric = in.geometric ? 1 : 0;
+  auto set_problem_args = [&](cl::Kernel& k) {
+    k.setArg(0, d_images);
+    k.setArg(1, W);
+    k.setArg(2, H);
+    k.setArg(3, K);
+    k.setArg(4, d_params);
+    k.setArg(5, d_info);
+    k.setArg(6, d_depths);
+    k.setArg(7, geometric);
+    k.setArg(8, opt.geom_consistency_weight);
+    k.setArg(9, opt.geom_max_cost);
+    k.setArg(10, static_cast<float>(in.depth_min));
+    k.setArg(11, static_cast<float>(in.depth_max));
+  };
+
+  const cl::NDRange local(16, 4);
+  const cl::NDRange full(RoundUp(W, 16), RoundUp(H, 4));
+  const cl::NDRange half(RoundUp((W + 1) / 2, 16), RoundUp(H, 4));
+
+  set_problem_args(init_kernel);
+  init_kernel.setArg(12, d_planes);
+  init_kernel.setArg(13, d_costs);
+  init_kernel.setArg(14, d_selected);
+  init_kernel.setArg(15, d_evals);
+  init_kernel.setArg(16, d_init_depth);
+  init_kernel.setArg(17, d_init_normal);
+  init_kernel.setArg(18, cl_int(use_init ? 1 : 0));
+  init_kernel.setArg(19, cl_uint(RngIteration(in.pass, 0, 0) - 1u));
+  init_kernel.setArg(20, seed_lo);
+  init_kernel.setArg(21, seed_hi);
+  init_kernel.setArg(22, cl_uint(in.view_id));
+  ctx.Launch(init_kernel, full, local);
+
+  const int iterations = in.geometric ? opt.num_geom_iterations : opt.num_iterations;
+  set_problem_args(update_kernel);
+  update_kernel.setArg(12, d_planes);
+  update_kernel.setArg(13, d_costs);
+  update_kernel.setArg(14, d_selected);
+  update_kernel.setArg(15, d_evals);
+  for (int it = 0; it < iterations; ++it) {
+    for (int color = 0; color < 2; ++color) {
+      update_kernel.setArg(16, cl_int(color));
+      update_kernel.setArg(17, cl_int(it));
+      update_kernel.setArg(18, cl_uint(RngIteration(in.pass, it, color)));
+      update_kernel.setArg(19, seed_lo);
+      update_kernel.setArg(20, seed_hi);
+      update_kernel.setArg(21, cl_uint(in.view_id));
+      ctx.Launch(update_kernel, half, local);
+    }
+  }
+
+  if (opt.filter) {
+    filter_kernel.setArg(0, W);
+    filter_kernel.setArg(1, H);
+    filter_kernel.setArg(2, K);
+    filter_kernel.setArg(3, d_planes);
+    filter_kernel.setArg(4, d_costs);
+    filter_kernel.setArg(5, opt.filter_min_cost);
+    for (int color = 0; color < 2; ++color) {
+      filter_kernel.setArg(6, cl_int(color));
+      ctx.Launch(filter_kernel, half, local);
+    }
+  }
+
+  export_kernel.setArg(0, W);
+  export_kernel.setArg(1, H);
+  export_kernel.setArg(2, K);
+  export_kernel.setArg(3, d_planes);
+  export_kernel.setArg(4, d_costs);
+  export_kernel.setArg(5, d_out_depth);
+  export_kernel.setArg(6, d_out_normal);
+  export_kernel.setArg(7, d_out_cost);
+  ctx.Launch(export_kernel, full, local);
+
+  PatchMatchOutput out;
+  out.depth = DenseMap(W, H, 1);
+  out.normal = DenseMap(W, H, 3);
+  out.cost = DenseMap(W, H, 1);
+  std::vector<cl_uint> evals(N);
+  try {
+    q.enqueueReadBuffer(d_out_depth, CL_FALSE, 0, N * sizeof(float), out.depth.data.data());
+    q.enqueueReadBuffer(d_out_normal, CL_FALSE, 0, 3 * N * sizeof(float), out.normal.data.data());
+    q.enqueueReadBuffer(d_out_cost, CL_FALSE, 0, N * sizeof(float), out.cost.data.data());
+    q.enqueueReadBuffer(d_evals, CL_TRUE, 0, N * sizeof(cl_uint), evals.data());
+  } catch (const cl::Error& e) {
+    ctx.Fail(e, "reading back the maps of view " + std::to_string(in.view_id));
+  }
+  out.evaluations = std::accumulate(evals.begin(), evals.end(), 0.0);
+  out.device_bytes = this_pass_bytes;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace sdmvs

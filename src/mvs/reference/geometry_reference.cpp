@@ -1,0 +1,113 @@
+#include "mvs/reference/geometry_reference.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sdmvs::reference {
+
+float Dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+
+Vec3 Normalize(const Vec3& v) {
+  const float inv = 1.0f / std::sqrt(Dot(v, v));
+  return {v.x * inv, v.y * inv, v.z * inv};
+}
+
+Vec3 PixelRay(const Intrinsics& K, float u, float v) {
+  return {(u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0f};
+}
+
+float DepthFromPlane(const Intrinsics& K, const Vec4& plane, float u, float v) {
+  const Vec3 ray = PixelRay(K, u, v);
+  const float denom = plane.x * ray.x + plane.y * ray.y + plane.z * ray.z;
+  return -plane.w / denom;
+}
+
+float PlaneDistance(const Intrinsics& K, const Vec3& n, float u, float v, float depth) {
+  const Vec3 r = PixelRay(K, u, v);
+  const Vec3 X{r.x * depth, r.y * depth, r.z * depth};
+  return -(n.x * X.x + n.y * X.y + n.z * X.z);
+}
+
+Mat3 PlaneHomography(const Intrinsics& Kr, const float* sp, const Vec4& plane) {
+  const float inv_d = 1.0f / plane.w;
+  float M[9];
+  for (int r = 0; r < 3; ++r) {
+    const float tr = sp[9 + r] * inv_d;
+    M[3 * r + 0] = sp[3 * r + 0] - tr * plane.x;
+    M[3 * r + 1] = sp[3 * r + 1] - tr * plane.y;
+    M[3 * r + 2] = sp[3 * r + 2] - tr * plane.z;
+  }
+  const float ifx = 1.0f / Kr.fx, ify = 1.0f / Kr.fy;
+  float A[9];
+  for (int r = 0; r < 3; ++r) {
+    A[3 * r + 0] = M[3 * r + 0] * ifx;
+    A[3 * r + 1] = M[3 * r + 1] * ify;
+    A[3 * r + 2] = M[3 * r + 2] - M[3 * r + 0] * Kr.cx * ifx - M[3 * r + 1] * Kr.cy * ify;
+  }
+  const float fx = sp[12], fy = sp[13], cx = sp[14], cy = sp[15];
+  Mat3 h;
+  for (int c = 0; c < 3; ++c) {
+    h[0 + c] = fx * A[0 + c] + cx * A[6 + c];
+    h[3 + c] = fy * A[3 + c] + cy * A[6 + c];
+    h[6 + c] = A[6 + c];
+  }
+  return h;
+}
+
+Vec3 ApplyHomography(const Mat3& h, float u, float v) {
+  const float w = h[6] * u + h[7] * v + h[8];
+  const float iw = 1.0f / w;
+  return {(h[0] * u + h[1] * v + h[2]) * iw, (h[3] * u + h[4] * v + h[5]) * iw, w};
+}
+
+float SampleBilinear(const float* image, int width, int height, float u, float v) {
+  const float px = std::clamp(u - 0.5f, 0.0f, static_cast<float>(width - 1));
+  const float py = std::clamp(v - 0.5f, 0.0f, static_cast<float>(height - 1));
+  const int x0 = std::min(static_cast<int>(px), width - 1);
+  const int y0 = std::min(static_cast<int>(py), height - 1);
+  const int x1 = std::min(x0 + 1, width - 1);
+  const int y1 = std::min(y0 + 1, height - 1);
+  const float ax = px - static_cast<float>(x0);
+  const float ay = py - static_cast<float>(y0);
+  const float top = image[y0 * width + x0] * (1.0f - ax) + image[y0 * width + x1] * ax;
+  const float bottom = image[y1 * width + x0] * (1.0f - ax) + image[y1 * width + x1] * ax;
+  return top * (1.0f - ay) + bottom * ay;
+}
+
+Vec3 RandomNormal(RandomStream* rng, const Vec3& ray) {
+  float q1, q2, s;
+  int tries = 0;
+  do {
+    q1 = 2.0f * rng->NextUniform() - 1.0f;
+    q2 = 2.0f * rng->NextUniform() - 1.0f;
+    s = q1 * q1 + q2 * q2;
+    ++tries;
+  } while (s >= 1.0f && tries < 64);
+  if (s >= 1.0f) {
+    q1 = 0.0f;
+    q2 = 0.0f;
+    s = 0.0f;
+  }
+  const float root = std::sqrt(1.0f - s);
+  Vec3 n{2.0f * q1 * root, 2.0f * q2 * root, 1.0f - 2.0f * s};
+  if (Dot(n, ray) > 0.0f) n = {-n.x, -n.y, -n.z};
+  return Normalize(n);
+}
+
+Vec3 PerturbNormal(RandomStream* rng, const Vec3& n, const Vec3& ray, float max_angle) {
+  const float a1 = (rng->NextUniform() - 0.5f) * max_angle;
+  const float a2 = (rng->NextUniform() - 0.5f) * max_angle;
+  const float a3 = (rng->NextUniform() - 0.5f) * max_angle;
+  const float s1 = std::sin(a1), c1 = std::cos(a1);
+  const float s2 = std::sin(a2), c2 = std::cos(a2);
+  const float s3 = std::sin(a3), c3 = std::cos(a3);
+  const float r00 = c2 * c3, r01 = -c2 * s3, r02 = s2;
+  const float r10 = c1 * s3 + c3 * s1 * s2, r11 = c1 * c3 - s1 * s2 * s3, r12 = -c2 * s1;
+  const float r20 = s1 * s3 - c1 * c3 * s2, r21 = c3 * s1 + c1 * s2 * s3, r22 = c1 * c2;
+  Vec3 p{r00 * n.x + r01 * n.y + r02 * n.z, r10 * n.x + r11 * n.y + r12 * n.z,
+         r20 * n.x + r21 * n.y + r22 * n.z};
+  if (Dot(p, ray) >= 0.0f) p = n;
+  return Normalize(p);
+}
+
+}  // namespace sdmvs::reference

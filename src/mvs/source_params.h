@@ -1,0 +1,16 @@
+// Packing of one source view's geometry for the kernels (kernels/common.cl SRC_PARAM_STRIDE):
+// [0..8] R_rs = R_s R_r^T row-major, [9..11] t_rs = R_s (C_r - C_s), [12..15] fx, fy, cx, cy of
+// the source. Computed in double, stored as float.
+#pragma once
+#include <array>
+
+#include "sdmvs/core/camera.h"
+
+namespace sdmvs {
+
+constexpr int kSourceParamStride = 16;
+constexpr int kSourceInfoStride = 4;  // width, height, image offset, depth-map offset
+
+std::array<float, kSourceParamStride> PackSourceParams(const Camera& ref, const Camera& src);
+
+}  // namespace sdmvs

@@ -1,0 +1,497 @@
+// Each PatchMatch building block, run as an OpenCL kernel on every device present, against its
+// scalar C++ twin in src/mvs/reference/. Tolerances: bit-exact for the integer RNG and the
+// uniform floats derived from it (both use the same integer arithmetic and one exact
+// conversion); relative 1e-4 for single float evaluations (DESIGN §1), which leaves room for
+// a few ulps of exp/sqrt/sin differences between a device's builtins and libm; domain winners
+// exactly equal (they compare the same stored floats).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include <Eigen/Geometry>
+
+#include "cl/context.h"
+#include "mvs/reference/cost_reference.h"
+#include "mvs/reference/geometry_reference.h"
+#include "mvs/reference/rng_reference.h"
+#include "mvs/reference/view_selection_reference.h"
+#include "mvs/source_params.h"
+#include "test_support.h"
+
+namespace sdmvs {
+namespace {
+
+constexpr int kSources = 3;
+
+const std::vector<std::string> kFiles = {"common.cl", "cost.cl", "problem.cl", "view_selection.cl",
+                                         "refine.cl", "propagate.cl", "init.cl", "filter.cl",
+                                         "test_blocks.cl"};
+
+std::string Options() {
+  return "-cl-std=CL1.2 -DNUM_SOURCES=" + std::to_string(kSources) +
+         " -DNUM_VIEW_SAMPLES=15 -DWINDOW_RADIUS=5 -DWINDOW_STEP=2 -DSIGMA_SPATIAL=5.0f "
+         "-DSIGMA_COLOR=3.0f";
+}
+
+template <typename T>
+cl::Buffer Upload(ocl::ClContext& ctx, const std::vector<T>& v) {
+  return cl::Buffer(ctx.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                    std::max<size_t>(v.size(), 1) * sizeof(T), const_cast<T*>(v.data()));
+}
+
+template <typename T>
+std::vector<T> Download(ocl::ClContext& ctx, const cl::Buffer& b, size_t n) {
+  std::vector<T> v(n);
+  ctx.queue().enqueueReadBuffer(b, CL_TRUE, 0, n * sizeof(T), v.data());
+  return v;
+}
+
+void ExpectRelative(float kernel, float twin, float tol, const std::string& what) {
+  const float scale = std::max(1.0f, std::fabs(twin));
+  EXPECT_LE(std::fabs(kernel - twin), tol * scale) << what << ": kernel " << kernel << " twin " << twin;
+}
+
+// Two cameras looking at a textured scene about 5 units away with a 0.5 unit baseline.
+struct TwoViews {
+  Camera ref, src;
+  TwoViews() {
+    ref.width = src.width = 64;
+    ref.height = src.height = 48;
+    ref.K << 60, 0, 32.3, 0, 61, 23.8, 0, 0, 1;
+    src.K << 58, 0, 31.1, 0, 59, 24.6, 0, 0, 1;
+    const Eigen::AngleAxisd rot(0.08, Eigen::Vector3d(0.2, 1, 0.1).normalized());
+    src.R = rot.toRotationMatrix();
+    src.t = Eigen::Vector3d(-0.5, 0.05, 0.02);
+  }
+};
+
+reference::Intrinsics RefK(const Camera& c) {
+  return {static_cast<float>(c.fx()), static_cast<float>(c.fy()), static_cast<float>(c.cx()),
+          static_cast<float>(c.cy())};
+}
+
+std::vector<float> TexturedImage(int w, int h, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0, 255);
+  std::vector<float> img(static_cast<size_t>(w) * h);
+  for (auto& v : img) v = u(rng);
+  return img;
+}
+
+class KernelBlocks : public ::testing::TestWithParam<int> {
+ protected:
+  void SetUp() override {
+    devices_ = test::TestDevices();
+    if (devices_.empty()) GTEST_SKIP() << "no OpenCL device";
+  }
+  std::vector<DeviceInfo> devices_;
+};
+
+TEST(KernelBlocks, PhiloxAndStreamsAreBitExact) {
+  for (const DeviceInfo& device : test::TestDevices()) {
+    ocl::ClContext ctx(device);
+    cl::Program& program = ctx.Program(kFiles, Options());
+    std::vector<cl_uint4> counters(64);
+    for (int i = 0; i < 64; ++i) {
+      counters[i] = {{static_cast<cl_uint>(i * 7919u), 0xFFFFFFFFu - i, static_cast<cl_uint>(i << 16), 12345u}};
+    }
+    cl::Buffer in = Upload(ctx, counters);
+    cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, 64 * sizeof(cl_uint4));
+    cl::Kernel k = ctx.Kernel(program, "TestPhilox");
+    k.setArg(0, in);
+    k.setArg(1, cl_uint2{{0xDEADBEEFu, 0x01234567u}});
+    k.setArg(2, out);
+    ctx.Launch(k, cl::NDRange(64), cl::NDRange(64));
+    const auto got = Download<cl_uint4>(ctx, out, 64);
+    for (int i = 0; i < 64; ++i) {
+      const auto want = reference::Philox4x32(
+          {counters[i].s[0], counters[i].s[1], counters[i].s[2], counters[i].s[3]}, {0xDEADBEEFu, 0x01234567u});
+      for (int c = 0; c < 4; ++c) ASSERT_EQ(got[i].s[c], want[c]) << device.Id() << " item " << i;
+    }
+    // Known answer of Philox4x32-10 (Random123 test vector: counter 0, key 0).
+    const auto zero = reference::Philox4x32({0, 0, 0, 0}, {0, 0});
+    EXPECT_EQ(zero[0], 0x6627e8d5u);
+    EXPECT_EQ(zero[1], 0xe169c58du);
+    EXPECT_EQ(zero[2], 0xbc57ac4cu);
+    EXPECT_EQ(zero[3], 0x9b00dbd8u);
+
+    const int draws = 9;
+    cl::Buffer floats(ctx.context(), CL_MEM_WRITE_ONLY, 64 * draws * sizeof(float));
+    cl::Kernel s = ctx.Kernel(program, "TestStream");
+    s.setArg(0, cl_uint(42));
+    s.setArg(1, cl_uint(7));
+    s.setArg(2, cl_uint(3));
+    s.setArg(3, cl_uint(11));
+    s.setArg(4, cl_uint(2));
+    s.setArg(5, cl_int(draws));
+    s.setArg(6, floats);
+    ctx.Launch(s, cl::NDRange(64), cl::NDRange(64));
+    const auto values = Download<float>(ctx, floats, 64 * draws);
+    for (int i = 0; i < 64; ++i) {
+      reference::RandomStream twin(42, 7, 3, i, 11, 2);
+      for (int d = 0; d < draws; ++d) {
+        const float want = twin.NextUniform();
+        ASSERT_EQ(values[i * draws + d], want) << device.Id();
+        ASSERT_GE(want, 0.0f);
+        ASSERT_LT(want, 1.0f);
+      }
+    }
+  }
+}
+
+TEST(KernelBlocks, HomographyDepthAndBilinearMatchTwinAndDoublePrecision) {
+  const TwoViews views;
+  const auto params = PackSourceParams(views.ref, views.src);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> uu(0, 64), uv(0, 48), un(-0.4f, 0.4f), ud(3, 8);
+  const int n = 128;
+  std::vector<cl_float4> planes(n);
+  std::vector<cl_float2> uvs(n);
+  const reference::Intrinsics K = RefK(views.ref);
+  for (int i = 0; i < n; ++i) {
+    reference::Vec3 normal = reference::Normalize({un(rng), un(rng), -1.0f});
+    uvs[i] = {{uu(rng), uv(rng)}};
+    const float d = reference::PlaneDistance(K, normal, uvs[i].s[0], uvs[i].s[1], ud(rng));
+    planes[i] = {{normal.x, normal.y, normal.z, d}};
+  }
+  // Double-precision check of the homography: the plane point seen from the source.
+  for (int i = 0; i < n; ++i) {
+    const reference::Vec4 p{planes[i].s[0], planes[i].s[1], planes[i].s[2], planes[i].s[3]};
+    const auto h = reference::PlaneHomography(K, params.data(), p);
+    const auto q = reference::ApplyHomography(h, uvs[i].s[0], uvs[i].s[1]);
+    const double depth = reference::DepthFromPlane(K, p, uvs[i].s[0], uvs[i].s[1]);
+    const Eigen::Vector3d Xr = views.ref.K.inverse() * Eigen::Vector3d(uvs[i].s[0], uvs[i].s[1], 1) * depth;
+    const Eigen::Vector3d X = views.ref.R.transpose() * (Xr - views.ref.t);
+    const Eigen::Vector2d want = views.src.Project(X);
+    EXPECT_NEAR(q.x, want.x(), 2e-3);
+    EXPECT_NEAR(q.y, want.y(), 2e-3);
+  }
+  const std::vector<float> image = TexturedImage(64, 48, 9);
+  for (const DeviceInfo& device : test::TestDevices()) {
+    ocl::ClContext ctx(device);
+    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Buffer d_params = Upload(ctx, std::vector<float>(params.begin(), params.end()));
+    cl::Buffer d_planes = Upload(ctx, planes);
+    cl::Buffer d_uv = Upload(ctx, uvs);
+    cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, n * 14 * sizeof(float));
+    cl::Kernel k = ctx.Kernel(program, "TestGeometry");
+    k.setArg(0, cl_float4{{K.fx, K.fy, K.cx, K.cy}});
+    k.setArg(1, d_params);
+    k.setArg(2, d_planes);
+    k.setArg(3, d_uv);
+    k.setArg(4, out);
+    ctx.Launch(k, cl::NDRange(n), cl::NDRange(64));
+    const auto got = Download<float>(ctx, out, n * 14);
+    for (int i = 0; i < n; ++i) {
+      const reference::Vec4 p{planes[i].s[0], planes[i].s[1], planes[i].s[2], planes[i].s[3]};
+      const auto h = reference::PlaneHomography(K, params.data(), p);
+      for (int c = 0; c < 9; ++c) ExpectRelative(got[i * 14 + c], h[c], 1e-4f, "h");
+      const auto q = reference::ApplyHomography(h, uvs[i].s[0], uvs[i].s[1]);
+      ExpectRelative(got[i * 14 + 9], q.x, 1e-4f, "u'");
+      ExpectRelative(got[i * 14 + 10], q.y, 1e-4f, "v'");
+      const float depth = reference::DepthFromPlane(K, p, uvs[i].s[0], uvs[i].s[1]);
+      ExpectRelative(got[i * 14 + 12], depth, 1e-4f, "depth");
+      ExpectRelative(got[i * 14 + 13], p.w, 1e-4f, "plane distance round trip");
+    }
+    // Bilinear sampling, including points outside the image (clamped).
+    std::vector<cl_float2> pts(n);
+    std::uniform_real_distribution<float> wide(-5, 70);
+    for (auto& pt : pts) pt = {{wide(rng), wide(rng) * 0.75f}};
+    cl::Buffer d_img = Upload(ctx, image);
+    cl::Buffer d_pts = Upload(ctx, pts);
+    cl::Buffer samples(ctx.context(), CL_MEM_WRITE_ONLY, n * sizeof(float));
+    cl::Kernel b = ctx.Kernel(program, "TestBilinear");
+    b.setArg(0, d_img);
+    b.setArg(1, 64);
+    b.setArg(2, 48);
+    b.setArg(3, d_pts);
+    b.setArg(4, samples);
+    ctx.Launch(b, cl::NDRange(n), cl::NDRange(64));
+    const auto s = Download<float>(ctx, samples, n);
+    for (int i = 0; i < n; ++i) {
+      ExpectRelative(s[i], reference::SampleBilinear(image.data(), 64, 48, pts[i].s[0], pts[i].s[1]), 1e-5f, "bilinear");
+    }
+  }
+  // Bilinear at pixel centres returns the pixel exactly.
+  EXPECT_EQ(reference::SampleBilinear(image.data(), 64, 48, 10.5f, 20.5f), image[20 * 64 + 10]);
+}
+
+TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
+  const TwoViews views;
+  const auto params = PackSourceParams(views.ref, views.src);
+  const reference::Intrinsics K = RefK(views.ref);
+  const int W = 64, H = 48;
+  std::vector<float> images = TexturedImage(W, H, 1);
+  const std::vector<float> src = TexturedImage(W, H, 2);
+  images.insert(images.end(), src.begin(), src.end());
+  // A flat region in the reference to exercise the variance guard.
+  for (int y = 0; y < 12; ++y) for (int x = 0; x < 12; ++x) images[y * W + x] = 100.0f;
+  std::vector<float> src_depth(W * H);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> udepth(4, 6);
+  for (auto& d : src_depth) d = udepth(rng);
+  for (int i = 0; i < 40; ++i) src_depth[i * 13] = 0.0f;  // invalid source depths
+  const std::vector<int> info = {W, H, W * H, 0};
+  const int n = 256;
+  std::vector<cl_int2> pixels(n);
+  std::vector<cl_float4> planes(n);
+  std::uniform_int_distribution<int> px(0, W - 1), py(0, H - 1);
+  std::uniform_real_distribution<float> un(-0.5f, 0.5f), ud(3, 8);
+  for (int i = 0; i < n; ++i) {
+    pixels[i] = {{px(rng), py(rng)}};
+    const auto normal = reference::Normalize({un(rng), un(rng), -1.0f});
+    planes[i] = {{normal.x, normal.y, normal.z,
+                  reference::PlaneDistance(K, normal, pixels[i].s[0] + 0.5f, pixels[i].s[1] + 0.5f, ud(rng))}};
+  }
+  const reference::WindowParams window;
+  int max_cost_count = 0, geom_capped = 0;
+  for (const DeviceInfo& device : test::TestDevices()) {
+    ocl::ClContext ctx(device);
+    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Buffer d_images = Upload(ctx, images);
+    cl::Buffer d_params = Upload(ctx, std::vector<float>(params.begin(), params.end()));
+    cl::Buffer d_info = Upload(ctx, info);
+    cl::Buffer d_depth = Upload(ctx, src_depth);
+    cl::Buffer d_pixels = Upload(ctx, pixels);
+    cl::Buffer d_planes = Upload(ctx, planes);
+    cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, 2 * n * sizeof(float));
+    cl::Kernel k = ctx.Kernel(program, "TestCosts");
+    int a = 0;
+    k.setArg(a++, d_images);
+    k.setArg(a++, W);
+    k.setArg(a++, H);
+    k.setArg(a++, cl_float4{{K.fx, K.fy, K.cx, K.cy}});
+    k.setArg(a++, d_params);
+    k.setArg(a++, d_info);
+    k.setArg(a++, d_depth);
+    k.setArg(a++, 3.0f);
+    k.setArg(a++, d_pixels);
+    k.setArg(a++, d_planes);
+    k.setArg(a++, out);
+    ctx.Launch(k, cl::NDRange(n), cl::NDRange(64));
+    const auto got = Download<float>(ctx, out, 2 * n);
+    for (int i = 0; i < n; ++i) {
+      const int x = pixels[i].s[0], y = pixels[i].s[1];
+      const reference::Vec4 p{planes[i].s[0], planes[i].s[1], planes[i].s[2], planes[i].s[3]};
+      const auto patch = reference::BuildRefPatch(images.data(), W, H, x, y, window);
+      const auto h = reference::PlaneHomography(K, params.data(), p);
+      const float want = reference::BilateralNccCost(patch, window, x, y, h, images.data() + W * H, W, H);
+      ExpectRelative(got[2 * i], want, 1e-4f, "ncc cost");
+      const float geom = reference::GeometricCost(K, x, y, p, params.data(), src_depth.data(), W, H, 3.0f);
+      ExpectRelative(got[2 * i + 1], geom, 1e-4f, "geometric cost");
+      max_cost_count += want == reference::kCostMax;
+      geom_capped += geom == 3.0f;
+    }
+  }
+  // The sample must exercise both branches of each term.
+  EXPECT_GT(max_cost_count, 0);
+  EXPECT_GT(geom_capped, 0);
+}
+
+TEST(KernelBlocks, NccOfIdenticalWindowsIsZeroAndOfInvertedIsTwo) {
+  // Twin only, against closed-form values: identity homography onto the same image.
+  const int W = 32, H = 32;
+  const std::vector<float> image = TexturedImage(W, H, 4);
+  std::vector<float> inverted(image.size());
+  for (size_t i = 0; i < image.size(); ++i) inverted[i] = 255.0f - image[i];
+  const reference::WindowParams window;
+  const reference::Mat3 identity = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  const auto patch = reference::BuildRefPatch(image.data(), W, H, 16, 16, window);
+  EXPECT_NEAR(reference::BilateralNccCost(patch, window, 16, 16, identity, image.data(), W, H), 0.0f, 1e-4f);
+  EXPECT_NEAR(reference::BilateralNccCost(patch, window, 16, 16, identity, inverted.data(), W, H), 2.0f, 1e-4f);
+  float sum = 0;
+  for (float w : patch.weight) sum += w;
+  EXPECT_NEAR(sum, 1.0f, 1e-6f);
+  EXPECT_EQ(patch.weight.size(), 36u);
+}
+
+TEST(KernelBlocks, ViewWeightsMatchTwinExactly) {
+  const int n = 200;
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<float> uc(0.0f, 2.0f), up(0.0f, 3.6f);
+  std::vector<float> costs(n * 8 * kSources), priors(n * kSources);
+  for (auto& c : costs) c = uc(rng) * uc(rng) * 0.7f;
+  for (auto& p : priors) p = up(rng);
+  for (int k = 0; k < kSources; ++k) priors[k] = 0.0f;  // item 0: no prior at all => sum 0
+  for (const DeviceInfo& device : test::TestDevices()) {
+    ocl::ClContext ctx(device);
+    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Buffer d_costs = Upload(ctx, costs);
+    cl::Buffer d_priors = Upload(ctx, priors);
+    cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, n * (kSources + 1) * sizeof(float));
+    for (int iteration : {0, 2}) {
+      cl::Kernel k = ctx.Kernel(program, "TestViewWeights");
+      k.setArg(0, d_costs);
+      k.setArg(1, d_priors);
+      k.setArg(2, cl_int(iteration));
+      k.setArg(3, cl_uint(17));
+      k.setArg(4, cl_uint(0));
+      k.setArg(5, out);
+      ctx.Launch(k, cl::NDRange(n), cl::NDRange(8));
+      const auto got = Download<float>(ctx, out, n * (kSources + 1));
+      int nonzero = 0;
+      for (int i = 0; i < n; ++i) {
+        std::vector<float> c(costs.begin() + i * 8 * kSources, costs.begin() + (i + 1) * 8 * kSources);
+        std::vector<float> p(priors.begin() + i * kSources, priors.begin() + (i + 1) * kSources);
+        reference::RandomStream stream(17, 0, 0, i, iteration, 1);
+        std::vector<float> w;
+        const float sum = reference::ViewWeights(c, p, kSources, 15, iteration, &stream, &w);
+        for (int j = 0; j < kSources; ++j) ASSERT_EQ(got[i * (kSources + 1) + j], w[j]) << "item " << i;
+        ASSERT_EQ(got[i * (kSources + 1) + kSources], sum);
+        if (sum > 0) {
+          ++nonzero;
+          EXPECT_EQ(sum, 15.0f);
+        }
+      }
+      EXPECT_EQ(got[kSources], 0.0f);  // item 0 has no prior
+      EXPECT_GT(nonzero, n / 2);
+    }
+  }
+}
+
+TEST(KernelBlocks, AcmmpDomainsAreOtherColourAndArgminMatchesTwin) {
+  for (int d = 0; d < 8; ++d) {
+    for (int k = 0; k < reference::AcmmpDomainSize(d); ++k) {
+      int dx, dy;
+      reference::AcmmpDomainOffset(d, k, &dx, &dy);
+      EXPECT_EQ((std::abs(dx) + std::abs(dy)) % 2, 1) << "domain " << d << " offset " << k;
+    }
+  }
+  const int W = 37, H = 29;  // odd sizes on purpose
+  std::mt19937 rng(12);
+  std::uniform_int_distribution<int> level(0, 20);
+  std::vector<float> costs(W * H);
+  for (auto& c : costs) c = 0.1f * level(rng);  // many ties
+  for (const DeviceInfo& device : test::TestDevices()) {
+    ocl::ClContext ctx(device);
+    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Buffer d_costs = Upload(ctx, costs);
+    cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, W * H * 8 * sizeof(int));
+    cl::Kernel k = ctx.Kernel(program, "TestDomainArgmin");
+    k.setArg(0, d_costs);
+    k.setArg(1, W);
+    k.setArg(2, H);
+    k.setArg(3, out);
+    ctx.Launch(k, cl::NDRange(40, 32), cl::NDRange(8, 8));
+    const auto got = Download<int>(ctx, out, W * H * 8);
+    int invalid = 0;
+    for (int y = 0; y < H; ++y) {
+      for (int x = 0; x < W; ++x) {
+        for (int d = 0; d < 8; ++d) {
+          const int want = reference::AcmmpDomainArgmin(costs.data(), W, H, x, y, d);
+          ASSERT_EQ(got[(y * W + x) * 8 + d], want) << x << "," << y << " domain " << d;
+          invalid += want < 0;
+        }
+      }
+    }
+    EXPECT_GT(invalid, 0);  // corners have empty domains
+  }
+}
+
+TEST(KernelBlocks, RandomAndPerturbedNormalsMatchTwin) {
+  const TwoViews views;
+  const reference::Intrinsics K = RefK(views.ref);
+  const int n = 128;
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> uu(0, 64), un(-0.6f, 0.6f);
+  std::vector<cl_float2> uvs(n);
+  std::vector<cl_float4> normals(n);
+  for (int i = 0; i < n; ++i) {
+    uvs[i] = {{uu(rng), uu(rng) * 0.75f}};
+    const auto nn = reference::Normalize({un(rng), un(rng), -1.0f});
+    normals[i] = {{nn.x, nn.y, nn.z, 0.0f}};
+  }
+  const float max_angle = 0.02f * 3.14159265f;
+  for (const DeviceInfo& device : test::TestDevices()) {
+    ocl::ClContext ctx(device);
+    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Buffer d_uv = Upload(ctx, uvs);
+    cl::Buffer d_n = Upload(ctx, normals);
+    cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, n * 6 * sizeof(float));
+    cl::Kernel k = ctx.Kernel(program, "TestNormals");
+    k.setArg(0, cl_float4{{K.fx, K.fy, K.cx, K.cy}});
+    k.setArg(1, cl_uint(99));
+    k.setArg(2, cl_uint(1));
+    k.setArg(3, d_uv);
+    k.setArg(4, d_n);
+    k.setArg(5, max_angle);
+    k.setArg(6, out);
+    ctx.Launch(k, cl::NDRange(n), cl::NDRange(64));
+    const auto got = Download<float>(ctx, out, n * 6);
+    for (int i = 0; i < n; ++i) {
+      reference::RandomStream s(99, 1, 3, i, 7, 2);
+      const auto ray = reference::PixelRay(K, uvs[i].s[0], uvs[i].s[1]);
+      const auto a = reference::RandomNormal(&s, ray);
+      const reference::Vec3 nn{normals[i].s[0], normals[i].s[1], normals[i].s[2]};
+      const auto b = reference::PerturbNormal(&s, nn, ray, max_angle);
+      ExpectRelative(got[6 * i + 0], a.x, 1e-5f, "random n.x");
+      ExpectRelative(got[6 * i + 1], a.y, 1e-5f, "random n.y");
+      ExpectRelative(got[6 * i + 2], a.z, 1e-5f, "random n.z");
+      ExpectRelative(got[6 * i + 3], b.x, 1e-4f, "perturbed n.x");
+      ExpectRelative(got[6 * i + 4], b.y, 1e-4f, "perturbed n.y");
+      ExpectRelative(got[6 * i + 5], b.z, 1e-4f, "perturbed n.z");
+      EXPECT_LE(reference::Dot(a, ray), 0.0f);  // faces the camera
+      // Three rotations of at most max_angle/2 each move n by less than 1.5 * max_angle.
+      EXPECT_GT(reference::Dot(b, nn), std::cos(1.5f * max_angle));
+    }
+  }
+}
+
+TEST(KernelBlocks, MedianFilterMatchesTwin) {
+  const int W = 23, H = 17;
+  const TwoViews views;
+  const reference::Intrinsics K = RefK(views.ref);
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<float> ud(2, 9), un(-0.3f, 0.3f), uc(0, 1);
+  std::vector<cl_float4> planes(W * H);
+  std::vector<float> costs(W * H);
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      const auto n = reference::Normalize({un(rng), un(rng), -1.0f});
+      planes[y * W + x] = {{n.x, n.y, n.z, reference::PlaneDistance(K, n, x + 0.5f, y + 0.5f, ud(rng))}};
+      costs[y * W + x] = uc(rng) < 0.1f ? 0.0f : uc(rng);  // some pixels skip the filter
+    }
+  }
+  for (const DeviceInfo& device : test::TestDevices()) {
+    ocl::ClContext ctx(device);
+    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Buffer d_planes(ctx.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, planes.size() * sizeof(cl_float4), planes.data());
+    cl::Buffer d_costs = Upload(ctx, costs);
+    cl::Kernel k = ctx.Kernel(program, "CheckerboardMedianFilter");
+    k.setArg(0, W);
+    k.setArg(1, H);
+    k.setArg(2, cl_float4{{K.fx, K.fy, K.cx, K.cy}});
+    k.setArg(3, d_planes);
+    k.setArg(4, d_costs);
+    k.setArg(5, 0.001f);
+    k.setArg(6, cl_int(0));
+    ctx.Launch(k, cl::NDRange(16, 20), cl::NDRange(8, 4));
+    const auto got = Download<cl_float4>(ctx, d_planes, W * H);
+    static const int off[20][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-3, 0}, {3, 0}, {0, -3}, {0, 3}, {-5, 0}, {5, 0},
+                                   {0, -5}, {0, 5}, {-1, -2}, {1, -2}, {-1, 2}, {1, 2}, {-2, -1}, {2, -1}, {-2, 1}, {2, 1}};
+    auto depth_of = [&](const cl_float4& p, int x, int y) {
+      return reference::DepthFromPlane(K, {p.s[0], p.s[1], p.s[2], p.s[3]}, x + 0.5f, y + 0.5f);
+    };
+    for (int y = 0; y < H; ++y) {
+      for (int x = 0; x < W; ++x) {
+        const int i = y * W + x;
+        const bool filtered = ((x + y) & 1) == 0 && costs[i] >= 0.001f;
+        if (!filtered) {
+          ASSERT_EQ(got[i].s[3], planes[i].s[3]) << "pixel " << x << "," << y << " must be untouched";
+          continue;
+        }
+        std::vector<float> values = {depth_of(planes[i], x, y)};
+        for (const auto& o : off) {
+          const int xx = x + o[0], yy = y + o[1];
+          if (xx >= 0 && xx < W && yy >= 0 && yy < H) values.push_back(depth_of(planes[yy * W + xx], xx, yy));
+        }
+        ExpectRelative(depth_of(got[i], x, y), reference::CheckerboardMedian(values), 1e-4f, "median depth");
+        EXPECT_EQ(got[i].s[0], planes[i].s[0]);  // normal kept
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace sdmvs
