@@ -18,6 +18,9 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d ximgpr
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+find_package(CGAL REQUIRED)
+include(CGAL_Eigen3_support)
+find_package(nanoflann REQUIRED)
 
 # --- kernels: every kernels/*.cl is embedded into the library as a string -------------------
 file(GLOB SDMVS_KERNEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
@@ -37,7 +40,7 @@ target_include_directories(sdmvs PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CM
 target_compile_definitions(sdmvs PUBLIC SDMVS_VERSION="${PROJECT_VERSION}"
   PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS)
 target_link_libraries(sdmvs PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  Threads::Threads PRIVATE OpenCL::OpenCL)
+  Threads::Threads PRIVATE OpenCL::OpenCL CGAL::CGAL CGAL::Eigen3_support nanoflann::nanoflann)
 target_compile_options(sdmvs PRIVATE -Wall -Wextra)
 
 # --- applications ----------------------------------------------------------------------------
