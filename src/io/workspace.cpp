@@ -1,0 +1,232 @@
+#include "sdmvs/io/workspace.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "sdmvs/core/error.h"
+#include "sdmvs/core/image.h"
+#include "sdmvs/io/colmap_model.h"
+#include "sdmvs/io/middlebury.h"
+#include "sdmvs/io/mvsnet.h"
+#include "sdmvs/mvs/view_selection.h"
+
+namespace fs = std::filesystem;
+
+namespace sdmvs {
+namespace {
+
+bool IsDir(const std::string& p) {
+  std::error_code ec;
+  return fs::is_directory(p, ec);
+}
+bool IsFile(const std::string& p) {
+  std::error_code ec;
+  return fs::is_regular_file(p, ec);
+}
+
+bool HasColmapCameras(const std::string& dir) {
+  return IsFile(dir + "/cameras.bin") || IsFile(dir + "/cameras.txt");
+}
+
+// The sparse folder of a COLMAP-style workspace, or "" when there is none: sparse/,
+// sparse/0 (a mapper output copied as is), ETH3D's dslr_calibration_undistorted/.
+std::string FindColmapSparse(const std::string& root) {
+  for (const char* sub : {"/sparse", "/sparse/0", "/dslr_calibration_undistorted"}) {
+    if (HasColmapCameras(root + sub)) return root + sub;
+  }
+  return "";
+}
+
+bool IsMvsnet(const std::string& root) {
+  return IsDir(root + "/cams") && IsFile(root + "/pair.txt");
+}
+
+std::vector<std::string> FindParFiles(const std::string& root) {
+  std::vector<std::string> found;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(root, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_regular_file(ec) && name.size() > 8 &&
+        name.compare(name.size() - 8, 8, "_par.txt") == 0) {
+      found.push_back(entry.path().string());
+    }
+  }
+  std::sort(found.begin(), found.end());
+  return found;
+}
+
+std::string Trimmed(std::string path) {
+  while (path.size() > 1 && path.back() == '/') path.pop_back();
+  return path;
+}
+
+Model LoadColmap(const std::string& root, const WorkspaceOptions& options) {
+  std::string sparse = options.sparse_path.empty() ? FindColmapSparse(root) : Trimmed(options.sparse_path);
+  if (sparse.empty()) {
+    throw Error("no COLMAP model in '" + root + "': expected sparse/cameras.{bin,txt} "
+                "(or sparse/0/, dslr_calibration_undistorted/); use --sparse_path");
+  }
+  const std::string images = options.image_path.empty() ? root + "/images" : Trimmed(options.image_path);
+  return ReadColmapModel(sparse, images);
+}
+
+Model LoadMvsnet(const std::string& root, const WorkspaceOptions& options) {
+  Model model = ReadMvsnetModel(root);
+  if (!options.image_path.empty()) {
+    for (View& v : model.views) v.path = Trimmed(options.image_path) + "/" + v.name;
+  }
+  return model;
+}
+
+Model LoadMiddlebury(const std::string& root, const WorkspaceOptions& options) {
+  std::string par = options.sparse_path;
+  if (par.empty()) {
+    const std::vector<std::string> found = FindParFiles(root);
+    if (found.empty()) throw Error("no *_par.txt file in '" + root + "'; use --sparse_path");
+    if (found.size() > 1) {
+      throw Error("several *_par.txt files in '" + root + "' ('" + found[0] + "', '" + found[1] +
+                  "', ...); choose one with --sparse_path");
+    }
+    par = found[0];
+  }
+  std::string images = Trimmed(options.image_path);
+  if (images.empty()) images = IsDir(root + "/images") ? root + "/images" : root;
+  return ReadMiddleburyModel(par, images);
+}
+
+std::string DetectFormat(const std::string& root, const WorkspaceOptions& options) {
+  if (options.input_format != "auto") return options.input_format;
+  if (!options.sparse_path.empty()) {
+    if (HasColmapCameras(Trimmed(options.sparse_path))) return "colmap";
+    if (IsFile(options.sparse_path)) return "middlebury";
+  }
+  if (!FindColmapSparse(root).empty()) return "colmap";
+  if (IsMvsnet(root)) return "mvsnet";
+  if (!FindParFiles(root).empty()) return "middlebury";
+  throw Error("cannot tell the input format of '" + root +
+              "': expected sparse/cameras.{bin,txt} (COLMAP), cams/ and pair.txt (MVSNet) or a "
+              "*_par.txt file (Middlebury); set --input_format");
+}
+
+std::string MapPath(const Workspace& ws, int view, const std::string& folder,
+                    const std::string& kind) {
+  Require(view >= 0 && view < static_cast<int>(ws.model.views.size()),
+          "view index " + std::to_string(view) + " is out of range (" +
+              std::to_string(ws.model.views.size()) + " views)");
+  Require(!kind.empty(), "the map kind (photometric / geometric) must not be empty");
+  return ws.output_root + "/stereo/" + folder + "/" + ws.model.views[view].name + "." + kind + ".bin";
+}
+
+}  // namespace
+
+void WorkspaceOptions::Check() const {
+  Require(input_format == "auto" || input_format == "colmap" || input_format == "mvsnet" ||
+              input_format == "middlebury",
+          "--input_format must be one of auto, colmap, mvsnet, middlebury; got '" + input_format + "'");
+  Require(max_src_images >= 1 && max_src_images <= 32,
+          "--max_src_images must be in 1..32, got " + std::to_string(max_src_images));
+  Require(std::isfinite(min_triangulation_angle) && min_triangulation_angle >= 0 &&
+              min_triangulation_angle < 90,
+          "--min_triangulation_angle must be in [0, 90) degrees, got " +
+              std::to_string(min_triangulation_angle));
+  Require(std::isfinite(depth_min) && depth_min >= 0,
+          "--depth_min must be >= 0 (0 = from the input), got " + std::to_string(depth_min));
+  Require(std::isfinite(depth_max) && depth_max >= 0,
+          "--depth_max must be >= 0 (0 = from the input), got " + std::to_string(depth_max));
+  Require(depth_min == 0 || depth_max == 0 || depth_min < depth_max,
+          "--depth_min (" + std::to_string(depth_min) + ") must be below --depth_max (" +
+              std::to_string(depth_max) + ")");
+  Require(max_image_size >= 0, "--max_image_size must be >= 0 (0 = full resolution), got " +
+                                   std::to_string(max_image_size));
+}
+
+void WorkspaceOptions::Print() const {
+  std::cout << "WorkspaceOptions:\n"
+            << "  input_format = " << input_format << "\n"
+            << "  image_path = " << image_path << "\n"
+            << "  sparse_path = " << sparse_path << "\n"
+            << "  output_path = " << output_path << "\n"
+            << "  max_src_images = " << max_src_images << "\n"
+            << "  min_triangulation_angle = " << min_triangulation_angle << "\n"
+            << "  depth_min = " << depth_min << "\n"
+            << "  depth_max = " << depth_max << "\n"
+            << "  max_image_size = " << max_image_size << "\n";
+}
+
+std::string Workspace::DepthMapPath(int view, const std::string& kind) const {
+  return MapPath(*this, view, "depth_maps", kind);
+}
+std::string Workspace::NormalMapPath(int view, const std::string& kind) const {
+  return MapPath(*this, view, "normal_maps", kind);
+}
+std::string Workspace::CostMapPath(int view, const std::string& kind) const {
+  return MapPath(*this, view, "cost_maps", kind);
+}
+std::string Workspace::FusedPath() const { return output_root + "/fused.ply"; }
+
+Workspace LoadWorkspace(const std::string& root_in, const WorkspaceOptions& options) {
+  options.Check();
+  const std::string root = Trimmed(root_in);
+  Require(IsDir(root), "workspace '" + root + "' is not a folder");
+  Workspace ws;
+  ws.root = root;
+  ws.output_root = options.output_path.empty() ? root : Trimmed(options.output_path);
+  ws.format = DetectFormat(root, options);
+  if (ws.format == "colmap") {
+    ws.model = LoadColmap(root, options);
+  } else if (ws.format == "mvsnet") {
+    ws.model = LoadMvsnet(root, options);
+  } else {
+    ws.model = LoadMiddlebury(root, options);
+  }
+  Model& model = ws.model;
+  Require(model.views.size() >= 2, "workspace '" + root + "' has " +
+                                       std::to_string(model.views.size()) +
+                                       " views; multi-view stereo needs at least 2");
+
+  for (View& view : model.views) {
+    view.camera.Check("camera of image '" + view.name + "'");
+    int width = 0, height = 0;
+    ReadImageSize(view.path, &width, &height);
+    if (width != view.camera.width || height != view.camera.height) {
+      throw Error("image '" + view.path + "' is " + std::to_string(width) + "x" +
+                  std::to_string(height) + " but its camera says " +
+                  std::to_string(view.camera.width) + "x" + std::to_string(view.camera.height));
+    }
+    if (options.max_image_size > 0 && std::max(width, height) > options.max_image_size) {
+      const double scale = static_cast<double>(options.max_image_size) / std::max(width, height);
+      const int w = std::max(1, static_cast<int>(std::lround(width * scale)));
+      const int h = std::max(1, static_cast<int>(std::lround(height * scale)));
+      view.camera = view.camera.Resized(w, h);
+    }
+  }
+
+  ViewSelectionOptions selection;
+  selection.max_src_images = options.max_src_images;
+  selection.min_triangulation_angle = options.min_triangulation_angle;
+  const bool force_both = options.depth_min > 0 && options.depth_max > 0;
+  if (force_both) {
+    // Both ends forced: views without sparse points need no range of their own.
+    Model forced = model;
+    forced.depth_min.assign(model.views.size(), options.depth_min);
+    forced.depth_max.assign(model.views.size(), options.depth_max);
+    ws.problems = SelectViews(forced, selection);
+  } else {
+    ws.problems = SelectViews(model, selection);
+    for (Problem& p : ws.problems) {
+      if (options.depth_min > 0) p.depth_min = options.depth_min;
+      if (options.depth_max > 0) p.depth_max = options.depth_max;
+      if (!(p.depth_min < p.depth_max)) {
+        throw Error("view '" + model.views[p.ref].name + "': depth range [" +
+                    std::to_string(p.depth_min) + ", " + std::to_string(p.depth_max) +
+                    "] is empty after applying --depth_min / --depth_max");
+      }
+    }
+  }
+  return ws;
+}
+
+}  // namespace sdmvs
