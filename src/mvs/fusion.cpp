@@ -288,10 +288,15 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   if (!overwrite && std::filesystem::exists(report.path)) {
     try {
       report.num_points = ReadPly(report.path).points.size();
-      std::cout << "fusion: " << report.path << " exists, skipped (use --overwrite to redo it)\n";
-      return report;
+      if (report.num_points == 0 || std::filesystem::exists(report.path + ".vis")) {
+        std::cout << "fusion: " << report.path
+                  << " exists, skipped (use --overwrite to redo it)\n";
+        return report;
+      }
+      std::cout << "fusion: " << report.path << ".vis is missing, fusing again\n";
     } catch (const Error& e) {
-      std::cout << "fusion: " << report.path << " is unreadable, fusing again (" << e.what() << ")\n";
+      std::cout << "fusion: " << report.path << " is unreadable, fusing again (" << e.what()
+                << ")\n";
     }
   }
 
@@ -325,8 +330,9 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   if (first_error) std::rethrow_exception(first_error);
 
   const PointCloud cloud = FuseDepthMaps(views, workspace.problems, options);
-  WritePly(report.path, cloud);
+  // fused.ply and fused.ply.vis together; a stale .vis would not match an empty cloud.
   WritePlyVisibility(report.path, cloud);
+  if (cloud.points.empty()) std::filesystem::remove(report.path + ".vis");
   report.num_points = cloud.points.size();
   report.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -1,0 +1,97 @@
+// PatchMatchOptions::Check / Print. Every error names the option as the CLI spells it and
+// echoes the bad value, with the allowed range or list.
+#include "sdmvs/mvs/patch_match_options.h"
+
+#include <cmath>
+#include <iostream>
+#include <sstream>
+#include <vector>
+
+#include "sdmvs/core/error.h"
+
+namespace sdmvs {
+namespace {
+
+std::string Join(const std::vector<std::string>& values) {
+  std::string text;
+  for (size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + values[i];
+  return text;
+}
+
+template <typename T>
+std::string Text(T value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+void CheckRange(const char* field, int value, int low, int high) {
+  Require(value >= low && value <= high, std::string("--PatchMatch.") + field + " " +
+                                             std::to_string(value) + ": must be in " +
+                                             std::to_string(low) + ".." + std::to_string(high));
+}
+
+void CheckPositive(const char* field, float value, const char* unit) {
+  Require(std::isfinite(value) && value > 0,
+          std::string("--PatchMatch.") + field + " " + Text(value) + ": must be a positive " + unit);
+}
+
+void CheckNonNegative(const char* field, float value, const char* unit) {
+  Require(std::isfinite(value) && value >= 0,
+          std::string("--PatchMatch.") + field + " " + Text(value) + ": must be a non-negative " +
+              unit);
+}
+
+void CheckNamed(const char* field, const std::string& value,
+                const std::vector<std::string>& allowed) {
+  for (const std::string& name : allowed) {
+    if (value == name) return;
+  }
+  throw Error(std::string("--PatchMatch.") + field + " '" + value +
+              "': allowed values are " + Join(allowed));
+}
+
+}  // namespace
+
+void PatchMatchOptions::Check() const {
+  CheckRange("window_radius", window_radius, 1, 15);
+  CheckRange("window_step", window_step, 1, 4);
+  CheckPositive("sigma_spatial", sigma_spatial, "number of pixels");
+  CheckPositive("sigma_color", sigma_color, "number of gray levels");
+  CheckNamed("cost_patch", cost_patch, {"square"});
+  CheckRange("num_iterations", num_iterations, 1, 1000);
+  CheckRange("num_geom_passes", num_geom_passes, 0, 5);
+  CheckRange("num_geom_iterations", num_geom_iterations, 1, 1000);
+  CheckNonNegative("geom_consistency_weight", geom_consistency_weight, "weight");
+  CheckPositive("geom_max_cost", geom_max_cost, "number of pixels");
+  CheckRange("num_view_samples", num_view_samples, 1, 64);
+  CheckNamed("propagation", propagation, {"acmmp"});
+  CheckNamed("refine", refine, {"acmmp", "none"});
+  CheckNonNegative("filter_min_cost", filter_min_cost, "cost");
+  Require(std::isfinite(max_output_cost) && max_output_cost > 0 && max_output_cost <= 2,
+          "--PatchMatch.max_output_cost " + Text(max_output_cost) +
+              ": must be in (0, 2] (costs are 1 - NCC)");
+}
+
+void PatchMatchOptions::Print() const {
+  std::cout << "[PatchMatch]\n"
+            << "  window_radius = " << window_radius << "\n"
+            << "  window_step = " << window_step << "\n"
+            << "  sigma_spatial = " << sigma_spatial << "\n"
+            << "  sigma_color = " << sigma_color << "\n"
+            << "  cost_patch = " << cost_patch << "\n"
+            << "  num_iterations = " << num_iterations << "\n"
+            << "  num_geom_passes = " << num_geom_passes << "\n"
+            << "  num_geom_iterations = " << num_geom_iterations << "\n"
+            << "  geom_consistency_weight = " << geom_consistency_weight << "\n"
+            << "  geom_max_cost = " << geom_max_cost << "\n"
+            << "  num_view_samples = " << num_view_samples << "\n"
+            << "  propagation = " << propagation << "\n"
+            << "  refine = " << refine << "\n"
+            << "  filter = " << (filter ? "true" : "false") << "\n"
+            << "  filter_min_cost = " << filter_min_cost << "\n"
+            << "  max_output_cost = " << max_output_cost << "\n"
+            << "  seed = " << seed << "\n";
+}
+
+}  // namespace sdmvs
