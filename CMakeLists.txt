@@ -35,6 +35,12 @@ add_custom_command(
 
 # --- library ---------------------------------------------------------------------------------
 file(GLOB_RECURSE SDMVS_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+# Developer knob: folders of src/ left out of this build tree (e.g. "geometry" while it is being
+# written by someone else). Empty for every real build.
+set(SDMVS_DEV_EXCLUDE "" CACHE STRING "src/ subfolders to leave out (development only)")
+foreach(dir ${SDMVS_DEV_EXCLUDE})
+  list(FILTER SDMVS_SOURCES EXCLUDE REGEX "/src/${dir}/")
+endforeach()
 add_library(sdmvs STATIC ${SDMVS_SOURCES} ${SDMVS_EMBEDDED_KERNELS})
 target_include_directories(sdmvs PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_compile_definitions(sdmvs PUBLIC SDMVS_VERSION="${PROJECT_VERSION}"
