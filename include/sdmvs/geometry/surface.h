@@ -1,0 +1,86 @@
+// Surface reconstruction (DESIGN §4): CGAL Poisson (default), scale-space or advancing-front
+// meshing of a point cloud, trimming of faces far from the cloud, and mesh files in PLY
+// (binary little-endian, faces as `list uchar int vertex_indices`), OBJ or OFF.
+#pragma once
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "sdmvs/io/ply.h"
+
+namespace sdmvs {
+
+struct Mesh {
+  std::vector<Eigen::Vector3f> vertices;
+  std::vector<std::array<uint32_t, 3>> faces;   // vertex indices, counter-clockwise = front
+};
+
+struct MeshOptions {
+  std::string method = "poisson";   // poisson | scale_space | advancing_front
+  double trim_distance = 2.0;       // multiples of the cloud's average spacing: faces with a
+                                    // vertex or centroid farther from every input point are
+                                    // removed; 0 = keep all faces
+  int spacing_neighbors = 6;        // k of the average-spacing estimate
+  // --- poisson (CGAL::poisson_surface_reconstruction_delaunay); needs oriented normals ---
+  double poisson_angle = 20;        // degrees, minimum triangle angle of the surface mesher
+  double poisson_radius = 30;       // multiples of the average spacing, maximum triangle size
+  double poisson_distance = 0.375;  // multiples of the average spacing, surface approximation
+  // --- scale_space (CGAL::Scale_space_surface_reconstruction_3, alpha-shape mesher) ---
+  int scale_iterations = 4;         // smoothing passes (scale increases)
+  int scale_neighbors = 12;         // mean neighbours of the weighted-PCA smoother
+  int scale_samples = 300;          // samples of the smoother's radius estimate
+  bool scale_separate_shells = false;  // alpha-shape mesher: one shell per component
+  bool scale_force_manifold = false;   // alpha-shape mesher: drop non-manifold faces
+  // --- advancing_front (CGAL::advancing_front_surface_reconstruction) ---
+  double front_radius_ratio_bound = 5;  // candidate triangles with a larger radius ratio wait
+  double front_beta = 0.52;         // radians, maximum dihedral angle change at a border
+
+  void Check() const;   // throws Error naming the option
+  void Print() const;   // to stdout
+};
+
+struct MeshReport {
+  std::string method;
+  size_t input_points = 0;
+  double average_spacing = 0;       // scene units
+  size_t faces_before_trim = 0;
+  size_t vertices = 0;              // after trimming
+  size_t faces = 0;                 // after trimming
+  double reconstruct_seconds = 0;
+  double trim_seconds = 0;
+  double seconds = 0;               // total including reading and writing
+  std::string path;
+
+  void Print() const;
+};
+
+// Mean distance of each point to its k nearest neighbours (itself excluded), averaged.
+// Throws Error when the cloud has fewer than k + 1 points.
+double AverageSpacing(const std::vector<Eigen::Vector3f>& points, int k);
+
+// Reconstructs a surface of `cloud` with options.method (no trimming). Poisson throws Error
+// when the cloud has no normals.
+Mesh ReconstructSurface(const PointCloud& cloud, const MeshOptions& options,
+                        double average_spacing);
+
+// Removes faces with a vertex or the centroid farther than max_distance (scene units) from
+// every point of `points`, then the vertices no face uses. Returns the faces removed.
+size_t TrimMesh(Mesh* mesh, const std::vector<Eigen::Vector3f>& points, double max_distance);
+
+// Writes by extension: .ply (binary LE), .obj, .off. Atomic. Throws Error naming the path
+// for another extension.
+void WriteMesh(const std::string& path, const Mesh& mesh);
+// Reads a triangle or polygon mesh (.ply, .obj, .off; polygons are fan-triangulated) with
+// CGAL's readers. Throws Error naming the path.
+Mesh ReadMesh(const std::string& path);
+// True when `path` is an .obj/.off file or a PLY whose header declares faces (> 0).
+bool FileHasFaces(const std::string& path);
+
+// Reads input_ply, reconstructs, trims, writes output_path (format by extension), prints and
+// returns the report.
+MeshReport RunMeshing(const std::string& input_ply, const std::string& output_path,
+                      const MeshOptions& options);
+
+}  // namespace sdmvs

@@ -1,0 +1,46 @@
+// Internal: the CGAL algorithms behind point_cleanup.cpp and surface.cpp, one per .cpp file
+// (each CGAL unit costs up to a minute and 2.5 GB to compile, so a change rebuilds one).
+// Everything crosses this boundary as plain Eigen vectors; each unit picks its own kernel.
+#pragma once
+#include <Eigen/Core>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "sdmvs/geometry/surface.h"
+
+namespace sdmvs::geometry_internal {
+
+// Indices (ascending) of the points CGAL::remove_outliers keeps. distance > 0: every point
+// whose RMS distance to its k neighbours exceeds it goes; else the `percent` worst go.
+std::vector<size_t> OutlierRemovalKeep(const std::vector<Eigen::Vector3f>& points, int k,
+                                       double percent, double distance);
+
+// Indices (ascending) of the points CGAL::grid_simplify_point_set keeps (one per cell).
+std::vector<size_t> GridSimplifyKeep(const std::vector<Eigen::Vector3f>& points, double cell);
+
+// Unoriented unit normals by CGAL::jet_estimate_normals.
+std::vector<Eigen::Vector3f> JetNormals(const std::vector<Eigen::Vector3f>& points, int k);
+
+// Orients `normals` in place by CGAL::mst_orient_normals (the top-most point's normal points
+// up, which is outward for a closed object). oriented[i] is false for points the spanning
+// tree did not reach. Returns how many were not reached.
+size_t MstOrientNormals(const std::vector<Eigen::Vector3f>& points,
+                        std::vector<Eigen::Vector3f>* normals, int k, std::vector<bool>* oriented);
+
+// One pass of CGAL::bilateral_smooth_point_set; points and normals updated in place, order
+// kept. Returns the mean point displacement (CGAL's return value).
+double BilateralSmooth(std::vector<Eigen::Vector3f>* points, std::vector<Eigen::Vector3f>* normals,
+                       int k, double sharpness_degrees);
+
+// Surfaces, untrimmed.
+Mesh PoissonSurface(const std::vector<Eigen::Vector3f>& points,
+                    const std::vector<Eigen::Vector3f>& normals, double spacing,
+                    const MeshOptions& options);
+Mesh ScaleSpaceSurface(const std::vector<Eigen::Vector3f>& points, const MeshOptions& options);
+Mesh AdvancingFrontSurface(const std::vector<Eigen::Vector3f>& points, const MeshOptions& options);
+
+// A polygon soup read by CGAL::IO::read_polygon_soup, fan-triangulated. Throws Error.
+Mesh ReadPolygonSoup(const std::string& path);
+
+}  // namespace sdmvs::geometry_internal

@@ -1,0 +1,216 @@
+#include "sdmvs/geometry/surface.h"
+
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+
+#include "geometry/cgal_steps.h"
+#include "geometry/point_kd_tree.h"
+#include "sdmvs/core/error.h"
+
+namespace sdmvs {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+namespace gi = geometry_internal;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// Drops vertices no face uses and renumbers the faces.
+void RemoveUnusedVertices(Mesh* mesh) {
+  constexpr uint32_t kUnused = UINT32_MAX;
+  std::vector<uint32_t> remap(mesh->vertices.size(), kUnused);
+  for (const auto& face : mesh->faces) {
+    for (uint32_t v : face) remap[v] = 0;
+  }
+  std::vector<Eigen::Vector3f> vertices;
+  for (size_t v = 0; v < mesh->vertices.size(); ++v) {
+    if (remap[v] == kUnused) continue;
+    remap[v] = static_cast<uint32_t>(vertices.size());
+    vertices.push_back(mesh->vertices[v]);
+  }
+  for (auto& face : mesh->faces) {
+    for (uint32_t& v : face) v = remap[v];
+  }
+  mesh->vertices = std::move(vertices);
+}
+
+}  // namespace
+
+void MeshOptions::Check() const {
+  Require(method == "poisson" || method == "scale_space" || method == "advancing_front",
+          "--Mesh.method must be one of poisson, scale_space, advancing_front; got '" + method + "'");
+  Require(std::isfinite(trim_distance) && trim_distance >= 0,
+          "--Mesh.trim_distance must be >= 0 (0 = no trimming), got " + std::to_string(trim_distance));
+  Require(spacing_neighbors >= 1 && spacing_neighbors <= 100,
+          "--Mesh.spacing_neighbors must be in 1..100, got " + std::to_string(spacing_neighbors));
+  // The surface mesher terminates for angle bounds up to 30 degrees.
+  Require(std::isfinite(poisson_angle) && poisson_angle > 0 && poisson_angle <= 30,
+          "--Mesh.poisson_angle must be in (0, 30] degrees, got " + std::to_string(poisson_angle));
+  Require(std::isfinite(poisson_radius) && poisson_radius > 0,
+          "--Mesh.poisson_radius must be > 0, got " + std::to_string(poisson_radius));
+  Require(std::isfinite(poisson_distance) && poisson_distance > 0,
+          "--Mesh.poisson_distance must be > 0, got " + std::to_string(poisson_distance));
+  Require(scale_iterations >= 0 && scale_iterations <= 100,
+          "--Mesh.scale_iterations must be in 0..100, got " + std::to_string(scale_iterations));
+  Require(scale_neighbors >= 3 && scale_neighbors <= 1000,
+          "--Mesh.scale_neighbors must be in 3..1000, got " + std::to_string(scale_neighbors));
+  Require(scale_samples >= 10, "--Mesh.scale_samples must be >= 10, got " + std::to_string(scale_samples));
+  Require(std::isfinite(front_radius_ratio_bound) && front_radius_ratio_bound > 0,
+          "--Mesh.front_radius_ratio_bound must be > 0, got " + std::to_string(front_radius_ratio_bound));
+  Require(std::isfinite(front_beta) && front_beta > 0 && front_beta < M_PI,
+          "--Mesh.front_beta must be in (0, pi) radians, got " + std::to_string(front_beta));
+}
+
+void MeshOptions::Print() const {
+  std::cout << "MeshOptions:\n"
+            << "  method = " << method << "\n"
+            << "  trim_distance = " << trim_distance << "\n"
+            << "  spacing_neighbors = " << spacing_neighbors << "\n"
+            << "  poisson_angle = " << poisson_angle << "\n"
+            << "  poisson_radius = " << poisson_radius << "\n"
+            << "  poisson_distance = " << poisson_distance << "\n"
+            << "  scale_iterations = " << scale_iterations << "\n"
+            << "  scale_neighbors = " << scale_neighbors << "\n"
+            << "  scale_samples = " << scale_samples << "\n"
+            << "  scale_separate_shells = " << (scale_separate_shells ? "true" : "false") << "\n"
+            << "  scale_force_manifold = " << (scale_force_manifold ? "true" : "false") << "\n"
+            << "  front_radius_ratio_bound = " << front_radius_ratio_bound << "\n"
+            << "  front_beta = " << front_beta << "\n";
+}
+
+void MeshReport::Print() const {
+  std::cout << "Mesh (" << method << "): " << input_points << " points, average spacing "
+            << average_spacing << "; " << faces_before_trim << " faces, " << faces
+            << " after trimming, " << vertices << " vertices; reconstruction " << std::fixed
+            << std::setprecision(2) << reconstruct_seconds << " s, trimming " << trim_seconds
+            << " s, total " << seconds << " s\n";
+  std::cout.unsetf(std::ios::floatfield);
+  std::cout << std::setprecision(6);
+}
+
+double AverageSpacing(const std::vector<Eigen::Vector3f>& points, int k) {
+  Require(k >= 1 && points.size() > static_cast<size_t>(k),
+          "average spacing needs more than " + std::to_string(k) + " points, got " +
+              std::to_string(points.size()));
+  gi::PointKdTree tree(points);
+  std::vector<uint32_t> indices;
+  std::vector<float> distances;
+  double sum = 0;
+  size_t count = 0;
+  for (const Eigen::Vector3f& p : points) {
+    // The first neighbour is the point itself (or a duplicate of it).
+    tree.Knn(p, static_cast<size_t>(k) + 1, &indices, &distances);
+    for (size_t j = 1; j < distances.size(); ++j) {
+      sum += std::sqrt(static_cast<double>(distances[j]));
+      ++count;
+    }
+  }
+  return count > 0 ? sum / static_cast<double>(count) : 0.0;
+}
+
+Mesh ReconstructSurface(const PointCloud& cloud, const MeshOptions& options, double average_spacing) {
+  options.Check();
+  Require(std::isfinite(average_spacing) && average_spacing > 0,
+          "surface reconstruction needs a positive average spacing, got " +
+              std::to_string(average_spacing) + " (all points identical?)");
+  if (options.method == "poisson") {
+    Require(cloud.normals.size() == cloud.points.size(),
+            "Poisson reconstruction needs oriented normals and the cloud has none: run "
+            "`sdmvs clean` (it estimates them) or use --Mesh.method scale_space|advancing_front");
+    std::vector<Eigen::Vector3f> points;
+    std::vector<Eigen::Vector3f> normals;
+    points.reserve(cloud.points.size());
+    normals.reserve(cloud.points.size());
+    for (size_t i = 0; i < cloud.points.size(); ++i) {
+      const Eigen::Vector3f& n = cloud.normals[i];
+      if (!n.allFinite() || n.squaredNorm() < 0.25f) continue;  // 0 = no normal
+      points.push_back(cloud.points[i]);
+      normals.push_back(n.normalized());
+    }
+    return gi::PoissonSurface(points, normals, average_spacing, options);
+  }
+  if (options.method == "scale_space") return gi::ScaleSpaceSurface(cloud.points, options);
+  return gi::AdvancingFrontSurface(cloud.points, options);
+}
+
+size_t TrimMesh(Mesh* mesh, const std::vector<Eigen::Vector3f>& points, double max_distance) {
+  const size_t before = mesh->faces.size();
+  for (const auto& face : mesh->faces) {
+    for (uint32_t v : face) {
+      Require(v < mesh->vertices.size(), "mesh face uses vertex " + std::to_string(v) + " of " +
+                                             std::to_string(mesh->vertices.size()));
+    }
+  }
+  if (points.empty()) {
+    mesh->faces.clear();
+  } else {
+    gi::PointKdTree tree(points);
+    const double max_sq = max_distance * max_distance;
+    std::vector<double> vertex_sq(mesh->vertices.size(), -1.0);  // -1 = not computed yet
+    auto far = [&](const Eigen::Vector3f& p) {
+      double sq = 0;
+      tree.Nearest(p, &sq);
+      return sq > max_sq;
+    };
+    std::vector<std::array<uint32_t, 3>> kept;
+    kept.reserve(before);
+    for (const auto& face : mesh->faces) {
+      bool remove = false;
+      for (uint32_t v : face) {
+        if (vertex_sq[v] < 0) tree.Nearest(mesh->vertices[v], &vertex_sq[v]);
+        remove = remove || vertex_sq[v] > max_sq;
+      }
+      if (!remove) {
+        const Eigen::Vector3f centroid =
+            (mesh->vertices[face[0]] + mesh->vertices[face[1]] + mesh->vertices[face[2]]) / 3.0f;
+        remove = far(centroid);
+      }
+      if (!remove) kept.push_back(face);
+    }
+    mesh->faces = std::move(kept);
+  }
+  RemoveUnusedVertices(mesh);
+  return before - mesh->faces.size();
+}
+
+MeshReport RunMeshing(const std::string& input_ply, const std::string& output_path,
+                      const MeshOptions& options) {
+  options.Check();
+  const Clock::time_point start = Clock::now();
+  const PointCloud cloud = ReadPly(input_ply);
+  Require(cloud.points.size() > static_cast<size_t>(options.spacing_neighbors),
+          "cannot mesh '" + input_ply + "': it has only " + std::to_string(cloud.points.size()) +
+              " points");
+  MeshReport report;
+  report.method = options.method;
+  report.input_points = cloud.points.size();
+  report.average_spacing = AverageSpacing(cloud.points, options.spacing_neighbors);
+
+  const Clock::time_point reconstruct_start = Clock::now();
+  Mesh mesh = ReconstructSurface(cloud, options, report.average_spacing);
+  report.reconstruct_seconds = SecondsSince(reconstruct_start);
+  report.faces_before_trim = mesh.faces.size();
+
+  const Clock::time_point trim_start = Clock::now();
+  if (options.trim_distance > 0) {
+    TrimMesh(&mesh, cloud.points, options.trim_distance * report.average_spacing);
+  } else {
+    RemoveUnusedVertices(&mesh);
+  }
+  report.trim_seconds = SecondsSince(trim_start);
+  report.vertices = mesh.vertices.size();
+  report.faces = mesh.faces.size();
+
+  WriteMesh(output_path, mesh);
+  report.path = output_path;
+  report.seconds = SecondsSince(start);
+  report.Print();
+  std::cout << "Wrote " << output_path << "\n";
+  return report;
+}
+
+}  // namespace sdmvs
