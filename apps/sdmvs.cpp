@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -17,6 +18,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "sdmvs/cl/devices.h"
@@ -35,6 +37,25 @@ using Clock = std::chrono::steady_clock;
 
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string Seconds(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.2f s", seconds);
+  return text;
+}
+
+// JSON value of an option field; floats go through their shortest decimal form so that 0.2f
+// reads 0.2 in the report, not 0.20000000298023224.
+template <typename T>
+nlohmann::json JsonValue(const T& value) {
+  if constexpr (std::is_same_v<T, float>) {
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.7g", value);
+    return std::stod(text);
+  } else {
+    return value;
+  }
 }
 
 // A usage error: reported like a CLI parse error (exit code 2).
@@ -96,7 +117,7 @@ void VisitFusionOptions(FusionOptions& o, Visitor&& visit) {
 template <typename Options, typename Visit>
 nlohmann::json ToJson(Options options, Visit visit_fields) {
   nlohmann::json json = nlohmann::json::object();
-  visit_fields(options, [&](const char* name, const auto& value, const char*) { json[name] = value; });
+  visit_fields(options, [&](const char* name, const auto& value, const char*) { json[name] = JsonValue(value); });
   return json;
 }
 
@@ -125,7 +146,11 @@ template <typename T>
 CLI::Option* AddValue(CLI::App* app, const std::string& name, T& value, const std::string& help,
                       const std::string& group) {
   CLI::Option* option = app->add_option(name, value, help)->group(group);
-  option->capture_default_str();
+  if constexpr (std::is_same_v<T, bool>) {
+    option->default_str(value ? "true" : "false");
+  } else {
+    option->capture_default_str();
+  }
   return option;
 }
 
@@ -316,7 +341,7 @@ Workspace LoadAndDescribe(const Settings& s) {
   if (!s.quiet) {
     std::cout << "workspace: " << workspace.root << " (" << workspace.format << ", "
               << workspace.model.views.size() << " views, " << workspace.model.points.size()
-              << " sparse points), loaded in " << SecondsSince(start) << " s\n"
+              << " sparse points), loaded in " << Seconds(SecondsSince(start)) << "\n"
               << "output: " << workspace.output_root << "\n"
               << std::flush;
   }
@@ -324,12 +349,15 @@ Workspace LoadAndDescribe(const Settings& s) {
 }
 
 void PrintDepthReport(const DepthStageReport& report) {
-  std::cout << "depth: " << report.views_computed << " views computed, " << report.views_skipped
-            << " skipped (already done) in " << report.seconds << " s\n";
+  std::cout << "depth: " << report.views_computed << " view passes computed, "
+            << report.views_skipped << " skipped (outputs exist) in " << Seconds(report.seconds)
+            << "\n";
 }
 
 void PrintFusionReport(const FusionReport& report) {
-  std::cout << "fused.ply: " << report.path << " (" << report.num_points << " points)\n";
+  std::cout << "fused.ply: " << report.path << " (" << report.num_points << " points";
+  if (report.seconds > 0) std::cout << ", fused in " << Seconds(report.seconds);
+  std::cout << ")\n";
 }
 
 int RunDepth(Settings& s) {
@@ -404,7 +432,7 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
       (std::filesystem::path(workspace.output_root) / "sdmvs-report.json").string();
   WriteFileAtomically(report_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; });
   std::cout << "report: " << report_path << "\n"
-            << "total: " << total << " s\n";
+            << "total: " << Seconds(total) << "\n";
   return 0;
 }
 
@@ -454,6 +482,18 @@ int Main(int argc, char** argv) {
   CLI::App* help = app.add_subcommand("help", "help for sdmvs or for one subcommand");
   help->add_option("subcommand", s.help_topic, "run | depth | fuse | devices | version");
 
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string name = argv[1];
+    bool known = false;
+    for (const char* sub : {"run", "depth", "fuse", "devices", "version", "help"}) {
+      known = known || name == sub;
+    }
+    if (!known) {
+      std::cerr << "error: unknown subcommand '" << name
+                << "': allowed values are run, depth, fuse, devices, version, help\n";
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

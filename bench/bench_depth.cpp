@@ -1,0 +1,147 @@
+// bench_depth: times the depth stage on a workspace and prints ONE JSON line.
+//
+//   bench_depth <workspace> [--views 0:2] [--max_image_size 640] [--iterations 3]
+//               [--geom_passes 2] [--geom_iterations 2] [--device auto] [--max_src_images 10]
+//
+// Outputs go to a scratch folder (default: a fresh folder under the system temp dir, removed
+// afterwards unless --keep); every view is recomputed (overwrite), so nothing is resumed.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <numeric>
+#include <string>
+
+#include "sdmvs/core/error.h"
+#include "sdmvs/io/workspace.h"
+#include "sdmvs/mvs/depth_stage.h"
+#include "sdmvs/mvs/patch_match_options.h"
+
+namespace {
+
+// Peak resident set of this process in bytes (VmHWM), 0 when /proc is unavailable.
+uint64_t PeakRssBytes() {
+  std::ifstream status("/proc/self/status");
+  std::string key;
+  while (status >> key) {
+    if (key == "VmHWM:") {
+      uint64_t kib = 0;
+      status >> kib;
+      return kib * 1024;
+    }
+    status.ignore(1 << 20, '\n');
+  }
+  return 0;
+}
+
+int Run(int argc, char** argv) {
+  CLI::App app("bench_depth: time the sdmvs depth stage; prints one JSON line", "bench_depth");
+  std::string workspace_path, views, output_path;
+  sdmvs::WorkspaceOptions workspace_options;
+  sdmvs::PatchMatchOptions options;
+  sdmvs::DepthStageOptions stage;
+  bool keep = false;
+  app.add_option("workspace", workspace_path, "workspace folder")->required();
+  app.add_option("--views", views, "i:j, views i..j-1 (default: all)");
+  app.add_option("--max_image_size", workspace_options.max_image_size, "pixels; 0 = full")
+      ->capture_default_str();
+  app.add_option("--max_src_images", workspace_options.max_src_images, "sources per view")
+      ->capture_default_str();
+  app.add_option("--iterations", options.num_iterations, "photometric iterations")
+      ->capture_default_str();
+  app.add_option("--geom_passes", options.num_geom_passes, "geometric passes")
+      ->capture_default_str();
+  app.add_option("--geom_iterations", options.num_geom_iterations, "iterations per geometric pass")
+      ->capture_default_str();
+  app.add_option("--device", stage.device, "auto | cpu | gpu | <platform>:<device>")
+      ->capture_default_str();
+  app.add_option("--seed", options.seed, "RNG seed")->capture_default_str();
+  app.add_option("--output_path", output_path, "scratch folder for the maps");
+  app.add_flag("--keep", keep, "keep the scratch folder");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  if (!views.empty()) {
+    const size_t colon = views.find(':');
+    sdmvs::Require(colon != std::string::npos, "--views '" + views + "': expected i:j");
+    stage.view_begin = colon == 0 ? 0 : std::stoi(views.substr(0, colon));
+    stage.view_end = colon + 1 == views.size() ? -1 : std::stoi(views.substr(colon + 1));
+  }
+  const bool own_output = output_path.empty();
+  if (own_output) {
+    output_path = (std::filesystem::temp_directory_path() /
+                   ("sdmvs-bench-" + std::to_string(getpid())))
+                      .string();
+  }
+  workspace_options.output_path = output_path;
+  stage.overwrite = true;
+  stage.quiet = true;
+  stage.write_previews = false;
+
+  const auto load_start = std::chrono::steady_clock::now();
+  const sdmvs::Workspace workspace = sdmvs::LoadWorkspace(workspace_path, workspace_options);
+  const double load_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count();
+  const sdmvs::DepthStageReport report = sdmvs::RunDepthStage(workspace, options, stage);
+
+  const int num_views = static_cast<int>(workspace.model.views.size());
+  const int begin = stage.view_begin;
+  const int end = stage.view_end < 0 ? num_views : std::min(stage.view_end, num_views);
+  const int views_run = std::max(0, end - begin);
+  const int iterations_per_view =
+      options.num_iterations + options.num_geom_passes * options.num_geom_iterations;
+  const double compute_seconds =
+      std::accumulate(report.view_seconds.begin(), report.view_seconds.end(), 0.0);
+  double pixels = 0, sources = 0;
+  for (int v = begin; v < end; ++v) {
+    pixels += static_cast<double>(workspace.model.views[v].camera.width) *
+              workspace.model.views[v].camera.height;
+    sources += workspace.problems[v].srcs.size();
+  }
+
+  nlohmann::json json;
+  json["bench"] = "depth";
+  json["version"] = SDMVS_VERSION;
+  json["workspace"] = workspace_path;
+  json["device"] = report.device;
+  json["views"] = views_run;
+  json["megapixels_per_view"] = views_run ? pixels / views_run / 1e6 : 0.0;
+  json["sources_per_view"] = views_run ? sources / views_run : 0.0;
+  json["iterations_per_view"] = iterations_per_view;
+  json["load_seconds"] = load_seconds;
+  json["stage_seconds"] = report.seconds;
+  json["view_pass_seconds"] = report.view_seconds;  // per view and pass, in order
+  json["seconds_per_view"] = views_run ? compute_seconds / views_run : 0.0;
+  json["seconds_per_iteration"] =
+      views_run && iterations_per_view ? compute_seconds / (views_run * iterations_per_view) : 0.0;
+  json["evaluations"] = report.evaluations;
+  json["evaluations_per_second"] = compute_seconds > 0 ? report.evaluations / compute_seconds : 0.0;
+  json["peak_host_rss_bytes"] = PeakRssBytes();
+  json["peak_device_bytes"] = report.peak_device_bytes;
+  std::cout << json.dump() << std::endl;
+
+  if (own_output && !keep) {
+    std::error_code ignored;
+    std::filesystem::remove_all(output_path, ignored);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+}
