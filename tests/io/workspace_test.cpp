@@ -153,6 +153,66 @@ TEST(Workspace, MaxImageSizeScalesCameras) {
   EXPECT_EQ(LoadWorkspace(root, options).model.views[0].camera.width, 695);
 }
 
+// Two 40x30 views with points in front, written as a COLMAP text model into `sparse`, with
+// image names `prefix` + "a.png" / "b.png" under `images`.
+void WriteTinyColmap(const std::string& sparse, const std::string& images, const std::string& prefix) {
+  Model model;
+  for (int i = 0; i < 2; ++i) {
+    View v;
+    v.name = prefix + (i ? "b.png" : "a.png");
+    v.camera.width = 40;
+    v.camera.height = 30;
+    v.camera.K << 40, 0, 20, 0, 40, 15, 0, 0, 1;
+    v.camera.t = Eigen::Vector3d(-0.3 * i, 0, 0);
+    model.views.push_back(v);
+    fs::create_directories(fs::path(images + "/" + v.name).parent_path());
+    ASSERT_TRUE(cv::imwrite(images + "/" + v.name, cv::Mat(30, 40, CV_8UC1, cv::Scalar(5))));
+  }
+  for (int j = 0; j < 5; ++j) {
+    SparsePoint p;
+    p.xyz = Eigen::Vector3d(0.1 * j, 0, 2 + 0.1 * j);
+    p.views = {0, 1};
+    model.points.push_back(p);
+  }
+  WriteColmapModelText(model, sparse);
+}
+
+TEST(Workspace, FindsSparseZeroEth3dAndOverrides) {
+  const std::string root = test::TempDir();
+  WriteTinyColmap(root + "/a/sparse/0", root + "/a/images", "");
+  Workspace ws = LoadWorkspace(root + "/a", WorkspaceOptions());
+  EXPECT_EQ(ws.format, "colmap");
+  EXPECT_EQ(ws.model.views[1].path, root + "/a/images/b.png");
+  EXPECT_EQ(ws.problems[0].srcs, (std::vector<int>{1}));
+
+  // ETH3D: dslr_calibration_undistorted/ with names relative to images/.
+  WriteTinyColmap(root + "/eth/dslr_calibration_undistorted", root + "/eth/images",
+                  "dslr_images_undistorted/");
+  ws = LoadWorkspace(root + "/eth/", WorkspaceOptions());
+  EXPECT_EQ(ws.model.views[0].name, "dslr_images_undistorted/a.png");
+  EXPECT_EQ(ws.model.views[0].path, root + "/eth/images/dslr_images_undistorted/a.png");
+  // Names with '/' give map paths in sub-folders.
+  EXPECT_EQ(ws.DepthMapPath(0, "photometric"),
+            root + "/eth/stereo/depth_maps/dslr_images_undistorted/a.png.photometric.bin");
+
+  // --sparse_path and --image_path point elsewhere; --output_path moves the outputs.
+  WriteTinyColmap(root + "/elsewhere/model", root + "/elsewhere/pictures", "");
+  fs::create_directories(root + "/empty");
+  WorkspaceOptions options;
+  options.sparse_path = root + "/elsewhere/model";
+  options.image_path = root + "/elsewhere/pictures";
+  options.output_path = root + "/out";
+  ws = LoadWorkspace(root + "/empty", options);
+  EXPECT_EQ(ws.format, "colmap");
+  EXPECT_EQ(ws.model.views[0].path, root + "/elsewhere/pictures/a.png");
+  EXPECT_EQ(ws.FusedPath(), root + "/out/fused.ply");
+  // Forced depth range overrides the points' range.
+  options.depth_min = 0.25;
+  ws = LoadWorkspace(root + "/empty", options);
+  EXPECT_EQ(ws.problems[0].depth_min, 0.25);
+  EXPECT_GT(ws.problems[0].depth_max, 2.4 * 1.25 - 0.1);
+}
+
 TEST(Workspace, OptionsCheckNamesTheOption) {
   auto expect_bad = [](WorkspaceOptions o, const std::string& name) {
     try {
