@@ -7,11 +7,15 @@
 // capped. C++ twins: src/mvs/reference/cost_reference.{h,cpp}.
 //
 // Defines: WINDOW_RADIUS (pixels, e.g. 5), WINDOW_STEP (pixels between samples, e.g. 2),
-//          SIGMA_SPATIAL, SIGMA_COLOR (floats, e.g. 5.0f, 3.0f).
+//          SIGMA_SPATIAL, SIGMA_COLOR (floats, e.g. 5.0f, 3.0f); MIN_REF_VARIANCE (gray
+//          levels squared, optional: reference windows flatter than this are not matched).
 
 #define SAMPLES_PER_AXIS ((2 * WINDOW_RADIUS) / WINDOW_STEP + 1)
 #define NUM_SAMPLES (SAMPLES_PER_AXIS * SAMPLES_PER_AXIS)
 #define MIN_VARIANCE 1e-5f
+#ifndef MIN_REF_VARIANCE
+#define MIN_REF_VARIANCE MIN_VARIANCE
+#endif
 
 typedef struct {
   float value[NUM_SAMPLES];   // I_r(sample) - I_r(centre), samples row by row
@@ -77,7 +81,7 @@ inline float BilateralNccCost(const RefPatch* patch, int x, int y, const float* 
     }
   }
   const float var = sq - mean * mean;
-  if (patch->var < MIN_VARIANCE || var < MIN_VARIANCE) return COST_MAX;
+  if (patch->var < MIN_REF_VARIANCE || var < MIN_VARIANCE) return COST_MAX;
   const float cov = cross - mean * patch->mean;
   const float ncc = cov / sqrt(patch->var * var);
   return clamp(1.0f - ncc, 0.0f, COST_MAX);

@@ -1,67 +1,20 @@
 // propagate.cl — red/black checkerboard propagation with ACMMP's 8 fixed domains, joint view
 // selection and refinement (DESIGN §3.4, §3.6 `--propagation acmmp`, §3.10).
 //
-// What it computes, per pixel of one colour ((x + y) & 1 == color): in each of 8 domains
-// (4 near V-shapes of 7 offsets, 4 far strips of 11 offsets; every offset has odd |dx|+|dy|,
-// so all candidates are of the other colour and are not written by this launch) the candidate
-// with the lowest current cost (ties: lowest offset index); those 8 planes are scored against
-// every source, view weights are drawn, the cheapest candidate replaces the current plane if
-// it is cheaper and in range, then refinement runs with the same view weights.
+// What it computes, per pixel of one colour ((x + y) & 1 == color): the 8 domain winners
+// found by domains.cl (winners[8 * p + d], all of the other colour, so none is written by
+// this launch) are scored against every source, view weights are drawn, the cheapest
+// candidate replaces the current plane if it is cheaper and in range, then refinement runs
+// with the same view weights.
 //
 // Defines: NUM_SOURCES, NUM_VIEW_SAMPLES, WINDOW_RADIUS, WINDOW_STEP, SIGMA_SPATIAL,
 //          SIGMA_COLOR; REFINE_NONE (defined: skip refinement).
 // Launch: global (ceil(width / 2) rounded up, height rounded up), any local size; work-items
 //         beyond the image return. Every row is visited for odd sizes too.
 
-#define NEAR_DOMAIN_SIZE 7
-#define FAR_DOMAIN_SIZE 11
-
-// Offsets of the "up" domains; the other directions are rotations of them.
-__constant int kNearUp[NEAR_DOMAIN_SIZE][2] = {{0, -1}, {-1, -2}, {1, -2}, {-2, -3},
-                                               {2, -3}, {-3, -4}, {3, -4}};
-
-// Domain order: 0 up-near, 1 down-near, 2 left-near, 3 right-near, 4 up-far, 5 down-far,
-// 6 left-far, 7 right-far.
-inline int AcmmpDomainSize(int domain) { return domain < 4 ? NEAR_DOMAIN_SIZE : FAR_DOMAIN_SIZE; }
-
-inline int2 AcmmpDomainOffset(int domain, int k) {
-  int a, b;  // offset in the "up" frame: a across, b along (negative = up)
-  if (domain < 4) {
-    a = kNearUp[k][0];
-    b = kNearUp[k][1];
-  } else {
-    a = 0;
-    b = -(3 + 2 * k);
-  }
-  switch (domain & 3) {
-    case 0: return (int2)(a, b);     // up
-    case 1: return (int2)(a, -b);    // down
-    case 2: return (int2)(b, a);     // left
-    default: return (int2)(-b, a);   // right
-  }
-}
-
-// Index of the lowest-cost in-image candidate of `domain` around (x, y), or -1 if none.
-inline int AcmmpDomainArgmin(__global const float* costs, int width, int height, int x, int y,
-                             int domain) {
-  int best = -1;
-  float best_cost = FLT_MAX;
-  const int n = AcmmpDomainSize(domain);
-  for (int k = 0; k < n; ++k) {
-    const int2 o = AcmmpDomainOffset(domain, k);
-    const int xx = x + o.x, yy = y + o.y;
-    if (xx < 0 || xx >= width || yy < 0 || yy >= height) continue;
-    const float c = costs[yy * width + xx];
-    if (c < best_cost) {
-      best_cost = c;
-      best = yy * width + xx;
-    }
-  }
-  return best;
-}
-
 __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global float* costs,
-                                 __global uint* selected, __global uint* evaluations, int color,
+                                 __global uint* selected, __global uint* evaluations,
+                                 __global const int* winners, int color,
                                  int iteration, uint rng_iteration, uint seed_lo, uint seed_hi,
                                  uint view_id) {
   MAKE_PROBLEM(pb);
@@ -75,9 +28,7 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
   BuildRefPatch(images, width, height, x, y, &patch);
 
   int winner[NUM_CANDIDATES];
-  for (int d = 0; d < NUM_CANDIDATES; ++d) {
-    winner[d] = AcmmpDomainArgmin(costs, width, height, x, y, d);
-  }
+  for (int d = 0; d < NUM_CANDIDATES; ++d) winner[d] = winners[NUM_CANDIDATES * center + d];
 
   float photo[NUM_CANDIDATES * NUM_SOURCES];
   float geom[NUM_CANDIDATES * NUM_SOURCES];

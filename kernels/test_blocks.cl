@@ -70,15 +70,6 @@ __kernel void TestViewWeights(__global const float* costs, __global const float*
   out[i * (NUM_SOURCES + 1) + NUM_SOURCES] = sum;
 }
 
-__kernel void TestDomainArgmin(__global const float* costs, int width, int height,
-                               __global int* out) {
-  const int x = get_global_id(0), y = get_global_id(1);
-  if (x >= width || y >= height) return;
-  for (int d = 0; d < NUM_CANDIDATES; ++d) {
-    out[(y * width + x) * NUM_CANDIDATES + d] = AcmmpDomainArgmin(costs, width, height, x, y, d);
-  }
-}
-
 // Per item: RandomNormal (3) then PerturbNormal of normals[i] (3), for the ray through uv[i].
 __kernel void TestNormals(float4 K, uint seed_lo, uint seed_hi, __global const float2* uv,
                           __global const float4* normals, float max_angle, __global float* out) {

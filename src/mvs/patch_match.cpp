@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cl/context.h"
+#include "mvs/patch_match_programs.h"
 #include "mvs/source_params.h"
 #include "sdmvs/core/error.h"
 
@@ -16,9 +17,22 @@ namespace sdmvs {
 namespace {
 
 // Kernel files of one PatchMatch program, in dependency order.
+const std::vector<std::string> kDomainFiles = {"domains.cl"};
 const std::vector<std::string> kPatchMatchFiles = {
     "common.cl", "cost.cl",      "problem.cl", "view_selection.cl",
     "refine.cl", "propagate.cl", "init.cl",    "filter.cl"};
+
+}  // namespace
+
+std::string DomainProgramOptions(const PatchMatchOptions& options) {
+  std::string s = "-cl-std=CL1.2 -DPROPAGATION_ACMMP -DPROP_SCALES=" +
+                  std::to_string(options.prop_scales) + " -DPROP_PATCH_SIDE=47 -DDOMAIN_TILE=" +
+                  std::to_string(kDomainTile) + " -DDOMAIN_CHUNK=" + std::to_string(kDomainChunk);
+  if (options.domain_search == "serial") s += " -DDOMAIN_SEARCH_SERIAL";
+  return s;
+}
+
+namespace {
 
 std::string FloatLiteral(float value) {
   char buffer[64];
@@ -51,6 +65,9 @@ struct PatchMatch::Impl {
       << " -DSIGMA_SPATIAL=" << FloatLiteral(options.sigma_spatial)
       << " -DSIGMA_COLOR=" << FloatLiteral(options.sigma_color);
     if (options.refine == "none") s << " -DREFINE_NONE";
+    if (options.min_texture > 0) {
+      s << " -DMIN_REF_VARIANCE=" << FloatLiteral(std::max(1e-5f, options.min_texture * options.min_texture));
+    }
     return s.str();
   }
 };
@@ -133,6 +150,8 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   cl::Kernel update_kernel = ctx.Kernel(program, "CheckerboardUpdate");
   cl::Kernel filter_kernel = ctx.Kernel(program, "CheckerboardMedianFilter");
   cl::Kernel export_kernel = ctx.Kernel(program, "ExportMaps");
+  cl::Program& domain_program = ctx.Program(kDomainFiles, DomainProgramOptions(opt));
+  cl::Kernel domain_kernel = ctx.Kernel(domain_program, "DomainArgmin");
 
   const uint64_t bytes_before = ctx.bytes_allocated();
   std::vector<std::pair<cl::Buffer, size_t>> owned;
@@ -154,6 +173,11 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   cl::Buffer d_out_depth = make(N * sizeof(float), "output depths");
   cl::Buffer d_out_normal = make(3 * N * sizeof(float), "output normals");
   cl::Buffer d_out_cost = make(N * sizeof(float), "output costs");
+  cl::Buffer d_winners = make(8 * N * sizeof(cl_int), "domain winners");
+  const std::vector<cl_ushort> no_labels(1, 0);
+  const std::vector<cl_uchar4> no_boundaries(1);
+  cl::Buffer d_labels = make(no_labels.size() * sizeof(cl_ushort), "instance labels");
+  cl::Buffer d_boundaries = make(no_boundaries.size() * sizeof(cl_uchar4), "boundary distances");
   const uint64_t this_pass_bytes = ctx.bytes_allocated() - bytes_before;
   impl_->peak_bytes = std::max(impl_->peak_bytes, ctx.peak_bytes_allocated());
   struct ReleaseGuard {
@@ -173,6 +197,8 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
     q.enqueueWriteBuffer(d_init_depth, CL_FALSE, 0, init_depth.size() * sizeof(float), init_depth.data());
     q.enqueueWriteBuffer(d_init_normal, CL_FALSE, 0, init_normal.size() * sizeof(float), init_normal.data());
     q.enqueueFillBuffer(d_evals, cl_uint(0), 0, N * sizeof(cl_uint));
+    q.enqueueWriteBuffer(d_labels, CL_FALSE, 0, no_labels.size() * sizeof(cl_ushort), no_labels.data());
+    q.enqueueWriteBuffer(d_boundaries, CL_FALSE, 0, no_boundaries.size() * sizeof(cl_uchar4), no_boundaries.data());
   } catch (const cl::Error& e) {
     ctx.Fail(e, "uploading the images of view " + std::to_string(in.view_id));
   }
@@ -215,20 +241,35 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   init_kernel.setArg(22, cl_uint(in.view_id));
   ctx.Launch(init_kernel, full, local);
 
+  domain_kernel.setArg(0, d_costs);
+  domain_kernel.setArg(1, W);
+  domain_kernel.setArg(2, H);
+  domain_kernel.setArg(3, d_labels);
+  domain_kernel.setArg(4, d_boundaries);
+  domain_kernel.setArg(5, cl_int4{{W, W / 2, W / 4, 0}});
+  domain_kernel.setArg(6, cl_int4{{H, H / 2, H / 4, 0}});
+  domain_kernel.setArg(7, cl_int4{{0, 0, 0, 0}});
+  domain_kernel.setArg(9, d_winners);
+  const cl::NDRange domain_global(RoundUp((W + 1) / 2, kDomainTile), H);
+  const cl::NDRange domain_local(kDomainTile, 1);
+
   const int iterations = in.geometric ? opt.num_geom_iterations : opt.num_iterations;
   set_problem_args(update_kernel);
   update_kernel.setArg(12, d_planes);
   update_kernel.setArg(13, d_costs);
   update_kernel.setArg(14, d_selected);
   update_kernel.setArg(15, d_evals);
+  update_kernel.setArg(16, d_winners);
   for (int it = 0; it < iterations; ++it) {
     for (int color = 0; color < 2; ++color) {
-      update_kernel.setArg(16, cl_int(color));
-      update_kernel.setArg(17, cl_int(it));
-      update_kernel.setArg(18, cl_uint(RngIteration(in.pass, it, color)));
-      update_kernel.setArg(19, seed_lo);
-      update_kernel.setArg(20, seed_hi);
-      update_kernel.setArg(21, cl_uint(in.view_id));
+      domain_kernel.setArg(8, cl_int(color));
+      ctx.Launch(domain_kernel, domain_global, domain_local);
+      update_kernel.setArg(17, cl_int(color));
+      update_kernel.setArg(18, cl_int(it));
+      update_kernel.setArg(19, cl_uint(RngIteration(in.pass, it, color)));
+      update_kernel.setArg(20, seed_lo);
+      update_kernel.setArg(21, seed_hi);
+      update_kernel.setArg(22, cl_uint(in.view_id));
       ctx.Launch(update_kernel, half, local);
     }
   }

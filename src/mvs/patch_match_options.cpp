@@ -66,6 +66,9 @@ void PatchMatchOptions::Check() const {
   CheckPositive("geom_max_cost", geom_max_cost, "number of pixels");
   CheckRange("num_view_samples", num_view_samples, 1, 64);
   CheckNamed("propagation", propagation, {"acmmp"});
+  CheckRange("prop_scales", prop_scales, 1, 3);
+  CheckNamed("domain_search", domain_search, {"balanced", "serial"});
+  CheckNonNegative("min_texture", min_texture, "number of gray levels");
   CheckNamed("refine", refine, {"acmmp", "none"});
   CheckNonNegative("filter_min_cost", filter_min_cost, "cost");
   Require(std::isfinite(max_output_cost) && max_output_cost > 0 && max_output_cost <= 2,
@@ -80,6 +83,7 @@ void PatchMatchOptions::Print() const {
             << "  sigma_spatial = " << sigma_spatial << "\n"
             << "  sigma_color = " << sigma_color << "\n"
             << "  cost_patch = " << cost_patch << "\n"
+            << "  min_texture = " << min_texture << "\n"
             << "  num_iterations = " << num_iterations << "\n"
             << "  num_geom_passes = " << num_geom_passes << "\n"
             << "  num_geom_iterations = " << num_geom_iterations << "\n"
@@ -87,6 +91,8 @@ void PatchMatchOptions::Print() const {
             << "  geom_max_cost = " << geom_max_cost << "\n"
             << "  num_view_samples = " << num_view_samples << "\n"
             << "  propagation = " << propagation << "\n"
+            << "  prop_scales = " << prop_scales << "\n"
+            << "  domain_search = " << domain_search << "\n"
             << "  refine = " << refine << "\n"
             << "  filter = " << (filter ? "true" : "false") << "\n"
             << "  filter_min_cost = " << filter_min_cost << "\n"

@@ -350,45 +350,6 @@ TEST(KernelBlocks, ViewWeightsMatchTwinExactly) {
   }
 }
 
-TEST(KernelBlocks, AcmmpDomainsAreOtherColourAndArgminMatchesTwin) {
-  for (int d = 0; d < 8; ++d) {
-    for (int k = 0; k < reference::AcmmpDomainSize(d); ++k) {
-      int dx, dy;
-      reference::AcmmpDomainOffset(d, k, &dx, &dy);
-      EXPECT_EQ((std::abs(dx) + std::abs(dy)) % 2, 1) << "domain " << d << " offset " << k;
-    }
-  }
-  const int W = 37, H = 29;  // odd sizes on purpose
-  std::mt19937 rng(12);
-  std::uniform_int_distribution<int> level(0, 20);
-  std::vector<float> costs(W * H);
-  for (auto& c : costs) c = 0.1f * level(rng);  // many ties
-  for (const DeviceInfo& device : test::TestDevices()) {
-    ocl::ClContext ctx(device);
-    cl::Program& program = ctx.Program(kFiles, Options());
-    cl::Buffer d_costs = Upload(ctx, costs);
-    cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, W * H * 8 * sizeof(int));
-    cl::Kernel k = ctx.Kernel(program, "TestDomainArgmin");
-    k.setArg(0, d_costs);
-    k.setArg(1, W);
-    k.setArg(2, H);
-    k.setArg(3, out);
-    ctx.Launch(k, cl::NDRange(40, 32), cl::NDRange(8, 8));
-    const auto got = Download<int>(ctx, out, W * H * 8);
-    int invalid = 0;
-    for (int y = 0; y < H; ++y) {
-      for (int x = 0; x < W; ++x) {
-        for (int d = 0; d < 8; ++d) {
-          const int want = reference::AcmmpDomainArgmin(costs.data(), W, H, x, y, d);
-          ASSERT_EQ(got[(y * W + x) * 8 + d], want) << x << "," << y << " domain " << d;
-          invalid += want < 0;
-        }
-      }
-    }
-    EXPECT_GT(invalid, 0);  // corners have empty domains
-  }
-}
-
 TEST(KernelBlocks, RandomAndPerturbedNormalsMatchTwin) {
   const TwoViews views;
   const reference::Intrinsics K = RefK(views.ref);

@@ -13,6 +13,8 @@ struct PatchMatchOptions {
   float sigma_spatial = 5.0f;        // pixels, bilateral spatial scale
   float sigma_color = 3.0f;          // gray levels (0..255), bilateral colour scale
   std::string cost_patch = "square";  // square
+  float min_texture = 0.0f;          // gray levels: weighted std of the reference window below
+                                     // which a pixel is not matched (0 = only exactly flat)
   // Schedule (§3.8): random init, photometric pass, then geometric passes.
   int num_iterations = 3;            // red+black sweeps of the photometric pass
   int num_geom_passes = 2;           // geometric passes after the photometric one
@@ -23,6 +25,8 @@ struct PatchMatchOptions {
   int num_view_samples = 15;         // Monte-Carlo draws of view weights per pixel
   // Propagation (§3.6) and refinement (§3.10).
   std::string propagation = "acmmp";  // acmmp
+  int prop_scales = 1;               // pyramid levels the domains gather candidates from, 1..3
+  std::string domain_search = "balanced";  // balanced (work-group reduction) | serial
   std::string refine = "acmmp";       // acmmp | none
   // Median filter after each pass (§3.10).
   bool filter = true;                // checkerboard median filter after every pass

@@ -64,7 +64,7 @@ float BilateralNccCost(const RefPatch& patch, const WindowParams& window, int x,
     }
   }
   const float var = sq - mean * mean;
-  if (patch.var < kMinVariance || var < kMinVariance) return kCostMax;
+  if (patch.var < std::max(window.min_ref_variance, kMinVariance) || var < kMinVariance) return kCostMax;
   const float cov = cross - mean * patch.mean;
   const float ncc = cov / std::sqrt(patch.var * var);
   return std::clamp(1.0f - ncc, 0.0f, kCostMax);

@@ -14,6 +14,7 @@ struct WindowParams {
   int step = 2;              // pixels
   float sigma_spatial = 5;   // pixels
   float sigma_color = 3;     // gray levels
+  float min_ref_variance = 1e-5f;  // gray levels squared
   int SamplesPerAxis() const { return (2 * radius) / step + 1; }
 };
 

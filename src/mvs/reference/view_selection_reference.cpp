@@ -1,7 +1,6 @@
 #include "mvs/reference/view_selection_reference.h"
 
 #include <algorithm>
-#include <cfloat>
 #include <cmath>
 
 namespace sdmvs::reference {
@@ -75,44 +74,6 @@ std::vector<float> ViewPrior(const uint32_t* selected, int width, int height, in
     for (int j = 0; j < num_sources; ++j) prior[j] += ((bits >> j) & 1u) ? 0.9f : 0.1f;
   }
   return prior;
-}
-
-int AcmmpDomainSize(int domain) { return domain < 4 ? 7 : 11; }
-
-void AcmmpDomainOffset(int domain, int k, int* dx, int* dy) {
-  static const int kNearUp[7][2] = {{0, -1}, {-1, -2}, {1, -2}, {-2, -3},
-                                    {2, -3}, {-3, -4}, {3, -4}};
-  int a, b;
-  if (domain < 4) {
-    a = kNearUp[k][0];
-    b = kNearUp[k][1];
-  } else {
-    a = 0;
-    b = -(3 + 2 * k);
-  }
-  switch (domain & 3) {
-    case 0: *dx = a; *dy = b; break;
-    case 1: *dx = a; *dy = -b; break;
-    case 2: *dx = b; *dy = a; break;
-    default: *dx = -b; *dy = a; break;
-  }
-}
-
-int AcmmpDomainArgmin(const float* costs, int width, int height, int x, int y, int domain) {
-  int best = -1;
-  float best_cost = FLT_MAX;
-  for (int k = 0; k < AcmmpDomainSize(domain); ++k) {
-    int dx, dy;
-    AcmmpDomainOffset(domain, k, &dx, &dy);
-    const int xx = x + dx, yy = y + dy;
-    if (xx < 0 || xx >= width || yy < 0 || yy >= height) continue;
-    const float c = costs[yy * width + xx];
-    if (c < best_cost) {
-      best_cost = c;
-      best = yy * width + xx;
-    }
-  }
-  return best;
 }
 
 float CheckerboardMedian(const std::vector<float>& values) {

@@ -1,0 +1,15 @@
+// Program options of the PatchMatch kernels, shared by the host driver and the kernel tests.
+#pragma once
+#include <string>
+
+#include "sdmvs/mvs/patch_match_options.h"
+
+namespace sdmvs {
+
+constexpr int kDomainTile = 32;     // pixels per work-group of the load-balanced domain search
+constexpr int kDomainChunk = 1024;  // (pixel, domain, candidate) triples per reduction round
+
+// -D options of kernels/domains.cl for these options.
+std::string DomainProgramOptions(const PatchMatchOptions& options);
+
+}  // namespace sdmvs
