@@ -83,28 +83,6 @@ void VisitWorkspaceOptions(WorkspaceOptions& o, Visitor&& visit) {
 }
 
 template <typename Visitor>
-void VisitPatchMatchOptions(PatchMatchOptions& o, Visitor&& visit) {
-  visit("window_radius", o.window_radius, "pixels: patch side L = 2 * radius + 1 (1..15)");
-  visit("window_step", o.window_step, "pixels between patch samples (1..4)");
-  visit("sigma_spatial", o.sigma_spatial, "pixels, bilateral spatial scale");
-  visit("sigma_color", o.sigma_color, "gray levels (0..255), bilateral colour scale");
-  visit("cost_patch", o.cost_patch, "matching patch: square");
-  visit("num_iterations", o.num_iterations, "red+black sweeps of the photometric pass");
-  visit("num_geom_passes", o.num_geom_passes, "geometric passes after the photometric one (0..5)");
-  visit("num_geom_iterations", o.num_geom_iterations, "sweeps per geometric pass");
-  visit("geom_consistency_weight", o.geom_consistency_weight,
-        "weight of the reprojection term in geometric passes");
-  visit("geom_max_cost", o.geom_max_cost, "pixels, cap of the reprojection term");
-  visit("num_view_samples", o.num_view_samples, "Monte-Carlo draws of view weights (1..64)");
-  visit("propagation", o.propagation, "propagation scheme: acmmp");
-  visit("refine", o.refine, "refinement: acmmp | none");
-  visit("filter", o.filter, "checkerboard median filter after every pass (true | false)");
-  visit("filter_min_cost", o.filter_min_cost, "cost below which a pixel is left unfiltered");
-  visit("max_output_cost", o.max_output_cost, "cost above which a depth is written as 0");
-  visit("seed", o.seed, "RNG key: the same seed gives identical maps on one device");
-}
-
-template <typename Visitor>
 void VisitFusionOptions(FusionOptions& o, Visitor&& visit) {
   visit("min_consistent", o.min_consistent, "source views that must agree with the reference");
   visit("max_reproj_error", o.max_reproj_error, "pixels, forward-backward reprojection error");

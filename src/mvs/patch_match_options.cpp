@@ -77,27 +77,10 @@ void PatchMatchOptions::Check() const {
 }
 
 void PatchMatchOptions::Print() const {
-  std::cout << "[PatchMatch]\n"
-            << "  window_radius = " << window_radius << "\n"
-            << "  window_step = " << window_step << "\n"
-            << "  sigma_spatial = " << sigma_spatial << "\n"
-            << "  sigma_color = " << sigma_color << "\n"
-            << "  cost_patch = " << cost_patch << "\n"
-            << "  min_texture = " << min_texture << "\n"
-            << "  num_iterations = " << num_iterations << "\n"
-            << "  num_geom_passes = " << num_geom_passes << "\n"
-            << "  num_geom_iterations = " << num_geom_iterations << "\n"
-            << "  geom_consistency_weight = " << geom_consistency_weight << "\n"
-            << "  geom_max_cost = " << geom_max_cost << "\n"
-            << "  num_view_samples = " << num_view_samples << "\n"
-            << "  propagation = " << propagation << "\n"
-            << "  prop_scales = " << prop_scales << "\n"
-            << "  domain_search = " << domain_search << "\n"
-            << "  refine = " << refine << "\n"
-            << "  filter = " << (filter ? "true" : "false") << "\n"
-            << "  filter_min_cost = " << filter_min_cost << "\n"
-            << "  max_output_cost = " << max_output_cost << "\n"
-            << "  seed = " << seed << "\n";
+  std::cout << std::boolalpha << "[PatchMatch]\n";
+  VisitPatchMatchOptions(*this, [](const char* name, const auto& value, const char*) {
+    std::cout << "  " << name << " = " << value << "\n";
+  });
 }
 
 }  // namespace sdmvs

@@ -39,4 +39,34 @@ struct PatchMatchOptions {
   void Print() const;
 };
 
+// Calls visit(name, field, help) for every field, in declaration order: the CLI flags
+// (--PatchMatch.<name>), the INI keys and the JSON report all come from this one list.
+// Options is PatchMatchOptions or const PatchMatchOptions.
+template <typename Options, typename Visitor>
+void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
+  visit("window_radius", o.window_radius, "pixels: patch side L = 2 * radius + 1 (1..15)");
+  visit("window_step", o.window_step, "pixels between patch samples (1..4)");
+  visit("sigma_spatial", o.sigma_spatial, "pixels, bilateral spatial scale");
+  visit("sigma_color", o.sigma_color, "gray levels (0..255), bilateral colour scale");
+  visit("cost_patch", o.cost_patch, "matching patch: square");
+  visit("min_texture", o.min_texture,
+        "gray levels: weighted std of the reference window below which a pixel is not matched");
+  visit("num_iterations", o.num_iterations, "red+black sweeps of the photometric pass");
+  visit("num_geom_passes", o.num_geom_passes, "geometric passes after the photometric one (0..5)");
+  visit("num_geom_iterations", o.num_geom_iterations, "sweeps per geometric pass");
+  visit("geom_consistency_weight", o.geom_consistency_weight,
+        "weight of the reprojection term in geometric passes");
+  visit("geom_max_cost", o.geom_max_cost, "pixels, cap of the reprojection term");
+  visit("num_view_samples", o.num_view_samples, "Monte-Carlo draws of view weights (1..64)");
+  visit("propagation", o.propagation, "propagation scheme: acmmp");
+  visit("prop_scales", o.prop_scales, "pyramid levels the propagation domains gather from (1..3)");
+  visit("domain_search", o.domain_search,
+        "domain argmin: balanced (work-group reduction) | serial (one work-item per pixel)");
+  visit("refine", o.refine, "refinement: acmmp | none");
+  visit("filter", o.filter, "checkerboard median filter after every pass (true | false)");
+  visit("filter_min_cost", o.filter_min_cost, "cost below which a pixel is left unfiltered");
+  visit("max_output_cost", o.max_output_cost, "cost above which a depth is written as 0");
+  visit("seed", o.seed, "RNG key: the same seed gives identical maps on one device");
+}
+
 }  // namespace sdmvs
