@@ -89,7 +89,9 @@ int main(int argc, char** argv) {
       std::cout << "rendered " << scene.views.size() << " views of " << options.width << "x"
                 << options.height << " in " << render_s << " s; GT depth " << depth_min
                 << " .. " << depth_max << "; " << scene.model.points.size()
-                << " sparse points; " << scene.surface_points.size() << " GT surface points\n";
+                << " sparse points; " << scene.surface_points.size()
+                << " GT surface points over a visible area of " << scene.visible_surface_area
+                << " units^2\n";
     }
     std::cout << "wrote synthetic " << options.scene << " scene to " << output_dir << std::endl;
   } catch (const std::exception& e) {

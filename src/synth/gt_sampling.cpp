@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/core/utility.hpp>
 
 #include "sdmvs/core/error.h"
 #include "synth/renderer.h"
@@ -27,30 +28,46 @@ SurfaceSamples SampleVisibleSurface(const SceneGeometry& geometry,
                                     int min_views, SplitMix64& rng) {
   SurfaceSamples out;
   const int64_t max_tries = 200 * static_cast<int64_t>(std::max(count, 1));
-  for (int64_t tries = 0; static_cast<int>(out.points.size()) < count && tries < max_tries;
-       ++tries) {
-    const SurfaceSample s = geometry.SampleSurface(rng);
-    std::vector<int> seen_by;
-    for (size_t c = 0; c < cameras.size(); ++c) {
-      if (IsVisible(geometry, cameras[c], s.position)) seen_by.push_back(static_cast<int>(c));
+  // Candidates are drawn in sequence and tested in parallel batches, then accepted in draw
+  // order: the result is independent of the number of threads.
+  constexpr int kBatch = 8192;
+  std::vector<SurfaceSample> batch(kBatch);
+  std::vector<std::vector<int>> seen_by(kBatch);
+  int64_t tries = 0;
+  while (static_cast<int>(out.points.size()) < count && tries < max_tries) {
+    for (SurfaceSample& s : batch) s = geometry.SampleSurface(rng);
+    cv::parallel_for_(cv::Range(0, kBatch), [&](const cv::Range& range) {
+      for (int k = range.start; k < range.end; ++k) {
+        seen_by[k].clear();
+        for (size_t c = 0; c < cameras.size(); ++c) {
+          if (IsVisible(geometry, cameras[c], batch[k].position)) {
+            seen_by[k].push_back(static_cast<int>(c));
+          }
+        }
+      }
+    });
+    for (int k = 0; k < kBatch && static_cast<int>(out.points.size()) < count; ++k) {
+      ++tries;
+      if (static_cast<int>(seen_by[k].size()) < std::max(min_views, 1)) continue;
+      const SurfaceSample& s = batch[k];
+      Hit hit;
+      hit.primitive = s.primitive;
+      hit.position = s.position;
+      hit.normal = s.normal;
+      const Eigen::Vector3d colour = ShadedColour(geometry, hit);
+      std::array<uint8_t, 3> rgb;
+      for (int c = 0; c < 3; ++c) {
+        rgb[c] =
+            static_cast<uint8_t>(std::clamp(std::floor(255.0 * colour[c] + 0.5), 0.0, 255.0));
+      }
+      out.points.push_back(s.position);
+      out.normals.push_back(s.normal);
+      out.colors.push_back(rgb);
+      out.labels.push_back(geometry.primitives[s.primitive].label);
+      out.views.push_back(seen_by[k]);
     }
-    if (static_cast<int>(seen_by.size()) < std::max(min_views, 1)) continue;
-    Hit hit;
-    hit.t = 0;
-    hit.primitive = s.primitive;
-    hit.position = s.position;
-    hit.normal = s.normal;
-    const Eigen::Vector3d colour = ShadedColour(geometry, hit);
-    std::array<uint8_t, 3> rgb;
-    for (int c = 0; c < 3; ++c) {
-      rgb[c] = static_cast<uint8_t>(std::clamp(std::floor(255.0 * colour[c] + 0.5), 0.0, 255.0));
-    }
-    out.points.push_back(s.position);
-    out.normals.push_back(s.normal);
-    out.colors.push_back(rgb);
-    out.labels.push_back(geometry.primitives[s.primitive].label);
-    out.views.push_back(std::move(seen_by));
   }
+  if (tries > 0) out.visible_area = geometry.TotalArea() * out.points.size() / tries;
   Require(static_cast<int>(out.points.size()) == count,
           "synthetic scene: found only " + std::to_string(out.points.size()) + " of " +
               std::to_string(count) + " surface points seen by >= " + std::to_string(min_views) +

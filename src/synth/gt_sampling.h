@@ -24,6 +24,9 @@ struct SurfaceSamples {
   std::vector<std::array<uint8_t, 3>> colors;      // shaded colour, as rendered
   std::vector<uint16_t> labels;                    // instance id
   std::vector<std::vector<int>> views;             // indices of the cameras that see it
+  // Estimated area of the surface seen by >= min_views cameras (scene units^2): the total
+  // area times the share of candidates accepted.
+  double visible_area = 0;
 };
 
 // `count` points uniformly distributed over the surface area that at least `min_views`

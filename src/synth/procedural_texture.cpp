@@ -44,7 +44,7 @@ double FractalNoise(const Eigen::Vector3d& p, uint64_t seed, int octaves) {
     // Each octave gets its own lattice so octaves do not line up at the origin.
     sum += amplitude * ValueNoise(p * frequency, MixBits(seed + static_cast<uint64_t>(o) + 1));
     norm += amplitude;
-    amplitude *= 0.5;
+    amplitude *= 0.6;  // more than 1/f: keeps detail at the finest octave for matching
     frequency *= 2.0;
   }
   return sum / norm;
@@ -62,7 +62,7 @@ Eigen::Vector3d Albedo(const Material& material, const Eigen::Vector3d& p) {
   const double n = std::clamp(0.5 + 2.2 * (FractalNoise(q, material.seed, 4) - 0.5), 0.0, 1.0);
   Eigen::Vector3d albedo = material.base + (material.detail - material.base) * n;
   // Blobs: a hard threshold on a coarser noise field gives crisp, antialiased-only edges.
-  const double blob_noise = FractalNoise(q * 0.5, MixBits(material.seed ^ 0xb10bULL), 2);
+  const double blob_noise = FractalNoise(q * 0.8, MixBits(material.seed ^ 0xb10bULL), 2);
   if (blob_noise > material.blob_threshold) albedo = material.blob;
   return albedo;
 }

@@ -23,14 +23,14 @@ struct Material {
   Eigen::Vector3d detail = Eigen::Vector3d::Constant(0.2);  // second noise colour, 0..1
   Eigen::Vector3d blob = Eigen::Vector3d::Constant(0.9);    // colour of the sharp blobs, 0..1
   double cell_size = 0.35;              // scene units: lattice spacing of the coarsest octave
-  double blob_threshold = 0.64;         // blobs where a coarse noise (0..1) exceeds this; 1 = none
+  double blob_threshold = 0.68;         // blobs where a coarse noise (0..1) exceeds this; 1 = none
   uint64_t seed = 0;                    // texture identity (derived from the scene seed)
   std::vector<ConstantPatch> patches;   // untextured regions, first match wins
 };
 
 // Smooth value noise in [0, 1] on an integer lattice (quintic interpolation, C2).
 double ValueNoise(const Eigen::Vector3d& p, uint64_t seed);
-// Sum of `octaves` value-noise octaves (frequency x2, amplitude x0.5), normalised to [0, 1].
+// Sum of `octaves` value-noise octaves (frequency x2, amplitude x0.6), normalised to [0, 1].
 double FractalNoise(const Eigen::Vector3d& p, uint64_t seed, int octaves);
 // Reflectance of `material` at world point p, each channel in [0, 1].
 Eigen::Vector3d Albedo(const Material& material, const Eigen::Vector3d& p);

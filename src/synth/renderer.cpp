@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/core/utility.hpp>
 
 namespace sdmvs::synth {
 
@@ -23,6 +24,40 @@ Eigen::Vector3d ShadedColour(const SceneGeometry& geometry, const Hit& hit,
   return albedo * shade;
 }
 
+namespace {
+
+// Colour (box filter over s x s sub-pixel rays) and centre-ray GT of pixel (u, v).
+void RenderPixel(const SceneGeometry& geometry, const Camera& camera, int s,
+                 const Lighting& lighting, int u, int v, SynthView* view) {
+  const double inv_s = 1.0 / s;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (int j = 0; j < s; ++j) {
+    for (int i = 0; i < s; ++i) {
+      Hit hit;
+      if (geometry.Intersect(PixelRay(camera, u + (i + 0.5) * inv_s, v + (j + 0.5) * inv_s),
+                             &hit)) {
+        sum += ShadedColour(geometry, hit, lighting);
+      }
+    }
+  }
+  const Eigen::Vector3d colour = sum * (inv_s * inv_s);
+  const size_t index = static_cast<size_t>(v) * camera.width + u;
+  for (int c = 0; c < 3; ++c) {
+    view->rgb[3 * index + c] =
+        static_cast<uint8_t>(std::clamp(std::floor(255.0 * colour[c] + 0.5), 0.0, 255.0));
+  }
+  const Ray centre_ray = PixelRay(camera, u + 0.5, v + 0.5);
+  Hit hit;
+  if (!geometry.Intersect(centre_ray, &hit)) return;
+  view->depth.At(u, v) = static_cast<float>(hit.t);
+  Eigen::Vector3d n_cam = camera.R * hit.normal;
+  if (n_cam.dot(camera.R * centre_ray.direction) > 0) n_cam = -n_cam;
+  for (int c = 0; c < 3; ++c) view->normal.At(u, v, c) = static_cast<float>(n_cam[c]);
+  view->labels[index] = geometry.primitives[hit.primitive].label;
+}
+
+}  // namespace
+
 SynthView RenderView(const SceneGeometry& geometry, const Camera& camera, int supersample,
                      const Lighting& lighting) {
   const int w = camera.width, h = camera.height, s = std::max(1, supersample);
@@ -32,35 +67,13 @@ SynthView RenderView(const SceneGeometry& geometry, const Camera& camera, int su
   view.depth = DenseMap(w, h, 1, 0.0f);
   view.normal = DenseMap(w, h, 3, 0.0f);
   view.labels.assign(static_cast<size_t>(w) * h, 0);
-  const double inv_s = 1.0 / s;
-  for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) {
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      for (int j = 0; j < s; ++j) {
-        for (int i = 0; i < s; ++i) {
-          Hit hit;
-          if (geometry.Intersect(PixelRay(camera, u + (i + 0.5) * inv_s, v + (j + 0.5) * inv_s),
-                                 &hit)) {
-            sum += ShadedColour(geometry, hit, lighting);
-          }
-        }
-      }
-      const Eigen::Vector3d colour = sum * (inv_s * inv_s);
-      const size_t index = static_cast<size_t>(v) * w + u;
-      for (int c = 0; c < 3; ++c) {
-        view.rgb[3 * index + c] =
-            static_cast<uint8_t>(std::clamp(std::floor(255.0 * colour[c] + 0.5), 0.0, 255.0));
-      }
-      const Ray centre_ray = PixelRay(camera, u + 0.5, v + 0.5);
-      Hit hit;
-      if (!geometry.Intersect(centre_ray, &hit)) continue;
-      view.depth.At(u, v) = static_cast<float>(hit.t);
-      Eigen::Vector3d n_cam = camera.R * hit.normal;
-      if (n_cam.dot(camera.R * centre_ray.direction) > 0) n_cam = -n_cam;
-      for (int c = 0; c < 3; ++c) view.normal.At(u, v, c) = static_cast<float>(n_cam[c]);
-      view.labels[index] = geometry.primitives[hit.primitive].label;
+  // Rows in parallel: every pixel is computed independently and written once, so the result
+  // does not depend on the number of threads.
+  cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      for (int u = 0; u < w; ++u) RenderPixel(geometry, camera, s, lighting, u, v, &view);
     }
-  }
+  });
   return view;
 }
 

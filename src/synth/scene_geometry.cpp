@@ -86,21 +86,21 @@ void AddRoom(SceneGeometry* g, int floor, int ceiling, int back, int left, int r
 SceneGeometry TexturedScene(uint64_t seed) {
   SceneGeometry g;
   Material floor = Textured(Rgb(0.55, 0.42, 0.30), Rgb(0.85, 0.72, 0.55), Rgb(0.20, 0.14, 0.10),
-                            0.30, seed, 1);
+                            0.25, seed, 1);
   Material back = Textured(Rgb(0.35, 0.45, 0.60), Rgb(0.80, 0.85, 0.90), Rgb(0.95, 0.80, 0.30),
-                           0.40, seed, 2);
+                           0.30, seed, 2);
   // A large untextured rectangle on the back wall, left of the objects and above them.
   back.patches.push_back({Eigen::Vector3d(-3.0, -1.7, 1.0), Eigen::Vector3d(-0.9, -1.5, 2.6),
                           Rgb(0.78, 0.76, 0.72)});
   const Material side = Textured(Rgb(0.45, 0.55, 0.40), Rgb(0.85, 0.90, 0.75),
-                                 Rgb(0.25, 0.30, 0.60), 0.40, seed, 3);
+                                 Rgb(0.25, 0.30, 0.60), 0.30, seed, 3);
   Material box = Textured(Rgb(0.75, 0.25, 0.20), Rgb(0.95, 0.80, 0.60), Rgb(0.15, 0.15, 0.35),
-                          0.18, seed, 4);
+                          0.15, seed, 4);
   // The box top is the second untextured region (a whole face of constant colour).
   box.patches.push_back({Eigen::Vector3d(-5, -5, 0.70 - 1e-6), Eigen::Vector3d(5, 5, 0.70 + 1e-6),
                          Rgb(0.90, 0.55, 0.45)});
   const Material sphere = Textured(Rgb(0.20, 0.50, 0.55), Rgb(0.85, 0.95, 0.90),
-                                   Rgb(0.90, 0.35, 0.60), 0.15, seed, 5);
+                                   Rgb(0.90, 0.35, 0.60), 0.12, seed, 5);
   const Material ceiling = Constant(Rgb(0.85, 0.85, 0.85));
   const int m_floor = g.AddMaterial(floor), m_back = g.AddMaterial(back),
             m_side = g.AddMaterial(side), m_box = g.AddMaterial(box),
@@ -120,7 +120,7 @@ SceneGeometry TexturelessScene(uint64_t seed) {
   const int m_wall = g.AddMaterial(Constant(wall_colour));
   const int m_ceiling = g.AddMaterial(Constant(Rgb(0.85, 0.85, 0.85)));
   const int m_box = g.AddMaterial(Textured(Rgb(0.75, 0.25, 0.20), Rgb(0.95, 0.80, 0.60),
-                                           Rgb(0.15, 0.15, 0.35), 0.18, seed, 4));
+                                           Rgb(0.15, 0.15, 0.35), 0.15, seed, 4));
   const int m_sphere = g.AddMaterial(Constant(wall_colour));
   const int m_block = g.AddMaterial(Constant(floor_colour));
   AddRoom(&g, m_floor, m_ceiling, m_wall, m_wall, m_wall, m_wall);

@@ -41,6 +41,7 @@ SynthScene RenderSyntheticScene(const SynthOptions& options) {
   }
   scene.surface_colors = surface.colors;
   scene.surface_labels = surface.labels;
+  scene.visible_surface_area = surface.visible_area;
   scene.model.points = synth::ToSparsePoints(synth::SampleVisibleSurface(
       geometry, cameras, options.num_sparse_points, 2, sparse_rng));
   return scene;

@@ -70,6 +70,7 @@ struct SynthScene {
   std::vector<std::array<uint8_t, 3>> surface_colors;
   std::vector<uint16_t> surface_labels;
   std::vector<std::string> label_names;
+  double visible_surface_area = 0;  // scene units^2 seen by >= 1 view (Monte-Carlo estimate)
 };
 
 SynthScene RenderSyntheticScene(const SynthOptions& options);
