@@ -5,6 +5,8 @@
 //
 // Outputs go to a scratch folder (default: a fresh folder under the system temp dir, removed
 // afterwards unless --keep); every view is recomputed (overwrite), so nothing is resumed.
+// With --views and geometric passes, the photometric pass of the other views runs first,
+// untimed (prep_seconds), because the geometric passes read the sources' maps.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -72,8 +74,12 @@ int Run(int argc, char** argv) {
   if (!views.empty()) {
     const size_t colon = views.find(':');
     sdmvs::Require(colon != std::string::npos, "--views '" + views + "': expected i:j");
-    stage.view_begin = colon == 0 ? 0 : std::stoi(views.substr(0, colon));
-    stage.view_end = colon + 1 == views.size() ? -1 : std::stoi(views.substr(colon + 1));
+    try {
+      stage.view_begin = colon == 0 ? 0 : std::stoi(views.substr(0, colon));
+      stage.view_end = colon + 1 == views.size() ? -1 : std::stoi(views.substr(colon + 1));
+    } catch (const std::logic_error&) {
+      throw sdmvs::Error("--views '" + views + "': expected i:j with whole numbers");
+    }
   }
   const bool own_output = output_path.empty();
   if (own_output) {
@@ -90,11 +96,25 @@ int Run(int argc, char** argv) {
   const sdmvs::Workspace workspace = sdmvs::LoadWorkspace(workspace_path, workspace_options);
   const double load_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count();
-  const sdmvs::DepthStageReport report = sdmvs::RunDepthStage(workspace, options, stage);
-
   const int num_views = static_cast<int>(workspace.model.views.size());
   const int begin = stage.view_begin;
   const int end = stage.view_end < 0 ? num_views : std::min(stage.view_end, num_views);
+
+  // Geometric passes read the sources' photometric maps: compute those of the views outside
+  // the benchmarked range first, untimed (reported as prep_seconds).
+  double prep_seconds = 0;
+  if (options.num_geom_passes > 0) {
+    sdmvs::PatchMatchOptions photometric = options;
+    photometric.num_geom_passes = 0;
+    for (const auto& [first, last] : {std::pair<int, int>{0, begin}, {end, num_views}}) {
+      if (first >= last) continue;
+      sdmvs::DepthStageOptions prep = stage;
+      prep.view_begin = first;
+      prep.view_end = last;
+      prep_seconds += sdmvs::RunDepthStage(workspace, photometric, prep).seconds;
+    }
+  }
+  const sdmvs::DepthStageReport report = sdmvs::RunDepthStage(workspace, options, stage);
   const int views_run = std::max(0, end - begin);
   const int iterations_per_view =
       options.num_iterations + options.num_geom_passes * options.num_geom_iterations;
@@ -117,6 +137,7 @@ int Run(int argc, char** argv) {
   json["sources_per_view"] = views_run ? sources / views_run : 0.0;
   json["iterations_per_view"] = iterations_per_view;
   json["load_seconds"] = load_seconds;
+  json["prep_seconds"] = prep_seconds;
   json["stage_seconds"] = report.seconds;
   json["view_pass_seconds"] = report.view_seconds;  // per view and pass, in order
   json["seconds_per_view"] = views_run ? compute_seconds / views_run : 0.0;
