@@ -18,8 +18,6 @@
 //   [0..8] R_rs row-major (ref camera -> source camera), [9..11] t_rs,
 //   [12..15] fx, fy, cx, cy of the source.
 #define SRC_PARAM_STRIDE 16
-// Source-view integer block: width, height, image offset, depth-map offset (floats).
-#define SRC_INFO_STRIDE 4
 
 // ---------------------------------------------------------------------------------------------
 // Philox4x32-10 (Salmon et al., SC'11). The 10 rounds use the published multipliers and Weyl

@@ -1,14 +1,31 @@
-// cost.cl — matching cost terms of DESIGN §3.3 (square patch) and §3.10 (geometric term).
+// cost.cl — matching cost terms of DESIGN §3.3 (square and deformed patch, multi-scale C_ms)
+// and §3.10 (geometric term).
 //
-// What it computes: the reference half of a bilateral-weighted NCC window (sample values
-// relative to the centre, normalised bilateral weights, weighted mean and variance), built once
-// per pixel; the source half for one plane hypothesis through its homography, giving the cost
-// clamp(1 - rho, 0, 2); and the forward-backward reprojection error into a source depth map,
-// capped. C++ twins: src/mvs/reference/cost_reference.{h,cpp}.
+// What it computes: the reference half of a bilateral-weighted NCC window at every pyramid
+// level (sample offsets, values relative to the centre pixel, normalised bilateral weights,
+// weighted mean and variance), built once per pixel; the source half for one plane hypothesis
+// through its homography, giving per level clamp(1 - rho, 0, 2) and C_ms = the mean over the
+// levels; and the forward-backward reprojection error into a source depth map, capped.
+// C++ twins: src/mvs/reference/cost_reference.{h,cpp}.
 //
-// Defines: WINDOW_RADIUS (pixels, e.g. 5), WINDOW_STEP (pixels between samples, e.g. 2),
-//          SIGMA_SPATIAL, SIGMA_COLOR (floats, e.g. 5.0f, 3.0f); MIN_REF_VARIANCE (gray
-//          levels squared, optional: reference windows flatter than this are not matched).
+// Square patch: side L = 2 WINDOW_RADIUS + 1, samples every WINDOW_STEP pixels (36 for 11/2).
+// Deformed patch (COST_PATCH_DEFORMED): from the boundary distances (d_l, d_r, d_u, d_d) of
+// the pixel at each level, L_h = 2L (d_l + d_r) / S and L_v = 2L (d_u + d_d) / S with
+// S = d_l + d_r + d_u + d_d, each clipped to [3, 4L]; centre offset towards the instance's
+// interior ((d_r - d_l) / (d_l + d_r) L_h / 2, (d_d - d_u) / (d_u + d_d) L_v / 2), clipped so the
+// pixel stays inside the patch; n_h x n_v samples with n_h n_v <= the square patch's count and
+// n_h / n_v ~ L_h / L_v, spread evenly over the patch. The spatial bilateral distance is taken
+// from the patch centre with each axis scaled by L / L_h and L / L_v (a stretched patch weighs
+// like the square one); the colour reference is the pixel itself. A square instance gives
+// exactly the square patch.
+//
+// Pyramid: every view's levels are stored back to back (level 0, 1, 2: 4/3 of level 0); level l
+// has floor(W / 2^l) x floor(H / 2^l) pixels and continuous coordinates u / 2^l. A level-l
+// sample maps to level 0 by * 2^l, through the level-0 homography, and back by / 2^l.
+//
+// Defines: WINDOW_RADIUS, WINDOW_STEP (pixels), SIGMA_SPATIAL, SIGMA_COLOR (floats);
+//          COST_SCALES (1..3); COST_PATCH_DEFORMED (optional); MIN_REF_VARIANCE (gray levels
+//          squared, optional: reference windows flatter than this are not matched).
 
 #define SAMPLES_PER_AXIS ((2 * WINDOW_RADIUS) / WINDOW_STEP + 1)
 #define NUM_SAMPLES (SAMPLES_PER_AXIS * SAMPLES_PER_AXIS)
@@ -16,86 +33,153 @@
 #ifndef MIN_REF_VARIANCE
 #define MIN_REF_VARIANCE MIN_VARIANCE
 #endif
+#ifndef COST_SCALES
+#define COST_SCALES 1
+#endif
+
+// View-table block of one view (the reference first, then the sources): per level l,
+// [3l] width, [3l + 1] height, [3l + 2] offset of the level in the image buffer; then
+// [9] offset of the view's depth map (sources) or of its boundary distances (reference).
+#define VIEW_INFO_STRIDE 12
+#define VIEW_INFO_EXTRA 9
 
 typedef struct {
-  float value[NUM_SAMPLES];   // I_r(sample) - I_r(centre), samples row by row
-  float weight[NUM_SAMPLES];  // bilateral weights normalised to sum 1
-  float mean;                 // weighted mean of value
-  float var;                  // weighted variance of value
+  float ox[COST_SCALES][NUM_SAMPLES];      // sample offset from the pixel, level pixels
+  float oy[COST_SCALES][NUM_SAMPLES];
+  float value[COST_SCALES][NUM_SAMPLES];   // I_r(sample) - I_r(pixel)
+  float weight[COST_SCALES][NUM_SAMPLES];  // bilateral weights normalised to sum 1
+  int count[COST_SCALES];                  // samples used at the level
+  float mean[COST_SCALES];                 // weighted mean of value
+  float var[COST_SCALES];                  // weighted variance of value
 } RefPatch;
 
-// Window offsets run -WINDOW_RADIUS, -WINDOW_RADIUS + WINDOW_STEP, ... <= WINDOW_RADIUS.
-inline void BuildRefPatch(__global const float* image, int width, int height, int x, int y,
-                          RefPatch* patch) {
-  const float centre = image[y * width + x];
-  const float spatial_scale = 1.0f / (2.0f * SIGMA_SPATIAL * SIGMA_SPATIAL);
-  const float color_scale = 1.0f / (2.0f * SIGMA_COLOR * SIGMA_COLOR);
-  float sum_w = 0.0f;
+// Offsets and spatial distances of one level's window; returns the sample count.
+inline int WindowLayout(uchar4 b, float* ox, float* oy, float* dist) {
+  const float L = (float)(2 * WINDOW_RADIUS + 1);
+  float Lh = L, Lv = L, cx = 0.0f, cy = 0.0f;
+  int nh = SAMPLES_PER_AXIS, nv = SAMPLES_PER_AXIS;
+#ifdef COST_PATCH_DEFORMED
+  const float dl = b.x, dr = b.y, du = b.z, dd = b.w;
+  const float sum = dl + dr + du + dd;
+  if (sum > 0.0f) {
+    Lh = clamp(2.0f * L * (dl + dr) / sum, 3.0f, 4.0f * L);
+    Lv = clamp(2.0f * L * (du + dd) / sum, 3.0f, 4.0f * L);
+    const float half_h = 0.5f * Lh - 0.5f, half_v = 0.5f * Lv - 0.5f;
+    if (dl + dr > 0.0f) cx = clamp((dr - dl) / (dl + dr) * 0.5f * Lh, -half_h, half_h);
+    if (du + dd > 0.0f) cy = clamp((dd - du) / (du + dd) * 0.5f * Lv, -half_v, half_v);
+    if (Lh != Lv) {
+      nh = clamp((int)rint((float)SAMPLES_PER_AXIS * sqrt(Lh / Lv)), 1, NUM_SAMPLES);
+      nv = max(1, min(NUM_SAMPLES / nh, NUM_SAMPLES));
+    }
+  }
+#else
+  (void)b;
+#endif
+  const float sh = nh > 1 ? (Lh - 1.0f) / (float)(nh - 1) : 0.0f;
+  const float sv = nv > 1 ? (Lv - 1.0f) / (float)(nv - 1) : 0.0f;
+  const float scale_h = L / Lh, scale_v = L / Lv;
   int k = 0;
-  for (int dy = -WINDOW_RADIUS; dy <= WINDOW_RADIUS; dy += WINDOW_STEP) {
-    const int yy = clamp(y + dy, 0, height - 1);
-    for (int dx = -WINDOW_RADIUS; dx <= WINDOW_RADIUS; dx += WINDOW_STEP) {
-      const int xx = clamp(x + dx, 0, width - 1);
-      const float v = image[yy * width + xx] - centre;
-      const float w = exp(-sqrt((float)(dx * dx + dy * dy)) * spatial_scale - fabs(v) * color_scale);
-      patch->value[k] = v;
-      patch->weight[k] = w;
-      sum_w += w;
+  for (int j = 0; j < nv; ++j) {
+    const float dy = ((float)j - 0.5f * (float)(nv - 1)) * sv;
+    for (int i = 0; i < nh; ++i) {
+      const float dx = ((float)i - 0.5f * (float)(nh - 1)) * sh;
+      ox[k] = cx + dx;
+      oy[k] = cy + dy;
+      dist[k] = sqrt(dx * scale_h * dx * scale_h + dy * scale_v * dy * scale_v);
       ++k;
     }
   }
-  const float inv = 1.0f / sum_w;
-  float mean = 0.0f, sq = 0.0f;
-  for (int i = 0; i < NUM_SAMPLES; ++i) {
-    patch->weight[i] *= inv;
-    mean += patch->weight[i] * patch->value[i];
-    sq += patch->weight[i] * patch->value[i] * patch->value[i];
-  }
-  patch->mean = mean;
-  patch->var = sq - mean * mean;
+  return k;
 }
 
-// Bilateral NCC cost of the plane whose homography is h, at reference pixel (x, y), against
-// the source image `src` (src_width x src_height). COST_MAX when the window centre projects
-// outside the source or behind it, or when either window has (almost) no variance.
-inline float BilateralNccCost(const RefPatch* patch, int x, int y, const float* h,
+// info: the reference's VIEW_INFO block; boundaries: the reference's boundary distances of all
+// levels (offsets info[VIEW_INFO_EXTRA + l]); unused without COST_PATCH_DEFORMED.
+inline void BuildRefPatch(__global const float* images, __global const int* info,
+                          __global const uchar4* boundaries, int x, int y, RefPatch* patch) {
+  const float spatial_scale = 1.0f / (2.0f * SIGMA_SPATIAL * SIGMA_SPATIAL);
+  const float color_scale = 1.0f / (2.0f * SIGMA_COLOR * SIGMA_COLOR);
+  for (int level = 0; level < COST_SCALES; ++level) {
+    const int w = info[3 * level], h = info[3 * level + 1];
+    __global const float* image = images + info[3 * level + 2];
+    const float scale = 1.0f / (float)(1 << level);
+    const float u = ((float)x + 0.5f) * scale, v = ((float)y + 0.5f) * scale;
+    uchar4 b = (uchar4)(0, 0, 0, 0);
+#ifdef COST_PATCH_DEFORMED
+    const int lx = min(x >> level, w - 1), ly = min(y >> level, h - 1);
+    b = boundaries[info[VIEW_INFO_EXTRA + level] + ly * w + lx];
+#else
+    (void)boundaries;
+#endif
+    float dist[NUM_SAMPLES];
+    const int n = WindowLayout(b, patch->ox[level], patch->oy[level], dist);
+    patch->count[level] = n;
+    const float centre = SampleBilinear(image, w, h, u, v);
+    float sum_w = 0.0f;
+    for (int k = 0; k < n; ++k) {
+      const float val = SampleBilinear(image, w, h, u + patch->ox[level][k], v + patch->oy[level][k]) - centre;
+      const float wgt = exp(-dist[k] * spatial_scale - fabs(val) * color_scale);
+      patch->value[level][k] = val;
+      patch->weight[level][k] = wgt;
+      sum_w += wgt;
+    }
+    const float inv = 1.0f / sum_w;
+    float mean = 0.0f, sq = 0.0f;
+    for (int k = 0; k < n; ++k) {
+      patch->weight[level][k] *= inv;
+      mean += patch->weight[level][k] * patch->value[level][k];
+      sq += patch->weight[level][k] * patch->value[level][k] * patch->value[level][k];
+    }
+    patch->mean[level] = mean;
+    patch->var[level] = sq - mean * mean;
+  }
+}
+
+// Bilateral NCC cost at one level of the plane whose level-0 homography is h, at reference
+// pixel (x, y), against the source level image `src` (src_width x src_height). COST_MAX when
+// the pixel projects outside the source or behind it, or either window is (almost) flat.
+inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, const float* h,
                               __global const float* src, int src_width, int src_height) {
+  const float up = (float)(1 << level), down = 1.0f / up;
   const float3 c = ApplyHomography(h, (float)x + 0.5f, (float)y + 0.5f);
-  if (!(c.z > 0.0f) || !(c.x >= 0.0f) || !(c.x < (float)src_width) || !(c.y >= 0.0f) ||
-      !(c.y < (float)src_height)) {
+  const float cu = c.x * down, cv = c.y * down;
+  if (!(c.z > 0.0f) || !(cu >= 0.0f) || !(cu < (float)src_width) || !(cv >= 0.0f) ||
+      !(cv < (float)src_height)) {
     return COST_MAX;
   }
+  const float u = ((float)x + 0.5f) * down, v = ((float)y + 0.5f) * down;
   float shift = 0.0f, mean = 0.0f, sq = 0.0f, cross = 0.0f;
-  int k = 0;
-  for (int dy = -WINDOW_RADIUS; dy <= WINDOW_RADIUS; dy += WINDOW_STEP) {
-    for (int dx = -WINDOW_RADIUS; dx <= WINDOW_RADIUS; dx += WINDOW_STEP) {
-      const float3 q = ApplyHomography(h, (float)(x + dx) + 0.5f, (float)(y + dy) + 0.5f);
-      float s = SampleBilinear(src, src_width, src_height, q.x, q.y);
-      if (k == 0) shift = s;  // shifting by a constant keeps the float sums well conditioned
-      s -= shift;
-      const float w = patch->weight[k];
-      mean += w * s;
-      sq += w * s * s;
-      cross += w * s * patch->value[k];
-      ++k;
-    }
+  const int n = patch->count[level];
+  for (int k = 0; k < n; ++k) {
+    const float3 q = ApplyHomography(h, (u + patch->ox[level][k]) * up, (v + patch->oy[level][k]) * up);
+    float s = SampleBilinear(src, src_width, src_height, q.x * down, q.y * down);
+    if (k == 0) shift = s;  // shifting by a constant keeps the float sums well conditioned
+    s -= shift;
+    const float w = patch->weight[level][k];
+    mean += w * s;
+    sq += w * s * s;
+    cross += w * s * patch->value[level][k];
   }
   const float var = sq - mean * mean;
-  if (patch->var < MIN_REF_VARIANCE || var < MIN_VARIANCE) return COST_MAX;
-  const float cov = cross - mean * patch->mean;
-  const float ncc = cov / sqrt(patch->var * var);
+  if (patch->var[level] < MIN_REF_VARIANCE || var < MIN_VARIANCE) return COST_MAX;
+  const float cov = cross - mean * patch->mean[level];
+  const float ncc = cov / sqrt(patch->var[level] * var);
   return clamp(1.0f - ncc, 0.0f, COST_MAX);
 }
 
-// Photometric cost of `plane` at (x, y) against source j.
+// Photometric cost C_ms of `plane` at (x, y) against source j: the mean over the levels.
+// view_info holds the reference's block first, then source j's at j + 1.
 inline float SourceCost(const RefPatch* patch, float4 Kr, int x, int y, float4 plane,
-                        __global const float* src_params, __global const int* src_info,
+                        __global const float* src_params, __global const int* view_info,
                         __global const float* images, int j) {
   float h[9];
-  __global const float* sp = src_params + j * SRC_PARAM_STRIDE;
-  PlaneHomography(Kr, sp, plane, h);
-  __global const int* si = src_info + j * SRC_INFO_STRIDE;
-  return BilateralNccCost(patch, x, y, h, images + si[2], si[0], si[1]);
+  PlaneHomography(Kr, src_params + j * SRC_PARAM_STRIDE, plane, h);
+  __global const int* si = view_info + (j + 1) * VIEW_INFO_STRIDE;
+  float sum = 0.0f;
+  for (int level = 0; level < COST_SCALES; ++level) {
+    sum += BilateralNccCost(patch, level, x, y, h, images + si[3 * level + 2], si[3 * level],
+                            si[3 * level + 1]);
+  }
+  return sum * (1.0f / (float)COST_SCALES);
 }
 
 // Forward-backward reprojection error (pixels) of the plane point at (x, y) through source j's

@@ -40,11 +40,11 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
   const float4 plane = (float4)(n.x, n.y, n.z, PlaneDistance(K, n, u, v, depth));
 
   RefPatch patch;
-  BuildRefPatch(images, width, height, x, y, &patch);
+  BuildRefPatch(images, view_info, boundaries, x, y, &patch);
   float c[NUM_SOURCES];
   int valid = 0;
   for (int j = 0; j < NUM_SOURCES; ++j) {
-    c[j] = SourceCost(&patch, K, x, y, plane, src_params, src_info, images, j);
+    c[j] = SourceCost(&patch, K, x, y, plane, src_params, view_info, images, j);
     if (c[j] < COST_MAX) ++valid;
     if (geometric) c[j] += geom_weight * SourceGeometricCost(&pb, x, y, plane, j);
   }

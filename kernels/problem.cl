@@ -7,12 +7,13 @@
 // Defines: NUM_SOURCES.
 
 typedef struct {
-  __global const float* images;      // reference image at offset 0, sources at src_info[2]
-  int width, height;                 // reference size, pixels
-  float4 K;                          // reference fx, fy, cx, cy
+  __global const float* images;      // every level of the reference and the sources
+  int width, height;                 // reference size at level 0, pixels
+  float4 K;                          // reference fx, fy, cx, cy at level 0
   __global const float* src_params;  // NUM_SOURCES blocks of SRC_PARAM_STRIDE
-  __global const int* src_info;      // NUM_SOURCES blocks of SRC_INFO_STRIDE
-  __global const float* src_depths;  // source depth maps (geometric passes), offsets src_info[3]
+  __global const int* view_info;     // 1 + NUM_SOURCES blocks of VIEW_INFO_STRIDE
+  __global const uchar4* boundaries; // reference boundary distances, all levels
+  __global const float* src_depths;  // source depth maps (geometric passes)
   int geometric;                     // 1 in geometric passes
   float geom_weight;                 // lambda
   float geom_max_cost;               // pixels
@@ -20,9 +21,9 @@ typedef struct {
 } Problem;
 
 inline float SourceGeometricCost(const Problem* pb, int x, int y, float4 plane, int j) {
-  __global const int* si = pb->src_info + j * SRC_INFO_STRIDE;
+  __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
   return GeometricCost(pb->K, x, y, plane, pb->src_params + j * SRC_PARAM_STRIDE,
-                       pb->src_depths + si[3], si[0], si[1], pb->geom_max_cost);
+                       pb->src_depths + si[VIEW_INFO_EXTRA], si[0], si[1], pb->geom_max_cost);
 }
 
 inline float WeightedCost(const Problem* pb, const RefPatch* patch, int x, int y, float4 plane,
@@ -30,7 +31,7 @@ inline float WeightedCost(const Problem* pb, const RefPatch* patch, int x, int y
   float acc = 0.0f;
   for (int j = 0; j < NUM_SOURCES; ++j) {
     if (weights[j] > 0.0f) {
-      float c = SourceCost(patch, pb->K, x, y, plane, pb->src_params, pb->src_info, pb->images, j);
+      float c = SourceCost(patch, pb->K, x, y, plane, pb->src_params, pb->view_info, pb->images, j);
       if (pb->geometric) c += pb->geom_weight * SourceGeometricCost(pb, x, y, plane, j);
       acc += weights[j] * c;
       *evals += 1u;
@@ -45,13 +46,15 @@ inline bool DepthInRange(const Problem* pb, float depth) {
 
 #define PROBLEM_ARGS                                                                     \
   __global const float *images, int width, int height, float4 K,                        \
-      __global const float *src_params, __global const int *src_info,                   \
-      __global const float *src_depths, int geometric, float geom_weight,               \
+      __global const float *src_params, __global const int *view_info,                  \
+      __global const uchar4 *boundaries, __global const float *src_depths,              \
+      int geometric, float geom_weight,                                                  \
       float geom_max_cost, float depth_min, float depth_max
 
 #define MAKE_PROBLEM(pb)                                                                 \
   Problem pb;                                                                            \
   pb.images = images; pb.width = width; pb.height = height; pb.K = K;                   \
-  pb.src_params = src_params; pb.src_info = src_info; pb.src_depths = src_depths;       \
+  pb.src_params = src_params; pb.view_info = view_info; pb.boundaries = boundaries;     \
+  pb.src_depths = src_depths;                                                            \
   pb.geometric = geometric; pb.geom_weight = geom_weight; pb.geom_max_cost = geom_max_cost; \
   pb.depth_min = depth_min; pb.depth_max = depth_max

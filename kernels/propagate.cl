@@ -25,7 +25,7 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
   uint evals = 0;
 
   RefPatch patch;
-  BuildRefPatch(images, width, height, x, y, &patch);
+  BuildRefPatch(images, view_info, boundaries, x, y, &patch);
 
   int winner[NUM_CANDIDATES];
   for (int d = 0; d < NUM_CANDIDATES; ++d) winner[d] = winners[NUM_CANDIDATES * center + d];
@@ -37,7 +37,7 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
     for (int j = 0; j < NUM_SOURCES; ++j) {
       float c = COST_MAX, g = geom_max_cost;
       if (winner[d] >= 0) {
-        c = SourceCost(&patch, K, x, y, plane, src_params, src_info, images, j);
+        c = SourceCost(&patch, K, x, y, plane, src_params, view_info, images, j);
         g = geometric ? SourceGeometricCost(&pb, x, y, plane, j) : 0.0f;
         ++evals;
       }

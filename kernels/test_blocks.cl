@@ -41,18 +41,19 @@ __kernel void TestBilinear(__global const float* image, int width, int height,
 }
 
 // Cost of planes[i] at pixels[i] against source 0 (photometric) and its geometric term.
-__kernel void TestCosts(__global const float* images, int width, int height, float4 K,
-                        __global const float* src_params, __global const int* src_info,
+__kernel void TestCosts(__global const float* images, float4 K, __global const float* src_params,
+                        __global const int* view_info, __global const uchar4* boundaries,
                         __global const float* src_depths, float geom_max_cost,
                         __global const int2* pixels, __global const float4* planes,
                         __global float* out) {
   const int i = get_global_id(0);
   RefPatch patch;
-  BuildRefPatch(images, width, height, pixels[i].x, pixels[i].y, &patch);
-  out[2 * i] = SourceCost(&patch, K, pixels[i].x, pixels[i].y, planes[i], src_params, src_info,
+  BuildRefPatch(images, view_info, boundaries, pixels[i].x, pixels[i].y, &patch);
+  out[2 * i] = SourceCost(&patch, K, pixels[i].x, pixels[i].y, planes[i], src_params, view_info,
                           images, 0);
+  __global const int* si = view_info + VIEW_INFO_STRIDE;
   out[2 * i + 1] = GeometricCost(K, pixels[i].x, pixels[i].y, planes[i], src_params,
-                                 src_depths + src_info[3], src_info[0], src_info[1], geom_max_cost);
+                                 src_depths + si[VIEW_INFO_EXTRA], si[0], si[1], geom_max_cost);
 }
 
 // View weights of item i from costs[i * 8 * NUM_SOURCES ...] and prior[i * NUM_SOURCES ...].

@@ -1,5 +1,6 @@
-// Host driver of the PatchMatch kernels: uploads one problem, runs init, the red/black
-// iterations and the median filter, and reads the maps back (DESIGN §3, §3.10).
+// Host driver of the PatchMatch kernels: packs one problem's image pyramids, labels and
+// boundary distances, uploads them once, runs init, the red/black iterations (domain search,
+// then update) and the median filter, and reads the maps back (DESIGN §3, §3.1, §3.10).
 #include "sdmvs/mvs/patch_match.h"
 
 #include <chrono>
@@ -9,30 +10,24 @@
 
 #include "cl/context.h"
 #include "mvs/patch_match_programs.h"
+#include "mvs/pyramid.h"
 #include "mvs/source_params.h"
 #include "sdmvs/core/error.h"
+#include "seg/boundary_distances_cl.h"
 
 namespace sdmvs {
 
 namespace {
 
-// Kernel files of one PatchMatch program, in dependency order.
 const std::vector<std::string> kDomainFiles = {"domains.cl"};
+// Kernel files of one PatchMatch program, in dependency order.
 const std::vector<std::string> kPatchMatchFiles = {
     "common.cl", "cost.cl",      "problem.cl", "view_selection.cl",
     "refine.cl", "propagate.cl", "init.cl",    "filter.cl"};
 
-}  // namespace
-
-std::string DomainProgramOptions(const PatchMatchOptions& options) {
-  std::string s = "-cl-std=CL1.2 -DPROPAGATION_ACMMP -DPROP_SCALES=" +
-                  std::to_string(options.prop_scales) + " -DPROP_PATCH_SIDE=47 -DDOMAIN_TILE=" +
-                  std::to_string(kDomainTile) + " -DDOMAIN_CHUNK=" + std::to_string(kDomainChunk);
-  if (options.domain_search == "serial") s += " -DDOMAIN_SEARCH_SERIAL";
-  return s;
-}
-
-namespace {
+constexpr int kViewInfoStride = 12;  // kernels/cost.cl VIEW_INFO_STRIDE
+constexpr int kViewInfoExtra = 9;    // kernels/cost.cl VIEW_INFO_EXTRA
+constexpr int kMaxLevels = 3;
 
 std::string FloatLiteral(float value) {
   char buffer[64];
@@ -48,7 +43,41 @@ uint32_t RngIteration(int pass, int iteration, int color) {
          static_cast<uint32_t>(color) + 1u;
 }
 
+// Pyramid levels whose boundary distances the kernels read.
+int BoundaryLevels(const PatchMatchOptions& o) {
+  int levels = 0;
+  if (o.cost_patch == "deformed") levels = std::max(levels, o.cost_scales);
+  if (o.propagation == "deformed") levels = std::max(levels, o.prop_scales);
+  return levels;
+}
+
 }  // namespace
+
+std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_sources) {
+  std::ostringstream s;
+  s << "-cl-std=CL1.2 -DNUM_SOURCES=" << num_sources
+    << " -DNUM_VIEW_SAMPLES=" << options.num_view_samples
+    << " -DWINDOW_RADIUS=" << options.window_radius << " -DWINDOW_STEP=" << options.window_step
+    << " -DSIGMA_SPATIAL=" << FloatLiteral(options.sigma_spatial)
+    << " -DSIGMA_COLOR=" << FloatLiteral(options.sigma_color)
+    << " -DCOST_SCALES=" << options.cost_scales;
+  if (options.cost_patch == "deformed") s << " -DCOST_PATCH_DEFORMED";
+  if (options.refine == "none") s << " -DREFINE_NONE";
+  if (options.min_texture > 0) {
+    s << " -DMIN_REF_VARIANCE=" << FloatLiteral(std::max(1e-5f, options.min_texture * options.min_texture));
+  }
+  return s.str();
+}
+
+std::string DomainProgramOptions(const PatchMatchOptions& options) {
+  std::string s = std::string("-cl-std=CL1.2 ") +
+                  (options.propagation == "deformed" ? "-DPROPAGATION_DEFORMED" : "-DPROPAGATION_ACMMP") +
+                  " -DPROP_SCALES=" + std::to_string(options.prop_scales) +
+                  " -DPROP_PATCH_SIDE=47 -DDOMAIN_TILE=" + std::to_string(kDomainTile) +
+                  " -DDOMAIN_CHUNK=" + std::to_string(kDomainChunk);
+  if (options.domain_search == "serial") s += " -DDOMAIN_SEARCH_SERIAL";
+  return s;
+}
 
 struct PatchMatch::Impl {
   PatchMatchOptions options;
@@ -56,20 +85,6 @@ struct PatchMatch::Impl {
   uint64_t peak_bytes = 0;
 
   Impl(const DeviceInfo& device, const PatchMatchOptions& opts) : options(opts), context(device) {}
-
-  std::string ProgramOptions(int num_sources) const {
-    std::ostringstream s;
-    s << "-cl-std=CL1.2 -DNUM_SOURCES=" << num_sources
-      << " -DNUM_VIEW_SAMPLES=" << options.num_view_samples
-      << " -DWINDOW_RADIUS=" << options.window_radius << " -DWINDOW_STEP=" << options.window_step
-      << " -DSIGMA_SPATIAL=" << FloatLiteral(options.sigma_spatial)
-      << " -DSIGMA_COLOR=" << FloatLiteral(options.sigma_color);
-    if (options.refine == "none") s << " -DREFINE_NONE";
-    if (options.min_texture > 0) {
-      s << " -DMIN_REF_VARIANCE=" << FloatLiteral(std::max(1e-5f, options.min_texture * options.min_texture));
-    }
-    return s.str();
-  }
 };
 
 PatchMatch::PatchMatch(const DeviceInfo& device, const PatchMatchOptions& options)
@@ -82,13 +97,16 @@ PatchMatch::~PatchMatch() = default;
 const DeviceInfo& PatchMatch::device() const { return impl_->context.info(); }
 uint64_t PatchMatch::peak_device_bytes() const { return impl_->peak_bytes; }
 
-uint64_t PatchMatch::EstimateDeviceBytes(int width, int height, int num_sources) {
+uint64_t PatchMatch::EstimateDeviceBytes(int width, int height, int num_sources,
+                                         const PatchMatchOptions& options) {
   const uint64_t n = static_cast<uint64_t>(width) * height;
-  const uint64_t images = n * (1 + num_sources) * sizeof(float);
-  const uint64_t hypotheses = n * (4 + 1 + 1 + 1) * sizeof(float);  // plane, cost, views, count
+  const double pyramid = options.cost_scales == 1 ? 1.0 : options.cost_scales == 2 ? 1.25 : 1.3125;
+  const uint64_t images = static_cast<uint64_t>(n * (1 + num_sources) * pyramid) * sizeof(float);
+  const uint64_t hypotheses = n * (4 + 1 + 1 + 1 + 8) * sizeof(float);  // plane, cost, views, count, winners
+  const uint64_t masks = BoundaryLevels(options) > 0 ? n * 2 + static_cast<uint64_t>(n * 1.3125) * 4 : 0;
   const uint64_t source_depths = n * num_sources * sizeof(float);
   const uint64_t init_and_outputs = n * (4 + 5) * sizeof(float);
-  return images + hypotheses + source_depths + init_and_outputs;
+  return images + hypotheses + masks + source_depths + init_and_outputs;
 }
 
 PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
@@ -96,56 +114,89 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   const PatchMatchOptions& opt = impl_->options;
   ocl::ClContext& ctx = impl_->context;
   const int S = static_cast<int>(in.sources.size());
-  Require(S >= 1 && S <= 32, "view " + std::to_string(in.view_id) + ": " + std::to_string(S) +
+  const std::string view = "view " + std::to_string(in.view_id);
+  Require(S >= 1 && S <= 32, view + ": " + std::to_string(S) +
                                  " source views; PatchMatch needs 1 to 32 (--max_src_images)");
   Require(in.depth_min > 0 && in.depth_max > in.depth_min,
-          "view " + std::to_string(in.view_id) + ": invalid depth range [" +
-              std::to_string(in.depth_min) + ", " + std::to_string(in.depth_max) +
-              "] (set --depth_min/--depth_max)");
+          view + ": invalid depth range [" + std::to_string(in.depth_min) + ", " +
+              std::to_string(in.depth_max) + "] (set --depth_min/--depth_max)");
   const int W = in.ref.camera.width, H = in.ref.camera.height;
   const size_t N = static_cast<size_t>(W) * H;
+  const int levels = opt.cost_scales;
+  const int boundary_levels = BoundaryLevels(opt);
 
-  // Pack images back to back and the per-source parameter blocks.
-  std::vector<int> info(static_cast<size_t>(S) * kSourceInfoStride, 0);
+  // Image pyramids of the reference and the sources, back to back, and the view table.
+  std::vector<int> info(static_cast<size_t>(1 + S) * kViewInfoStride, 0);
+  std::vector<float> images;
   std::vector<float> params(static_cast<size_t>(S) * kSourceParamStride, 0.0f);
-  size_t image_floats = N, depth_floats = 0;
-  for (int j = 0; j < S; ++j) {
-    const Camera& c = in.sources[j].camera;
-    const auto p = PackSourceParams(in.ref.camera, c);
-    std::copy(p.begin(), p.end(), params.begin() + static_cast<size_t>(j) * kSourceParamStride);
-    info[j * kSourceInfoStride + 0] = c.width;
-    info[j * kSourceInfoStride + 1] = c.height;
-    info[j * kSourceInfoStride + 2] = static_cast<int>(image_floats);
-    info[j * kSourceInfoStride + 3] = static_cast<int>(depth_floats);
-    image_floats += static_cast<size_t>(c.width) * c.height;
-    if (in.geometric) depth_floats += static_cast<size_t>(c.width) * c.height;
+  size_t depth_floats = 0;
+  for (int v = 0; v <= S; ++v) {
+    const PatchMatchView& pv = v == 0 ? in.ref : in.sources[v - 1];
+    const Pyramid pyramid = BuildPyramid(pv.gray, pv.camera.width, pv.camera.height, levels);
+    for (int l = 0; l < levels; ++l) {
+      info[v * kViewInfoStride + 3 * l + 0] = pyramid.levels[l].width;
+      info[v * kViewInfoStride + 3 * l + 1] = pyramid.levels[l].height;
+      info[v * kViewInfoStride + 3 * l + 2] = static_cast<int>(images.size() + pyramid.levels[l].offset);
+    }
+    images.insert(images.end(), pyramid.data.begin(), pyramid.data.end());
+    if (v == 0) continue;
+    const auto p = PackSourceParams(in.ref.camera, pv.camera);
+    std::copy(p.begin(), p.end(), params.begin() + static_cast<size_t>(v - 1) * kSourceParamStride);
+    info[v * kViewInfoStride + kViewInfoExtra] = static_cast<int>(depth_floats);
+    if (in.geometric) depth_floats += static_cast<size_t>(pv.camera.width) * pv.camera.height;
   }
-  std::vector<float> images(image_floats);
-  std::copy(in.ref.gray, in.ref.gray + N, images.begin());
   std::vector<float> depths(std::max<size_t>(depth_floats, 1), 0.0f);
-  for (int j = 0; j < S; ++j) {
-    const Camera& c = in.sources[j].camera;
-    const size_t n = static_cast<size_t>(c.width) * c.height;
-    std::copy(in.sources[j].gray, in.sources[j].gray + n, images.begin() + info[j * kSourceInfoStride + 2]);
-    if (in.geometric) {
+  if (in.geometric) {
+    for (int j = 0; j < S; ++j) {
+      const Camera& c = in.sources[j].camera;
       const DenseMap* d = in.sources[j].depth;
       Require(d && d->width == c.width && d->height == c.height,
-              "view " + std::to_string(in.view_id) + ": geometric pass needs the depth map of "
-              "source " + std::to_string(j) + " at " + std::to_string(c.width) + "x" +
-              std::to_string(c.height));
-      std::copy(d->Plane(0), d->Plane(0) + n, depths.begin() + info[j * kSourceInfoStride + 3]);
+              view + ": geometric pass needs the depth map of source " + std::to_string(j) +
+                  " at " + std::to_string(c.width) + "x" + std::to_string(c.height));
+      std::copy(d->Plane(0), d->Plane(0) + static_cast<size_t>(c.width) * c.height,
+                depths.begin() + info[(j + 1) * kViewInfoStride + kViewInfoExtra]);
     }
   }
   std::vector<float> init_depth(1, 0.0f), init_normal(3, 0.0f);
   const bool use_init = in.init != nullptr;
   if (use_init) {
     Require(in.init->width == W && in.init->height == H && in.init->channels >= 4,
-            "view " + std::to_string(in.view_id) + ": previous-pass map has the wrong size");
+            view + ": previous-pass map has the wrong size");
     init_depth.assign(in.init->Plane(0), in.init->Plane(0) + N);
     init_normal.assign(in.init->Plane(1), in.init->Plane(1) + 3 * N);
   }
 
-  cl::Program& program = ctx.Program(kPatchMatchFiles, impl_->ProgramOptions(S));
+  // Labels of every level the boundary distances are needed at, back to back; the level-0
+  // labels also serve the deformed propagation's same-instance test.
+  std::vector<cl_ushort> labels(1, 0);
+  std::vector<int> boundary_width(kMaxLevels, 1), boundary_height(kMaxLevels, 1), boundary_offset(kMaxLevels, 0);
+  size_t boundary_count = 1;
+  if (boundary_levels > 0) {
+    LabelMap level0;
+    if (in.labels) {
+      Require(in.labels->width == W && in.labels->height == H,
+              view + ": instance labels are " + std::to_string(in.labels->width) + "x" +
+                  std::to_string(in.labels->height) + ", the image is " + std::to_string(W) + "x" +
+                  std::to_string(H));
+      level0 = *in.labels;
+    } else {
+      level0.width = W;
+      level0.height = H;
+      level0.labels.assign(N, 1);
+    }
+    const std::vector<LabelMap> pyramid = LabelPyramid(level0, std::max(boundary_levels, opt.prop_scales));
+    labels.clear();
+    for (int l = 0; l < static_cast<int>(pyramid.size()); ++l) {
+      boundary_width[l] = pyramid[l].width;
+      boundary_height[l] = pyramid[l].height;
+      boundary_offset[l] = static_cast<int>(labels.size());
+      labels.insert(labels.end(), pyramid[l].labels.begin(), pyramid[l].labels.end());
+      info[kViewInfoExtra + l] = boundary_offset[l];
+    }
+    boundary_count = labels.size();
+  }
+
+  cl::Program& program = ctx.Program(kPatchMatchFiles, PatchMatchProgramOptions(opt, S));
   cl::Kernel init_kernel = ctx.Kernel(program, "InitHypotheses");
   cl::Kernel update_kernel = ctx.Kernel(program, "CheckerboardUpdate");
   cl::Kernel filter_kernel = ctx.Kernel(program, "CheckerboardMedianFilter");
@@ -156,30 +207,10 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   const uint64_t bytes_before = ctx.bytes_allocated();
   std::vector<std::pair<cl::Buffer, size_t>> owned;
   auto make = [&](size_t bytes, const std::string& what) {
-    cl::Buffer b = ctx.Allocate(bytes, what + " of view " + std::to_string(in.view_id));
+    cl::Buffer b = ctx.Allocate(bytes, what + " of " + view);
     owned.emplace_back(b, bytes);
     return b;
   };
-  cl::Buffer d_images = make(images.size() * sizeof(float), "images");
-  cl::Buffer d_params = make(params.size() * sizeof(float), "camera parameters");
-  cl::Buffer d_info = make(info.size() * sizeof(int), "view table");
-  cl::Buffer d_depths = make(depths.size() * sizeof(float), "source depth maps");
-  cl::Buffer d_planes = make(N * sizeof(cl_float4), "plane hypotheses");
-  cl::Buffer d_costs = make(N * sizeof(float), "costs");
-  cl::Buffer d_selected = make(N * sizeof(cl_uint), "selected views");
-  cl::Buffer d_evals = make(N * sizeof(cl_uint), "evaluation counters");
-  cl::Buffer d_init_depth = make(init_depth.size() * sizeof(float), "initial depths");
-  cl::Buffer d_init_normal = make(init_normal.size() * sizeof(float), "initial normals");
-  cl::Buffer d_out_depth = make(N * sizeof(float), "output depths");
-  cl::Buffer d_out_normal = make(3 * N * sizeof(float), "output normals");
-  cl::Buffer d_out_cost = make(N * sizeof(float), "output costs");
-  cl::Buffer d_winners = make(8 * N * sizeof(cl_int), "domain winners");
-  const std::vector<cl_ushort> no_labels(1, 0);
-  const std::vector<cl_uchar4> no_boundaries(1);
-  cl::Buffer d_labels = make(no_labels.size() * sizeof(cl_ushort), "instance labels");
-  cl::Buffer d_boundaries = make(no_boundaries.size() * sizeof(cl_uchar4), "boundary distances");
-  const uint64_t this_pass_bytes = ctx.bytes_allocated() - bytes_before;
-  impl_->peak_bytes = std::max(impl_->peak_bytes, ctx.peak_bytes_allocated());
   struct ReleaseGuard {
     ocl::ClContext& ctx;
     std::vector<std::pair<cl::Buffer, size_t>>& owned;
@@ -187,6 +218,24 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
       for (auto& b : owned) ctx.Release(b.second);
     }
   } guard{ctx, owned};
+  cl::Buffer d_images = make(images.size() * sizeof(float), "image pyramids");
+  cl::Buffer d_params = make(params.size() * sizeof(float), "camera parameters");
+  cl::Buffer d_info = make(info.size() * sizeof(int), "view table");
+  cl::Buffer d_depths = make(depths.size() * sizeof(float), "source depth maps");
+  cl::Buffer d_planes = make(N * sizeof(cl_float4), "plane hypotheses");
+  cl::Buffer d_costs = make(N * sizeof(float), "costs");
+  cl::Buffer d_selected = make(N * sizeof(cl_uint), "selected views");
+  cl::Buffer d_evals = make(N * sizeof(cl_uint), "evaluation counters");
+  cl::Buffer d_winners = make(8 * N * sizeof(cl_int), "domain winners");
+  cl::Buffer d_labels = make(labels.size() * sizeof(cl_ushort), "instance labels");
+  cl::Buffer d_boundaries = make(boundary_count * sizeof(cl_uchar4), "boundary distances");
+  cl::Buffer d_init_depth = make(init_depth.size() * sizeof(float), "initial depths");
+  cl::Buffer d_init_normal = make(init_normal.size() * sizeof(float), "initial normals");
+  cl::Buffer d_out_depth = make(N * sizeof(float), "output depths");
+  cl::Buffer d_out_normal = make(3 * N * sizeof(float), "output normals");
+  cl::Buffer d_out_cost = make(N * sizeof(float), "output costs");
+  const uint64_t this_pass_bytes = ctx.bytes_allocated() - bytes_before;
+  impl_->peak_bytes = std::max(impl_->peak_bytes, ctx.peak_bytes_allocated());
 
   cl::CommandQueue& q = ctx.queue();
   try {
@@ -196,11 +245,15 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
     q.enqueueWriteBuffer(d_depths, CL_FALSE, 0, depths.size() * sizeof(float), depths.data());
     q.enqueueWriteBuffer(d_init_depth, CL_FALSE, 0, init_depth.size() * sizeof(float), init_depth.data());
     q.enqueueWriteBuffer(d_init_normal, CL_FALSE, 0, init_normal.size() * sizeof(float), init_normal.data());
+    q.enqueueWriteBuffer(d_labels, CL_FALSE, 0, labels.size() * sizeof(cl_ushort), labels.data());
     q.enqueueFillBuffer(d_evals, cl_uint(0), 0, N * sizeof(cl_uint));
-    q.enqueueWriteBuffer(d_labels, CL_FALSE, 0, no_labels.size() * sizeof(cl_ushort), no_labels.data());
-    q.enqueueWriteBuffer(d_boundaries, CL_FALSE, 0, no_boundaries.size() * sizeof(cl_uchar4), no_boundaries.data());
+    q.enqueueFillBuffer(d_boundaries, cl_uchar4{{0, 0, 0, 0}}, 0, boundary_count * sizeof(cl_uchar4));
   } catch (const cl::Error& e) {
-    ctx.Fail(e, "uploading the images of view " + std::to_string(in.view_id));
+    ctx.Fail(e, "uploading the images of " + view);
+  }
+  for (int l = 0; l < boundary_levels; ++l) {
+    EnqueueBoundaryDistances(ctx, d_labels, d_boundaries, boundary_width[l], boundary_height[l],
+                             boundary_offset[l], boundary_width[l]);
   }
 
   const cl_float4 K = {{static_cast<float>(in.ref.camera.fx()), static_cast<float>(in.ref.camera.fy()),
@@ -208,6 +261,7 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   const cl_uint seed_lo = static_cast<cl_uint>(opt.seed & 0xffffffffu);
   const cl_uint seed_hi = static_cast<cl_uint>(opt.seed >> 32);
   const cl_int geometric = in.geometric ? 1 : 0;
+  // Arguments 0..12 of every PatchMatch kernel (PROBLEM_ARGS in kernels/problem.cl).
   auto set_problem_args = [&](cl::Kernel& k) {
     k.setArg(0, d_images);
     k.setArg(1, W);
@@ -215,12 +269,13 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
     k.setArg(3, K);
     k.setArg(4, d_params);
     k.setArg(5, d_info);
-    k.setArg(6, d_depths);
-    k.setArg(7, geometric);
-    k.setArg(8, opt.geom_consistency_weight);
-    k.setArg(9, opt.geom_max_cost);
-    k.setArg(10, static_cast<float>(in.depth_min));
-    k.setArg(11, static_cast<float>(in.depth_max));
+    k.setArg(6, d_boundaries);
+    k.setArg(7, d_depths);
+    k.setArg(8, geometric);
+    k.setArg(9, opt.geom_consistency_weight);
+    k.setArg(10, opt.geom_max_cost);
+    k.setArg(11, static_cast<float>(in.depth_min));
+    k.setArg(12, static_cast<float>(in.depth_max));
   };
 
   const cl::NDRange local(16, 4);
@@ -228,17 +283,17 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   const cl::NDRange half(RoundUp((W + 1) / 2, 16), RoundUp(H, 4));
 
   set_problem_args(init_kernel);
-  init_kernel.setArg(12, d_planes);
-  init_kernel.setArg(13, d_costs);
-  init_kernel.setArg(14, d_selected);
-  init_kernel.setArg(15, d_evals);
-  init_kernel.setArg(16, d_init_depth);
-  init_kernel.setArg(17, d_init_normal);
-  init_kernel.setArg(18, cl_int(use_init ? 1 : 0));
-  init_kernel.setArg(19, cl_uint(RngIteration(in.pass, 0, 0) - 1u));
-  init_kernel.setArg(20, seed_lo);
-  init_kernel.setArg(21, seed_hi);
-  init_kernel.setArg(22, cl_uint(in.view_id));
+  init_kernel.setArg(13, d_planes);
+  init_kernel.setArg(14, d_costs);
+  init_kernel.setArg(15, d_selected);
+  init_kernel.setArg(16, d_evals);
+  init_kernel.setArg(17, d_init_depth);
+  init_kernel.setArg(18, d_init_normal);
+  init_kernel.setArg(19, cl_int(use_init ? 1 : 0));
+  init_kernel.setArg(20, cl_uint(RngIteration(in.pass, 0, 0) - 1u));
+  init_kernel.setArg(21, seed_lo);
+  init_kernel.setArg(22, seed_hi);
+  init_kernel.setArg(23, cl_uint(in.view_id));
   ctx.Launch(init_kernel, full, local);
 
   domain_kernel.setArg(0, d_costs);
@@ -246,30 +301,30 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   domain_kernel.setArg(2, H);
   domain_kernel.setArg(3, d_labels);
   domain_kernel.setArg(4, d_boundaries);
-  domain_kernel.setArg(5, cl_int4{{W, W / 2, W / 4, 0}});
-  domain_kernel.setArg(6, cl_int4{{H, H / 2, H / 4, 0}});
-  domain_kernel.setArg(7, cl_int4{{0, 0, 0, 0}});
+  domain_kernel.setArg(5, cl_int4{{boundary_width[0], boundary_width[1], boundary_width[2], 0}});
+  domain_kernel.setArg(6, cl_int4{{boundary_height[0], boundary_height[1], boundary_height[2], 0}});
+  domain_kernel.setArg(7, cl_int4{{boundary_offset[0], boundary_offset[1], boundary_offset[2], 0}});
   domain_kernel.setArg(9, d_winners);
   const cl::NDRange domain_global(RoundUp((W + 1) / 2, kDomainTile), H);
   const cl::NDRange domain_local(kDomainTile, 1);
 
   const int iterations = in.geometric ? opt.num_geom_iterations : opt.num_iterations;
   set_problem_args(update_kernel);
-  update_kernel.setArg(12, d_planes);
-  update_kernel.setArg(13, d_costs);
-  update_kernel.setArg(14, d_selected);
-  update_kernel.setArg(15, d_evals);
-  update_kernel.setArg(16, d_winners);
+  update_kernel.setArg(13, d_planes);
+  update_kernel.setArg(14, d_costs);
+  update_kernel.setArg(15, d_selected);
+  update_kernel.setArg(16, d_evals);
+  update_kernel.setArg(17, d_winners);
   for (int it = 0; it < iterations; ++it) {
     for (int color = 0; color < 2; ++color) {
       domain_kernel.setArg(8, cl_int(color));
       ctx.Launch(domain_kernel, domain_global, domain_local);
-      update_kernel.setArg(17, cl_int(color));
-      update_kernel.setArg(18, cl_int(it));
-      update_kernel.setArg(19, cl_uint(RngIteration(in.pass, it, color)));
-      update_kernel.setArg(20, seed_lo);
-      update_kernel.setArg(21, seed_hi);
-      update_kernel.setArg(22, cl_uint(in.view_id));
+      update_kernel.setArg(18, cl_int(color));
+      update_kernel.setArg(19, cl_int(it));
+      update_kernel.setArg(20, cl_uint(RngIteration(in.pass, it, color)));
+      update_kernel.setArg(21, seed_lo);
+      update_kernel.setArg(22, seed_hi);
+      update_kernel.setArg(23, cl_uint(in.view_id));
       ctx.Launch(update_kernel, half, local);
     }
   }
@@ -308,7 +363,7 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
     q.enqueueReadBuffer(d_out_cost, CL_FALSE, 0, N * sizeof(float), out.cost.data.data());
     q.enqueueReadBuffer(d_evals, CL_TRUE, 0, N * sizeof(cl_uint), evals.data());
   } catch (const cl::Error& e) {
-    ctx.Fail(e, "reading back the maps of view " + std::to_string(in.view_id));
+    ctx.Fail(e, "reading back the maps of " + view);
   }
   out.evaluations = std::accumulate(evals.begin(), evals.end(), 0.0);
   out.device_bytes = this_pass_bytes;

@@ -58,14 +58,15 @@ void PatchMatchOptions::Check() const {
   CheckRange("window_step", window_step, 1, 4);
   CheckPositive("sigma_spatial", sigma_spatial, "number of pixels");
   CheckPositive("sigma_color", sigma_color, "number of gray levels");
-  CheckNamed("cost_patch", cost_patch, {"square"});
+  CheckNamed("cost_patch", cost_patch, {"square", "deformed"});
+  CheckRange("cost_scales", cost_scales, 1, 3);
   CheckRange("num_iterations", num_iterations, 1, 1000);
   CheckRange("num_geom_passes", num_geom_passes, 0, 5);
   CheckRange("num_geom_iterations", num_geom_iterations, 1, 1000);
   CheckNonNegative("geom_consistency_weight", geom_consistency_weight, "weight");
   CheckPositive("geom_max_cost", geom_max_cost, "number of pixels");
   CheckRange("num_view_samples", num_view_samples, 1, 64);
-  CheckNamed("propagation", propagation, {"acmmp"});
+  CheckNamed("propagation", propagation, {"acmmp", "deformed"});
   CheckRange("prop_scales", prop_scales, 1, 3);
   CheckNamed("domain_search", domain_search, {"balanced", "serial"});
   CheckNonNegative("min_texture", min_texture, "number of gray levels");

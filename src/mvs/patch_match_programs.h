@@ -9,6 +9,9 @@ namespace sdmvs {
 constexpr int kDomainTile = 32;     // pixels per work-group of the load-balanced domain search
 constexpr int kDomainChunk = 1024;  // (pixel, domain, candidate) triples per reduction round
 
+// -D options of the PatchMatch program (common.cl ... filter.cl) for num_sources sources.
+std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_sources);
+
 // -D options of kernels/domains.cl for these options.
 std::string DomainProgramOptions(const PatchMatchOptions& options);
 

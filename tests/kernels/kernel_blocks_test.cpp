@@ -6,12 +6,14 @@
 // exactly equal (they compare the same stored floats).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include <Eigen/Geometry>
 
 #include "cl/context.h"
+#include "mvs/pyramid.h"
 #include "mvs/reference/cost_reference.h"
 #include "mvs/reference/geometry_reference.h"
 #include "mvs/reference/rng_reference.h"
@@ -222,17 +224,15 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
   const auto params = PackSourceParams(views.ref, views.src);
   const reference::Intrinsics K = RefK(views.ref);
   const int W = 64, H = 48;
-  std::vector<float> images = TexturedImage(W, H, 1);
-  const std::vector<float> src = TexturedImage(W, H, 2);
-  images.insert(images.end(), src.begin(), src.end());
+  std::vector<float> ref_image = TexturedImage(W, H, 1);
+  const std::vector<float> src_image = TexturedImage(W, H, 2);
   // A flat region in the reference to exercise the variance guard.
-  for (int y = 0; y < 12; ++y) for (int x = 0; x < 12; ++x) images[y * W + x] = 100.0f;
+  for (int y = 0; y < 12; ++y) for (int x = 0; x < 12; ++x) ref_image[y * W + x] = 100.0f;
   std::vector<float> src_depth(W * H);
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> udepth(4, 6);
   for (auto& d : src_depth) d = udepth(rng);
   for (int i = 0; i < 40; ++i) src_depth[i * 13] = 0.0f;  // invalid source depths
-  const std::vector<int> info = {W, H, W * H, 0};
   const int n = 256;
   std::vector<cl_int2> pixels(n);
   std::vector<cl_float4> planes(n);
@@ -244,49 +244,118 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
     planes[i] = {{normal.x, normal.y, normal.z,
                   reference::PlaneDistance(K, normal, pixels[i].s[0] + 0.5f, pixels[i].s[1] + 0.5f, ud(rng))}};
   }
-  const reference::WindowParams window;
-  int max_cost_count = 0, geom_capped = 0;
-  for (const DeviceInfo& device : test::TestDevices()) {
-    ocl::ClContext ctx(device);
-    cl::Program& program = ctx.Program(kFiles, Options());
-    cl::Buffer d_images = Upload(ctx, images);
-    cl::Buffer d_params = Upload(ctx, std::vector<float>(params.begin(), params.end()));
-    cl::Buffer d_info = Upload(ctx, info);
-    cl::Buffer d_depth = Upload(ctx, src_depth);
-    cl::Buffer d_pixels = Upload(ctx, pixels);
-    cl::Buffer d_planes = Upload(ctx, planes);
-    cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, 2 * n * sizeof(float));
-    cl::Kernel k = ctx.Kernel(program, "TestCosts");
-    int a = 0;
-    k.setArg(a++, d_images);
-    k.setArg(a++, W);
-    k.setArg(a++, H);
-    k.setArg(a++, cl_float4{{K.fx, K.fy, K.cx, K.cy}});
-    k.setArg(a++, d_params);
-    k.setArg(a++, d_info);
-    k.setArg(a++, d_depth);
-    k.setArg(a++, 3.0f);
-    k.setArg(a++, d_pixels);
-    k.setArg(a++, d_planes);
-    k.setArg(a++, out);
-    ctx.Launch(k, cl::NDRange(n), cl::NDRange(64));
-    const auto got = Download<float>(ctx, out, 2 * n);
-    for (int i = 0; i < n; ++i) {
-      const int x = pixels[i].s[0], y = pixels[i].s[1];
-      const reference::Vec4 p{planes[i].s[0], planes[i].s[1], planes[i].s[2], planes[i].s[3]};
-      const auto patch = reference::BuildRefPatch(images.data(), W, H, x, y, window);
-      const auto h = reference::PlaneHomography(K, params.data(), p);
-      const float want = reference::BilateralNccCost(patch, window, x, y, h, images.data() + W * H, W, H);
-      ExpectRelative(got[2 * i], want, 1e-4f, "ncc cost");
-      const float geom = reference::GeometricCost(K, x, y, p, params.data(), src_depth.data(), W, H, 3.0f);
-      ExpectRelative(got[2 * i + 1], geom, 1e-4f, "geometric cost");
-      max_cost_count += want == reference::kCostMax;
-      geom_capped += geom == 3.0f;
+  struct Config {
+    int scales;
+    bool deformed;
+  };
+  for (const Config config : {Config{1, false}, Config{3, false}, Config{3, true}}) {
+    reference::WindowParams window;
+    window.scales = config.scales;
+    window.deformed = config.deformed;
+    const Pyramid ref = BuildPyramid(ref_image.data(), W, H, config.scales);
+    const Pyramid src = BuildPyramid(src_image.data(), W, H, config.scales);
+    std::vector<float> images = ref.data;
+    images.insert(images.end(), src.data.begin(), src.data.end());
+    std::vector<int> info(24, 0);
+    std::vector<std::vector<std::array<uint8_t, 4>>> boundaries(config.scales);
+    std::vector<cl_uchar4> packed_boundaries;
+    std::uniform_int_distribution<int> ub(0, 60);
+    for (int l = 0; l < config.scales; ++l) {
+      info[3 * l] = ref.levels[l].width;
+      info[3 * l + 1] = ref.levels[l].height;
+      info[3 * l + 2] = static_cast<int>(ref.levels[l].offset);
+      info[12 + 3 * l] = src.levels[l].width;
+      info[12 + 3 * l + 1] = src.levels[l].height;
+      info[12 + 3 * l + 2] = static_cast<int>(ref.data.size() + src.levels[l].offset);
+      info[9 + l] = static_cast<int>(packed_boundaries.size());
+      for (int i = 0; i < ref.levels[l].width * ref.levels[l].height; ++i) {
+        std::array<uint8_t, 4> b;
+        for (auto& v : b) v = static_cast<uint8_t>(rng() % 4 == 0 ? 0 : ub(rng));
+        boundaries[l].push_back(b);
+        packed_boundaries.push_back({{b[0], b[1], b[2], b[3]}});
+      }
     }
+    info[12 + 9] = 0;  // source depth map offset
+    std::string options = "-cl-std=CL1.2 -DNUM_SOURCES=" + std::to_string(kSources) +
+                          " -DNUM_VIEW_SAMPLES=15 -DWINDOW_RADIUS=5 -DWINDOW_STEP=2 -DSIGMA_SPATIAL=5.0f "
+                          "-DSIGMA_COLOR=3.0f -DCOST_SCALES=" + std::to_string(config.scales);
+    if (config.deformed) options += " -DCOST_PATCH_DEFORMED";
+    int max_cost_count = 0, geom_capped = 0, stretched = 0;
+    for (const DeviceInfo& device : test::TestDevices()) {
+      ocl::ClContext ctx(device);
+      cl::Program& program = ctx.Program(kFiles, options);
+      cl::Buffer d_images = Upload(ctx, images);
+      cl::Buffer d_params = Upload(ctx, std::vector<float>(params.begin(), params.end()));
+      cl::Buffer d_info = Upload(ctx, info);
+      cl::Buffer d_bound = Upload(ctx, packed_boundaries);
+      cl::Buffer d_depth = Upload(ctx, src_depth);
+      cl::Buffer d_pixels = Upload(ctx, pixels);
+      cl::Buffer d_planes = Upload(ctx, planes);
+      cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, 2 * n * sizeof(float));
+      cl::Kernel k = ctx.Kernel(program, "TestCosts");
+      int a = 0;
+      k.setArg(a++, d_images);
+      k.setArg(a++, cl_float4{{K.fx, K.fy, K.cx, K.cy}});
+      k.setArg(a++, d_params);
+      k.setArg(a++, d_info);
+      k.setArg(a++, d_bound);
+      k.setArg(a++, d_depth);
+      k.setArg(a++, 3.0f);
+      k.setArg(a++, d_pixels);
+      k.setArg(a++, d_planes);
+      k.setArg(a++, out);
+      ctx.Launch(k, cl::NDRange(n), cl::NDRange(64));
+      const auto got = Download<float>(ctx, out, 2 * n);
+      for (int i = 0; i < n; ++i) {
+        const int x = pixels[i].s[0], y = pixels[i].s[1];
+        const reference::Vec4 p{planes[i].s[0], planes[i].s[1], planes[i].s[2], planes[i].s[3]};
+        const auto patch = reference::BuildRefPatch(ref, boundaries, x, y, window);
+        const float want = reference::SourceCost(patch, window, K, x, y, p, params.data(), src);
+        ExpectRelative(got[2 * i], want, 1e-4f, "ncc cost");
+        const float geom = reference::GeometricCost(K, x, y, p, params.data(), src_depth.data(), W, H, 3.0f);
+        ExpectRelative(got[2 * i + 1], geom, 1e-4f, "geometric cost");
+        max_cost_count += want == reference::kCostMax;
+        geom_capped += geom == 3.0f;
+        stretched += patch[0].ox.size() != 36u;
+      }
+    }
+    // The sample must exercise both branches of each term (and deformation where enabled).
+    EXPECT_GT(max_cost_count, 0);
+    EXPECT_GT(geom_capped, 0);
+    if (config.deformed) EXPECT_GT(stretched, 0);
   }
-  // The sample must exercise both branches of each term.
-  EXPECT_GT(max_cost_count, 0);
-  EXPECT_GT(geom_capped, 0);
+}
+
+TEST(KernelBlocks, DeformedWindowKeepsSquareForSquareInstancesAndBudget) {
+  reference::WindowParams window;
+  window.deformed = true;
+  std::vector<float> ox, oy, dist;
+  reference::WindowLayout({20, 20, 20, 20}, window, &ox, &oy, &dist);
+  ASSERT_EQ(ox.size(), 36u);
+  EXPECT_FLOAT_EQ(ox[0], -5.0f);
+  EXPECT_FLOAT_EQ(ox[5], 5.0f);
+  EXPECT_FLOAT_EQ(oy[0], -5.0f);
+  // Near the left edge of a wide, flat instance: stretched horizontally, moved right, the
+  // pixel still inside, never more samples than the square patch.
+  reference::WindowLayout({1, 120, 4, 4}, window, &ox, &oy, &dist);
+  EXPECT_LE(ox.size(), 36u);
+  const float min_x = *std::min_element(ox.begin(), ox.end());
+  const float max_x = *std::max_element(ox.begin(), ox.end());
+  const float max_y = *std::max_element(oy.begin(), oy.end());
+  EXPECT_LE(min_x, 0.5f);
+  EXPECT_GT(max_x, 15.0f);
+  EXPECT_LT(max_y, 5.0f);
+  std::mt19937 rng(4);
+  std::uniform_int_distribution<int> ub(0, 255);
+  for (int t = 0; t < 1000; ++t) {
+    reference::WindowLayout({static_cast<uint8_t>(ub(rng)), static_cast<uint8_t>(ub(rng)),
+                             static_cast<uint8_t>(ub(rng)), static_cast<uint8_t>(ub(rng))},
+                            window, &ox, &oy, &dist);
+    ASSERT_LE(ox.size(), 36u);
+    ASSERT_GE(ox.size(), 1u);
+    ASSERT_LE(*std::min_element(ox.begin(), ox.end()), 0.5f + 1e-4f);
+    ASSERT_GE(*std::max_element(ox.begin(), ox.end()), -0.5f - 1e-4f);
+  }
 }
 
 TEST(KernelBlocks, NccOfIdenticalWindowsIsZeroAndOfInvertedIsTwo) {
@@ -297,13 +366,14 @@ TEST(KernelBlocks, NccOfIdenticalWindowsIsZeroAndOfInvertedIsTwo) {
   for (size_t i = 0; i < image.size(); ++i) inverted[i] = 255.0f - image[i];
   const reference::WindowParams window;
   const reference::Mat3 identity = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  const auto patch = reference::BuildRefPatch(image.data(), W, H, 16, 16, window);
-  EXPECT_NEAR(reference::BilateralNccCost(patch, window, 16, 16, identity, image.data(), W, H), 0.0f, 1e-4f);
-  EXPECT_NEAR(reference::BilateralNccCost(patch, window, 16, 16, identity, inverted.data(), W, H), 2.0f, 1e-4f);
+  const Pyramid pyramid = BuildPyramid(image.data(), W, H, 1);
+  const auto patch = reference::BuildRefPatch(pyramid, {}, 16, 16, window);
+  EXPECT_NEAR(reference::BilateralNccCost(patch, 0, 16, 16, identity, image.data(), W, H), 0.0f, 1e-4f);
+  EXPECT_NEAR(reference::BilateralNccCost(patch, 0, 16, 16, identity, inverted.data(), W, H), 2.0f, 1e-4f);
   float sum = 0;
-  for (float w : patch.weight) sum += w;
+  for (float w : patch[0].weight) sum += w;
   EXPECT_NEAR(sum, 1.0f, 1e-6f);
-  EXPECT_EQ(patch.weight.size(), 36u);
+  EXPECT_EQ(patch[0].weight.size(), 36u);
 }
 
 TEST(KernelBlocks, ViewWeightsMatchTwinExactly) {

@@ -10,6 +10,7 @@
 #include "sdmvs/core/camera.h"
 #include "sdmvs/core/dense_map.h"
 #include "sdmvs/mvs/patch_match_options.h"
+#include "sdmvs/seg/instance_masks.h"
 
 namespace sdmvs {
 
@@ -28,6 +29,9 @@ struct PatchMatchInput {
   bool geometric = false;        // add the reprojection term (sources' depth needed)
   int pass = 0;                  // 0 photometric, 1.. geometric: keys the RNG streams
   const DenseMap* init = nullptr;  // previous pass of ref: 5 channels depth, nx, ny, nz, cost
+  // Instance labels of ref at its resolution; needed by --PatchMatch.cost_patch deformed and
+  // --PatchMatch.propagation deformed (nullptr: one instance, i.e. square patches).
+  const LabelMap* labels = nullptr;
 };
 
 struct PatchMatchOutput {
@@ -49,8 +53,10 @@ class PatchMatch {
   PatchMatchOutput Run(const PatchMatchInput& input);
 
   // Device bytes one pass needs for a reference of width x height with num_sources sources
-  // of the same size (images, hypotheses, costs, source depths, outputs).
-  static uint64_t EstimateDeviceBytes(int width, int height, int num_sources);
+  // of the same size (image pyramids, hypotheses, costs, winners, labels and boundary
+  // distances, source depths, outputs).
+  static uint64_t EstimateDeviceBytes(int width, int height, int num_sources,
+                                      const PatchMatchOptions& options);
   const DeviceInfo& device() const;
   uint64_t peak_device_bytes() const;
 

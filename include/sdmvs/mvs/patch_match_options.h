@@ -12,7 +12,8 @@ struct PatchMatchOptions {
   int window_step = 2;               // pixels between samples (every other row and column)
   float sigma_spatial = 5.0f;        // pixels, bilateral spatial scale
   float sigma_color = 3.0f;          // gray levels (0..255), bilateral colour scale
-  std::string cost_patch = "square";  // square
+  std::string cost_patch = "square";  // square | deformed (by the instance masks, §3.3)
+  int cost_scales = 1;               // pyramid levels of the multi-scale cost C_ms, 1..3
   float min_texture = 0.0f;          // gray levels: weighted std of the reference window below
                                      // which a pixel is not matched (0 = only exactly flat)
   // Schedule (§3.8): random init, photometric pass, then geometric passes.
@@ -24,7 +25,7 @@ struct PatchMatchOptions {
   // View selection (§3.4).
   int num_view_samples = 15;         // Monte-Carlo draws of view weights per pixel
   // Propagation (§3.6) and refinement (§3.10).
-  std::string propagation = "acmmp";  // acmmp
+  std::string propagation = "acmmp";  // acmmp | deformed (by the instance masks, §3.6)
   int prop_scales = 1;               // pyramid levels the domains gather candidates from, 1..3
   std::string domain_search = "balanced";  // balanced (work-group reduction) | serial
   std::string refine = "acmmp";       // acmmp | none
@@ -35,6 +36,8 @@ struct PatchMatchOptions {
   float max_output_cost = 1.2f;      // aggregated cost above which the depth is written as 0
   uint64_t seed = 0;                 // RNG key: same seed => identical maps on one device
 
+  // True when the instance masks shape the patch or the propagation.
+  bool UsesInstanceMasks() const { return cost_patch == "deformed" || propagation == "deformed"; }
   void Check() const;   // throws Error("--PatchMatch.<field> ...") for an invalid value
   void Print() const;
 };
@@ -48,7 +51,8 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("window_step", o.window_step, "pixels between patch samples (1..4)");
   visit("sigma_spatial", o.sigma_spatial, "pixels, bilateral spatial scale");
   visit("sigma_color", o.sigma_color, "gray levels (0..255), bilateral colour scale");
-  visit("cost_patch", o.cost_patch, "matching patch: square");
+  visit("cost_patch", o.cost_patch, "matching patch: square | deformed (by the instance masks)");
+  visit("cost_scales", o.cost_scales, "pyramid levels averaged into the matching cost (1..3)");
   visit("min_texture", o.min_texture,
         "gray levels: weighted std of the reference window below which a pixel is not matched");
   visit("num_iterations", o.num_iterations, "red+black sweeps of the photometric pass");
@@ -58,7 +62,7 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
         "weight of the reprojection term in geometric passes");
   visit("geom_max_cost", o.geom_max_cost, "pixels, cap of the reprojection term");
   visit("num_view_samples", o.num_view_samples, "Monte-Carlo draws of view weights (1..64)");
-  visit("propagation", o.propagation, "propagation scheme: acmmp");
+  visit("propagation", o.propagation, "propagation domains: acmmp | deformed (by the instance masks)");
   visit("prop_scales", o.prop_scales, "pyramid levels the propagation domains gather from (1..3)");
   visit("domain_search", o.domain_search,
         "domain argmin: balanced (work-group reduction) | serial (one work-item per pixel)");

@@ -9,65 +9,124 @@ namespace {
 constexpr float kMinVariance = 1e-5f;
 }
 
-RefPatch BuildRefPatch(const float* image, int width, int height, int x, int y,
-                       const WindowParams& window) {
-  RefPatch patch;
-  const float centre = image[y * width + x];
-  const float spatial_scale = 1.0f / (2.0f * window.sigma_spatial * window.sigma_spatial);
-  const float color_scale = 1.0f / (2.0f * window.sigma_color * window.sigma_color);
-  float sum_w = 0.0f;
-  for (int dy = -window.radius; dy <= window.radius; dy += window.step) {
-    const int yy = std::clamp(y + dy, 0, height - 1);
-    for (int dx = -window.radius; dx <= window.radius; dx += window.step) {
-      const int xx = std::clamp(x + dx, 0, width - 1);
-      const float v = image[yy * width + xx] - centre;
-      const float w = std::exp(-std::sqrt(static_cast<float>(dx * dx + dy * dy)) * spatial_scale -
-                               std::fabs(v) * color_scale);
-      patch.value.push_back(v);
-      patch.weight.push_back(w);
-      sum_w += w;
+void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,
+                  std::vector<float>* ox, std::vector<float>* oy, std::vector<float>* dist) {
+  const int per_axis = window.SamplesPerAxis();
+  const int max_samples = per_axis * per_axis;
+  const float L = static_cast<float>(2 * window.radius + 1);
+  float Lh = L, Lv = L, cx = 0.0f, cy = 0.0f;
+  int nh = per_axis, nv = per_axis;
+  if (window.deformed) {
+    const float dl = b[0], dr = b[1], du = b[2], dd = b[3];
+    const float sum = dl + dr + du + dd;
+    if (sum > 0.0f) {
+      Lh = std::clamp(2.0f * L * (dl + dr) / sum, 3.0f, 4.0f * L);
+      Lv = std::clamp(2.0f * L * (du + dd) / sum, 3.0f, 4.0f * L);
+      const float half_h = 0.5f * Lh - 0.5f, half_v = 0.5f * Lv - 0.5f;
+      if (dl + dr > 0.0f) cx = std::clamp((dr - dl) / (dl + dr) * 0.5f * Lh, -half_h, half_h);
+      if (du + dd > 0.0f) cy = std::clamp((dd - du) / (du + dd) * 0.5f * Lv, -half_v, half_v);
+      if (Lh != Lv) {
+        nh = std::clamp(static_cast<int>(std::rint(static_cast<float>(per_axis) * std::sqrt(Lh / Lv))), 1, max_samples);
+        nv = std::max(1, std::min(max_samples / nh, max_samples));
+      }
     }
   }
-  const float inv = 1.0f / sum_w;
-  float mean = 0.0f, sq = 0.0f;
-  for (size_t i = 0; i < patch.value.size(); ++i) {
-    patch.weight[i] *= inv;
-    mean += patch.weight[i] * patch.value[i];
-    sq += patch.weight[i] * patch.value[i] * patch.value[i];
+  const float sh = nh > 1 ? (Lh - 1.0f) / static_cast<float>(nh - 1) : 0.0f;
+  const float sv = nv > 1 ? (Lv - 1.0f) / static_cast<float>(nv - 1) : 0.0f;
+  const float scale_h = L / Lh, scale_v = L / Lv;
+  ox->clear();
+  oy->clear();
+  dist->clear();
+  for (int j = 0; j < nv; ++j) {
+    const float dy = (static_cast<float>(j) - 0.5f * static_cast<float>(nv - 1)) * sv;
+    for (int i = 0; i < nh; ++i) {
+      const float dx = (static_cast<float>(i) - 0.5f * static_cast<float>(nh - 1)) * sh;
+      ox->push_back(cx + dx);
+      oy->push_back(cy + dy);
+      dist->push_back(std::sqrt(dx * scale_h * dx * scale_h + dy * scale_v * dy * scale_v));
+    }
   }
-  patch.mean = mean;
-  patch.var = sq - mean * mean;
+}
+
+RefPatch BuildRefPatch(const Pyramid& ref, const std::vector<std::vector<std::array<uint8_t, 4>>>& boundaries,
+                       int x, int y, const WindowParams& window) {
+  const float spatial_scale = 1.0f / (2.0f * window.sigma_spatial * window.sigma_spatial);
+  const float color_scale = 1.0f / (2.0f * window.sigma_color * window.sigma_color);
+  RefPatch patch(window.scales);
+  for (int level = 0; level < window.scales; ++level) {
+    const PyramidLevel& L = ref.levels[level];
+    const float* image = ref.data.data() + L.offset;
+    const float scale = 1.0f / static_cast<float>(1 << level);
+    const float u = (static_cast<float>(x) + 0.5f) * scale, v = (static_cast<float>(y) + 0.5f) * scale;
+    std::array<uint8_t, 4> b{0, 0, 0, 0};
+    if (window.deformed) {
+      const int lx = std::min(x >> level, L.width - 1), ly = std::min(y >> level, L.height - 1);
+      b = boundaries[level][ly * L.width + lx];
+    }
+    RefPatchLevel& p = patch[level];
+    std::vector<float> dist;
+    WindowLayout(b, window, &p.ox, &p.oy, &dist);
+    const float centre = SampleBilinear(image, L.width, L.height, u, v);
+    float sum_w = 0.0f;
+    for (size_t k = 0; k < p.ox.size(); ++k) {
+      const float val = SampleBilinear(image, L.width, L.height, u + p.ox[k], v + p.oy[k]) - centre;
+      const float wgt = std::exp(-dist[k] * spatial_scale - std::fabs(val) * color_scale);
+      p.value.push_back(val);
+      p.weight.push_back(wgt);
+      sum_w += wgt;
+    }
+    const float inv = 1.0f / sum_w;
+    float mean = 0.0f, sq = 0.0f;
+    for (size_t k = 0; k < p.value.size(); ++k) {
+      p.weight[k] *= inv;
+      mean += p.weight[k] * p.value[k];
+      sq += p.weight[k] * p.value[k] * p.value[k];
+    }
+    p.mean = mean;
+    p.var = sq - mean * mean;
+  }
   return patch;
 }
 
-float BilateralNccCost(const RefPatch& patch, const WindowParams& window, int x, int y,
-                       const Mat3& h, const float* src, int src_width, int src_height) {
+float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat3& h,
+                       const float* src, int src_width, int src_height, float min_ref_variance) {
+  const float up = static_cast<float>(1 << level), down = 1.0f / up;
   const Vec3 c = ApplyHomography(h, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
-  if (!(c.z > 0.0f) || !(c.x >= 0.0f) || !(c.x < static_cast<float>(src_width)) ||
-      !(c.y >= 0.0f) || !(c.y < static_cast<float>(src_height))) {
+  const float cu = c.x * down, cv = c.y * down;
+  if (!(c.z > 0.0f) || !(cu >= 0.0f) || !(cu < static_cast<float>(src_width)) || !(cv >= 0.0f) ||
+      !(cv < static_cast<float>(src_height))) {
     return kCostMax;
   }
+  const RefPatchLevel& p = patch[level];
+  const float u = (static_cast<float>(x) + 0.5f) * down, v = (static_cast<float>(y) + 0.5f) * down;
   float shift = 0.0f, mean = 0.0f, sq = 0.0f, cross = 0.0f;
-  size_t k = 0;
-  for (int dy = -window.radius; dy <= window.radius; dy += window.step) {
-    for (int dx = -window.radius; dx <= window.radius; dx += window.step) {
-      const Vec3 q = ApplyHomography(h, static_cast<float>(x + dx) + 0.5f,
-                                     static_cast<float>(y + dy) + 0.5f);
-      float s = SampleBilinear(src, src_width, src_height, q.x, q.y);
-      if (k == 0) shift = s;
-      s -= shift;
-      const float w = patch.weight[k];
-      mean += w * s;
-      sq += w * s * s;
-      cross += w * s * patch.value[k];
-      ++k;
-    }
+  for (size_t k = 0; k < p.ox.size(); ++k) {
+    const Vec3 q = ApplyHomography(h, (u + p.ox[k]) * up, (v + p.oy[k]) * up);
+    float s = SampleBilinear(src, src_width, src_height, q.x * down, q.y * down);
+    if (k == 0) shift = s;
+    s -= shift;
+    const float w = p.weight[k];
+    mean += w * s;
+    sq += w * s * s;
+    cross += w * s * p.value[k];
   }
   const float var = sq - mean * mean;
-  if (patch.var < std::max(window.min_ref_variance, kMinVariance) || var < kMinVariance) return kCostMax;
-  const float cov = cross - mean * patch.mean;
-  const float ncc = cov / std::sqrt(patch.var * var);
+  if (p.var < std::max(min_ref_variance, kMinVariance) || var < kMinVariance) return kCostMax;
+  const float cov = cross - mean * p.mean;
+  const float ncc = cov / std::sqrt(p.var * var);
   return std::clamp(1.0f - ncc, 0.0f, kCostMax);
+}
+
+float SourceCost(const RefPatch& patch, const WindowParams& window, const Intrinsics& Kr, int x,
+                 int y, const Vec4& plane, const float* source_params, const Pyramid& src) {
+  const Mat3 h = PlaneHomography(Kr, source_params, plane);
+  float sum = 0.0f;
+  for (int level = 0; level < window.scales; ++level) {
+    const PyramidLevel& L = src.levels[level];
+    sum += BilateralNccCost(patch, level, x, y, h, src.data.data() + L.offset, L.width, L.height,
+                            window.min_ref_variance);
+  }
+  return sum * (1.0f / static_cast<float>(window.scales));
 }
 
 float GeometricCost(const Intrinsics& Kr, int x, int y, const Vec4& plane, const float* sp,

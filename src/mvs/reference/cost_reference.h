@@ -1,8 +1,12 @@
-// Scalar C++ twins of kernels/cost.cl: the reference half of the bilateral NCC window, the
-// bilateral NCC cost of one plane against one source, and the geometric (reprojection) cost.
+// Scalar C++ twins of kernels/cost.cl: the reference half of the bilateral NCC window at every
+// pyramid level (square or deformed by the boundary distances), the multi-scale bilateral NCC
+// cost C_ms of one plane against one source, and the geometric (reprojection) cost.
 #pragma once
+#include <array>
+#include <cstdint>
 #include <vector>
 
+#include "mvs/pyramid.h"
 #include "mvs/reference/geometry_reference.h"
 
 namespace sdmvs::reference {
@@ -15,20 +19,33 @@ struct WindowParams {
   float sigma_spatial = 5;   // pixels
   float sigma_color = 3;     // gray levels
   float min_ref_variance = 1e-5f;  // gray levels squared
+  int scales = 1;            // COST_SCALES
+  bool deformed = false;     // COST_PATCH_DEFORMED
   int SamplesPerAxis() const { return (2 * radius) / step + 1; }
 };
 
-struct RefPatch {
-  std::vector<float> value;   // I_r(sample) - I_r(centre), row by row
+struct RefPatchLevel {
+  std::vector<float> ox, oy;  // sample offsets from the pixel, level pixels
+  std::vector<float> value;   // I_r(sample) - I_r(pixel)
   std::vector<float> weight;  // normalised bilateral weights
   float mean = 0;
   float var = 0;
 };
+using RefPatch = std::vector<RefPatchLevel>;  // one entry per level
 
-RefPatch BuildRefPatch(const float* image, int width, int height, int x, int y,
-                       const WindowParams& window);
-float BilateralNccCost(const RefPatch& patch, const WindowParams& window, int x, int y,
-                       const Mat3& h, const float* src, int src_width, int src_height);
+// Offsets and spatial distances of one level's window for boundary distances b.
+void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,
+                  std::vector<float>* ox, std::vector<float>* oy, std::vector<float>* dist);
+
+// boundaries[l]: the reference's boundary distances at level l (only read when deformed).
+RefPatch BuildRefPatch(const Pyramid& ref, const std::vector<std::vector<std::array<uint8_t, 4>>>& boundaries,
+                       int x, int y, const WindowParams& window);
+float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat3& h,
+                       const float* src, int src_width, int src_height,
+                       float min_ref_variance = 1e-5f);
+// C_ms: the mean over the window's levels.
+float SourceCost(const RefPatch& patch, const WindowParams& window, const Intrinsics& Kr, int x,
+                 int y, const Vec4& plane, const float* source_params, const Pyramid& src);
 float GeometricCost(const Intrinsics& Kr, int x, int y, const Vec4& plane,
                     const float* source_params, const float* src_depth, int src_width,
                     int src_height, float max_cost);
