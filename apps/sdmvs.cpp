@@ -307,7 +307,13 @@ void PrintBanner(const Settings& s, bool depth, bool fusion, std::string* device
   if (s.quiet) return;
   std::cout << "sdmvs " << SDMVS_VERSION << "\n";
   if (depth) std::cout << "device: " << *device_line << "\n";
-  s.workspace_options.Print();
+  // The options as INI sections, so that the banner can be pasted into a --config file.
+  std::cout << "[general]\n";
+  if (depth) std::cout << "  device = " << s.stage.device << "\n";
+  WorkspaceOptions workspace_options = s.workspace_options;
+  VisitWorkspaceOptions(workspace_options, [](const char* name, const auto& value, const char*) {
+    std::cout << "  " << name << " = " << value << "\n";
+  });
   if (depth) s.patch_match.Print();
   if (fusion) s.fusion.Print();
   std::cout << std::flush;

@@ -169,6 +169,26 @@ TEST_F(Cli, CommandLineWinsOverConfig) {
   EXPECT_EQ(r.out.find("window_radius"), std::string::npos) << r.out;
 }
 
+TEST_F(Cli, BannerIsAValidConfig) {
+  // Options changed from their defaults on the command line come back through the banner.
+  Result r = Sdmvs("run ws --max_image_size 640 --PatchMatch.refine none --PatchMatch.filter false"
+                   " --Fusion.max_normal_error 12.5 --device cpu",
+                   dir_);
+  const size_t begin = r.out.find("[general]");
+  const size_t end = r.out.find("workspace: ");
+  ASSERT_NE(begin, std::string::npos) << r.out;
+  const std::string banner_options =
+      r.out.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+  WriteText(dir_ + "/banner.ini", banner_options);
+  r = Sdmvs("run ws --config banner.ini", dir_);
+  EXPECT_EQ(r.code, 1) << r.err;  // the options are fine; the workspace is missing
+  EXPECT_NE(r.out.find("  max_image_size = 640\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  refine = none\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  filter = false\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  max_normal_error = 12.5\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  device = cpu\n"), std::string::npos) << r.out;
+}
+
 TEST_F(Cli, Devices) {
   const Result r = Sdmvs("devices", dir_);
   if (test::TestDevices().empty()) {
