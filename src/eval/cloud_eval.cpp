@@ -1,5 +1,6 @@
 #include "sdmvs/eval/cloud_eval.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <iomanip>

@@ -11,7 +11,8 @@
 
 namespace sdmvs::geometry_internal {
 
-Mesh AdvancingFrontSurface(const std::vector<Eigen::Vector3f>& points, const MeshOptions& options) {
+Mesh AdvancingFrontSurface(const std::vector<Eigen::Vector3f>& points, double radius_ratio_bound,
+                           double beta) {
   using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
   Require(points.size() >= 4, "advancing-front reconstruction needs at least 4 points, got " +
                                   std::to_string(points.size()));
@@ -22,7 +23,7 @@ Mesh AdvancingFrontSurface(const std::vector<Eigen::Vector3f>& points, const Mes
   std::vector<std::array<std::size_t, 3>> facets;
   CGAL::advancing_front_surface_reconstruction(input.begin(), input.end(),
                                                std::back_inserter(facets),
-                                               options.front_radius_ratio_bound, options.front_beta);
+                                               radius_ratio_bound, beta);
   // Facets index the input points (the triangulation keeps their order as vertex info).
   Mesh mesh;
   mesh.vertices = points;

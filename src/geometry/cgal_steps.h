@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "sdmvs/geometry/surface.h"
+#include "sdmvs/geometry/mesh.h"
 
 namespace sdmvs::geometry_internal {
 
@@ -33,12 +33,16 @@ size_t MstOrientNormals(const std::vector<Eigen::Vector3f>& points,
 double BilateralSmooth(std::vector<Eigen::Vector3f>* points, std::vector<Eigen::Vector3f>* normals,
                        int k, double sharpness_degrees);
 
-// Surfaces, untrimmed.
+// Surfaces, untrimmed; the parameters are MeshOptions' fields of the same names (passed one
+// by one so that editing surface.h does not rebuild the CGAL units). radius and distance
+// are in multiples of `spacing`.
 Mesh PoissonSurface(const std::vector<Eigen::Vector3f>& points,
-                    const std::vector<Eigen::Vector3f>& normals, double spacing,
-                    const MeshOptions& options);
-Mesh ScaleSpaceSurface(const std::vector<Eigen::Vector3f>& points, const MeshOptions& options);
-Mesh AdvancingFrontSurface(const std::vector<Eigen::Vector3f>& points, const MeshOptions& options);
+                    const std::vector<Eigen::Vector3f>& normals, double spacing, double angle,
+                    double radius, double distance);
+Mesh ScaleSpaceSurface(const std::vector<Eigen::Vector3f>& points, int iterations, int neighbors,
+                       int samples, bool separate_shells, bool force_manifold);
+Mesh AdvancingFrontSurface(const std::vector<Eigen::Vector3f>& points, double radius_ratio_bound,
+                           double beta);
 
 // A polygon soup read by CGAL::IO::read_polygon_soup, fan-triangulated. Throws Error.
 Mesh ReadPolygonSoup(const std::string& path);

@@ -4,6 +4,7 @@
 #include <CGAL/IO/facets_in_complex_2_to_triangle_mesh.h>
 #include <CGAL/Implicit_surface_3.h>
 #include <CGAL/Poisson_reconstruction_function.h>
+#include <CGAL/Random.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/Surface_mesh_complex_2_in_triangulation_3.h>
 #include <CGAL/Surface_mesh_default_triangulation_3.h>
@@ -19,8 +20,8 @@
 namespace sdmvs::geometry_internal {
 
 Mesh PoissonSurface(const std::vector<Eigen::Vector3f>& points,
-                    const std::vector<Eigen::Vector3f>& normals, double spacing,
-                    const MeshOptions& options) {
+                    const std::vector<Eigen::Vector3f>& normals, double spacing, double angle,
+                    double radius, double distance) {
   using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
   using Point = Kernel::Point_3;
   using Item = std::pair<Point, Kernel::Vector_3>;
@@ -40,6 +41,9 @@ Mesh PoissonSurface(const std::vector<Eigen::Vector3f>& points,
                        Kernel::Vector_3(normals[i].x(), normals[i].y(), normals[i].z()));
   }
 
+  // CGAL draws from its (thread-local) default generator while building the triangulation and
+  // seeding the mesher; reseeding it makes the same cloud give the same mesh on every call.
+  CGAL::get_default_random() = CGAL::Random(0);
   Function function(items.begin(), items.end(), CGAL::First_of_pair_property_map<Item>(),
                     CGAL::Second_of_pair_property_map<Item>());
   Require(function.compute_implicit_function(),
@@ -49,13 +53,13 @@ Mesh PoissonSurface(const std::vector<Eigen::Vector3f>& points,
   // of 5 cloud radii around an inner point, dichotomy error 1/1000 of the distance bound.
   const Point inner_point = function.get_inner_point();
   const Kernel::Sphere_3 bounding_sphere = function.bounding_sphere();
-  const double radius = std::sqrt(CGAL::to_double(bounding_sphere.squared_radius()));
-  const double sphere_radius = 5.0 * radius;
-  const double dichotomy_error = options.poisson_distance * spacing / 1000.0;
+  const double cloud_radius = std::sqrt(CGAL::to_double(bounding_sphere.squared_radius()));
+  const double sphere_radius = 5.0 * cloud_radius;
+  const double dichotomy_error = distance * spacing / 1000.0;
   Surface surface(function, Kernel::Sphere_3(inner_point, sphere_radius * sphere_radius),
                   dichotomy_error / sphere_radius);
-  CGAL::Surface_mesh_default_criteria_3<Triangulation> criteria(
-      options.poisson_angle, options.poisson_radius * spacing, options.poisson_distance * spacing);
+  CGAL::Surface_mesh_default_criteria_3<Triangulation> criteria(angle, radius * spacing,
+                                                                 distance * spacing);
   Triangulation triangulation;
   Complex complex(triangulation);
   CGAL::make_surface_mesh(complex, surface, criteria, CGAL::Manifold_with_boundary_tag());

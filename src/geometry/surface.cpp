@@ -1,5 +1,6 @@
 #include "sdmvs/geometry/surface.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iomanip>
@@ -35,6 +36,33 @@ void RemoveUnusedVertices(Mesh* mesh) {
   for (auto& face : mesh->faces) {
     for (uint32_t& v : face) v = remap[v];
   }
+  mesh->vertices = std::move(vertices);
+}
+
+// The surface mesher's output order follows memory addresses (it walks sets of cell handles),
+// so the same cloud can come out numbered differently. Sorting vertices by position and
+// faces by index (each rotated, orientation kept, to start at its smallest index) makes the
+// result, and the file written from it, identical on every run.
+void CanonicalizeOrder(Mesh* mesh) {
+  const size_t n = mesh->vertices.size();
+  std::vector<uint32_t> order(n);
+  for (uint32_t i = 0; i < n; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    const Eigen::Vector3f& p = mesh->vertices[a];
+    const Eigen::Vector3f& q = mesh->vertices[b];
+    return std::lexicographical_compare(p.data(), p.data() + 3, q.data(), q.data() + 3);
+  });
+  std::vector<uint32_t> rank(n);
+  std::vector<Eigen::Vector3f> vertices(n);
+  for (uint32_t r = 0; r < n; ++r) {
+    rank[order[r]] = r;
+    vertices[r] = mesh->vertices[order[r]];
+  }
+  for (auto& face : mesh->faces) {
+    for (uint32_t& v : face) v = rank[v];
+    while (face[0] > face[1] || face[0] > face[2]) face = {face[1], face[2], face[0]};
+  }
+  std::sort(mesh->faces.begin(), mesh->faces.end());
   mesh->vertices = std::move(vertices);
 }
 
@@ -131,10 +159,17 @@ Mesh ReconstructSurface(const PointCloud& cloud, const MeshOptions& options, dou
       points.push_back(cloud.points[i]);
       normals.push_back(n.normalized());
     }
-    return gi::PoissonSurface(points, normals, average_spacing, options);
+    Mesh mesh = gi::PoissonSurface(points, normals, average_spacing, options.poisson_angle,
+                                   options.poisson_radius, options.poisson_distance);
+    CanonicalizeOrder(&mesh);
+    return mesh;
   }
-  if (options.method == "scale_space") return gi::ScaleSpaceSurface(cloud.points, options);
-  return gi::AdvancingFrontSurface(cloud.points, options);
+  if (options.method == "scale_space") {
+    return gi::ScaleSpaceSurface(cloud.points, options.scale_iterations, options.scale_neighbors,
+                                 options.scale_samples, options.scale_separate_shells,
+                                 options.scale_force_manifold);
+  }
+  return gi::AdvancingFrontSurface(cloud.points, options.front_radius_ratio_bound, options.front_beta);
 }
 
 size_t TrimMesh(Mesh* mesh, const std::vector<Eigen::Vector3f>& points, double max_distance) {

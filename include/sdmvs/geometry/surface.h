@@ -8,14 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "sdmvs/geometry/mesh.h"
 #include "sdmvs/io/ply.h"
 
 namespace sdmvs {
-
-struct Mesh {
-  std::vector<Eigen::Vector3f> vertices;
-  std::vector<std::array<uint32_t, 3>> faces;   // vertex indices, counter-clockwise = front
-};
 
 struct MeshOptions {
   std::string method = "poisson";   // poisson | scale_space | advancing_front
@@ -25,14 +21,16 @@ struct MeshOptions {
   int spacing_neighbors = 6;        // k of the average-spacing estimate
   // --- poisson (CGAL::poisson_surface_reconstruction_delaunay); needs oriented normals ---
   double poisson_angle = 20;        // degrees, minimum triangle angle of the surface mesher
-  double poisson_radius = 30;       // multiples of the average spacing, maximum triangle size
+  double poisson_radius = 3;        // multiples of the average spacing, maximum triangle size
+                                    // (CGAL's example uses 30: far coarser than the cloud)
   double poisson_distance = 0.375;  // multiples of the average spacing, surface approximation
   // --- scale_space (CGAL::Scale_space_surface_reconstruction_3, alpha-shape mesher) ---
   int scale_iterations = 4;         // smoothing passes (scale increases)
   int scale_neighbors = 12;         // mean neighbours of the weighted-PCA smoother
   int scale_samples = 300;          // samples of the smoother's radius estimate
   bool scale_separate_shells = false;  // alpha-shape mesher: one shell per component
-  bool scale_force_manifold = false;   // alpha-shape mesher: drop non-manifold faces
+  bool scale_force_manifold = true;    // alpha-shape mesher: drop non-manifold faces (without
+                                       // it a thin shell comes out partly double-layered)
   // --- advancing_front (CGAL::advancing_front_surface_reconstruction) ---
   double front_radius_ratio_bound = 5;  // candidate triangles with a larger radius ratio wait
   double front_beta = 0.52;         // radians, maximum dihedral angle change at a border

@@ -1,0 +1,15 @@
+// Mesh: an indexed triangle mesh (what surface reconstruction returns and mesh files hold).
+#pragma once
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace sdmvs {
+
+struct Mesh {
+  std::vector<Eigen::Vector3f> vertices;
+  std::vector<std::array<uint32_t, 3>> faces;   // vertex indices, counter-clockwise = front
+};
+
+}  // namespace sdmvs
