@@ -8,6 +8,9 @@
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <limits>
+#include <queue>
+#include <tuple>
 #include <sstream>
 
 #include <opencv2/core.hpp>
@@ -15,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc.hpp>
 
+#include "mvs/reference/boundary_reference.h"
 #include "sdmvs/core/error.h"
 
 namespace sdmvs {
@@ -146,6 +150,76 @@ LabelMap FromSegments(const cv::Mat& segments, const std::string& option_to_rais
   return map;
 }
 
+// Dissolves "strips": segments most of whose pixels lie on a run narrower than max_width in x or
+// y. The graph segmentation's pre-blur turns a crisp straight edge into a ramp of uniform
+// 1-2 pixel lines that stay segments of their own (seen along the floor/wall edge of
+// sdmvs-synth's textureless scene; none on the real test images). Their pixels go to the
+// adjacent non-strip segments by seeded region growing: always the (pixel, segment) pair of
+// smallest colour distance to the segment's mean first, so each side of the edge takes back
+// its own colour. Ties go to the lower pixel index, then label: deterministic. Nothing changes
+// when every segment is a strip (images a few pixels across).
+void DissolveThinSegments(LabelMap* map, const cv::Mat& colours, int max_width) {
+  if (max_width <= 0) return;
+  const int w = map->width, h = map->height;
+  const size_t n = map->labels.size();
+  std::vector<uint8_t> distances(4 * n);
+  reference::BoundaryDistances(map->labels.data(), w, h, distances.data());
+  std::vector<int> area(kMaxLabels + 1, 0), thin(kMaxLabels + 1, 0);
+  for (size_t i = 0; i < n; ++i) {
+    const int run_x = distances[4 * i] + distances[4 * i + 1] + 1;
+    const int run_y = distances[4 * i + 2] + distances[4 * i + 3] + 1;
+    ++area[map->labels[i]];
+    if (std::min(run_x, run_y) <= max_width) ++thin[map->labels[i]];
+  }
+  std::vector<uint8_t> unassigned(n, 0);
+  size_t remaining = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (2 * thin[map->labels[i]] > area[map->labels[i]]) {
+      unassigned[i] = 1;
+      ++remaining;
+    }
+  }
+  if (remaining == 0 || remaining == n) return;
+
+  const int channels = colours.channels();
+  const uint8_t* pixels = colours.ptr<uint8_t>(0);  // continuous: made by clone / convertTo
+  std::vector<double> mean(static_cast<size_t>(kMaxLabels + 1) * channels, 0.0);
+  std::vector<int> count(kMaxLabels + 1, 0);
+  for (size_t i = 0; i < n; ++i) {
+    if (unassigned[i]) continue;
+    ++count[map->labels[i]];
+    for (int c = 0; c < channels; ++c) mean[map->labels[i] * channels + c] += pixels[i * channels + c];
+  }
+  for (size_t l = 0; l <= kMaxLabels; ++l) {
+    for (int c = 0; c < channels && count[l] > 0; ++c) mean[l * channels + c] /= count[l];
+  }
+  auto distance_to = [&](size_t i, uint16_t label) {
+    double d = 0;
+    for (int c = 0; c < channels; ++c) d += std::fabs(pixels[i * channels + c] - mean[label * channels + c]);
+    return d;
+  };
+  using Entry = std::tuple<double, size_t, uint16_t>;  // colour distance, pixel, label
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
+  auto push_neighbours = [&](size_t i, uint16_t label) {
+    const int x = static_cast<int>(i % w), y = static_cast<int>(i / w);
+    if (x > 0 && unassigned[i - 1]) queue.emplace(distance_to(i - 1, label), i - 1, label);
+    if (x + 1 < w && unassigned[i + 1]) queue.emplace(distance_to(i + 1, label), i + 1, label);
+    if (y > 0 && unassigned[i - w]) queue.emplace(distance_to(i - w, label), i - w, label);
+    if (y + 1 < h && unassigned[i + w]) queue.emplace(distance_to(i + w, label), i + w, label);
+  };
+  for (size_t i = 0; i < n; ++i) {
+    if (!unassigned[i]) push_neighbours(i, map->labels[i]);
+  }
+  while (!queue.empty()) {
+    const auto [d, i, label] = queue.top();
+    queue.pop();
+    if (!unassigned[i]) continue;
+    unassigned[i] = 0;
+    map->labels[i] = label;
+    push_neighbours(i, label);
+  }
+}
+
 LabelMap SingleLabel(int width, int height) {
   LabelMap map;
   map.width = width;
@@ -171,17 +245,28 @@ LabelMap RunSegmentation(const Image& image, const SegmentationOptions& options)
         cv::ximgproc::segmentation::createGraphSegmentation(
             options.graph_sigma, static_cast<float>(options.graph_k), min_size);
     graph->processImage(input, segments);
-    return FromSegments(segments, "--Segmentation.graph_k or --Segmentation.graph_min_size");
+    LabelMap map = FromSegments(segments, "--Segmentation.graph_k or --Segmentation.graph_min_size");
+    DissolveThinSegments(&map, input, options.thin_segment_width);
+    map.labels = CompactLabels(map.labels, /*keep_zero=*/false, "the segmentation");
+    return map;
   }
   // SLIC's distance mixes colour and position; CIELab makes the colour part perceptual.
-  if (input.channels() == 3) cv::cvtColor(input, input, cv::COLOR_RGB2Lab);
+  cv::Mat lab;  // a buffer of its own: input keeps the colours for DissolveThinSegments
+  if (input.channels() == 3) {
+    cv::cvtColor(input, lab, cv::COLOR_RGB2Lab);
+  } else {
+    lab = input;
+  }
   const int region = std::min({options.slic_region_size, image.width, image.height});
   cv::Ptr<cv::ximgproc::SuperpixelSLIC> slic = cv::ximgproc::createSuperpixelSLIC(
-      input, cv::ximgproc::SLIC, std::max(1, region), static_cast<float>(options.slic_ruler));
+      lab, cv::ximgproc::SLIC, std::max(1, region), static_cast<float>(options.slic_ruler));
   slic->iterate(options.slic_iterations);
   slic->enforceLabelConnectivity();
   slic->getLabels(segments);
-  return FromSegments(segments, "--Segmentation.slic_region_size");
+  LabelMap map = FromSegments(segments, "--Segmentation.slic_region_size");
+  DissolveThinSegments(&map, input, options.thin_segment_width);
+  map.labels = CompactLabels(map.labels, /*keep_zero=*/false, "the segmentation");
+  return map;
 }
 
 }  // namespace
@@ -195,6 +280,8 @@ void SegmentationOptions::Check() const {
   CheckField(std::isfinite(graph_k) && graph_k > 0, "graph_k", Text(graph_k), "positive");
   CheckField(std::isfinite(graph_min_size) && graph_min_size >= 0 && graph_min_size < 1,
              "graph_min_size", Text(graph_min_size), "a share of the pixels in [0, 1)");
+  CheckField(thin_segment_width >= 0 && thin_segment_width <= 16, "thin_segment_width",
+             Text(thin_segment_width), "in 0..16 pixels (0 = keep thin segments)");
   CheckField(slic_region_size >= 2 && slic_region_size <= 4096, "slic_region_size",
              Text(slic_region_size), "in 2..4096 pixels");
   CheckField(std::isfinite(slic_ruler) && slic_ruler > 0, "slic_ruler", Text(slic_ruler), "positive");
@@ -206,6 +293,7 @@ void SegmentationOptions::Print() const {
   std::cout << "[Segmentation]\n"
             << "  method = " << method << "\n"
             << "  contrast_stretch = " << (contrast_stretch ? "true" : "false") << "\n"
+            << "  thin_segment_width = " << thin_segment_width << "\n"
             << "  graph_sigma = " << graph_sigma << "\n"
             << "  graph_k = " << graph_k << "\n"
             << "  graph_min_size = " << graph_min_size << "\n"

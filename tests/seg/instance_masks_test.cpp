@@ -266,9 +266,10 @@ TEST_F(InstanceMaskForViewTest, SamWithoutMaskNamesTheExpectedPath) {
 }
 
 TEST_F(InstanceMaskForViewTest, AutoFallsBackToGraphAndNoneIsOneLabel) {
+  // Dark | bright, split along a slanted edge (see segmentation_test.cpp for why slanted).
   Image image = FlatImage(40, 30, 30);
   for (int y = 0; y < 30; ++y) {
-    for (int x = 20; x < 40; ++x) {
+    for (int x = 15 + y / 3; x < 40; ++x) {
       const size_t i = static_cast<size_t>(y) * 40 + x;
       image.gray[i] = 220;
       image.rgb[3 * i] = image.rgb[3 * i + 1] = image.rgb[3 * i + 2] = 220;

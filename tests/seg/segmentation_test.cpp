@@ -5,9 +5,11 @@
 // way: they catch a broken scale (thousands of segments, or one) without pinning OpenCV.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <random>
 #include <set>
 
@@ -19,7 +21,13 @@
 namespace sdmvs {
 namespace {
 
-// Two flat halves (gray 60 | 190) with +-6 noise; split at x = split.
+// Pixel (x, y) lies left of the slanted edge x = split + 0.3 y. The edge is slanted because an
+// axis-aligned perfect step, blurred by the segmentation's pre-smoothing, becomes a ramp of
+// perfectly uniform 1-pixel columns that each stay a segment of their own (measured: 5
+// segments on a 40x30 step image); real and rendered edges are never that uniform.
+bool LeftOfEdge(int x, int y, int split) { return x < split + 0.3 * y; }
+
+// Two flat regions (gray 60 | 190) with +-6 noise, separated by the slanted edge above.
 Image TwoHalves(int width, int height, int split, bool colour) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> noise(-6, 6);
@@ -28,7 +36,7 @@ Image TwoHalves(int width, int height, int split, bool colour) {
   image.height = height;
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
-      const float v = (x < split ? 60.0f : 190.0f) + std::round(noise(rng));
+      const float v = (LeftOfEdge(x, y, split) ? 60.0f : 190.0f) + std::round(noise(rng));
       image.gray.push_back(v);
       if (colour) image.rgb.insert(image.rgb.end(), 3, static_cast<uint8_t>(v));
     }
@@ -46,28 +54,37 @@ void ExpectEveryPixelLabelled(const LabelMap& map, const Image& image) {
   EXPECT_EQ(*labels.rbegin(), static_cast<uint16_t>(labels.size()));
 }
 
-// Number of segments containing pixels on both sides of x = split.
-int SegmentsStraddling(const LabelMap& map, int split) {
-  std::set<uint16_t> left, right;
+// Pixels on the minority side of the edge of their segment: 0 when the segmentation follows
+// the edge exactly.
+int PixelsAcrossTheEdge(const LabelMap& map, int split) {
+  std::map<uint16_t, std::array<int, 2>> sides;  // label -> pixels left, right
   for (int y = 0; y < map.height; ++y) {
-    for (int x = 0; x < map.width; ++x) (x < split ? left : right).insert(map.at(x, y));
+    for (int x = 0; x < map.width; ++x) ++sides[map.at(x, y)][LeftOfEdge(x, y, split) ? 0 : 1];
   }
-  int both = 0;
-  for (uint16_t label : left) both += right.count(label) ? 1 : 0;
-  return both;
+  int across = 0;
+  for (const auto& [label, count] : sides) across += std::min(count[0], count[1]);
+  return across;
 }
 
-TEST(SegmentImage, GraphSplitsTwoFlatHalvesExactly) {
+// Two segments split along the edge. The graph method's pre-blur may shift its boundary by a
+// pixel here and there (measured: 4 of 9600 pixels), so up to 0.2 % may lie across the edge.
+// Without dissolving thin segments the blurred edge leaves strips (measured: 8 segments).
+TEST(SegmentImage, GraphSplitsTwoFlatRegionsAtTheEdge) {
   for (bool colour : {true, false}) {
+    SCOPED_TRACE(colour ? "colour" : "gray");
     const Image image = TwoHalves(120, 80, 47, colour);
     SegmentationOptions options;
     options.method = "graph";
     const LabelMap map = SegmentImage(image, options);
     ExpectEveryPixelLabelled(map, image);
-    EXPECT_EQ(CountLabels(map), 2) << "colour " << colour;
-    EXPECT_EQ(SegmentsStraddling(map, 47), 0) << "colour " << colour;
+    EXPECT_EQ(CountLabels(map), 2);
+    EXPECT_LE(PixelsAcrossTheEdge(map, 47), 19);
     options.contrast_stretch = false;
-    EXPECT_EQ(CountLabels(SegmentImage(image, options)), 2);
+    const LabelMap unstretched = SegmentImage(image, options);
+    EXPECT_EQ(CountLabels(unstretched), 2);
+    EXPECT_LE(PixelsAcrossTheEdge(unstretched, 47), 19);
+    options.thin_segment_width = 0;
+    EXPECT_GT(CountLabels(SegmentImage(image, options)), 2);
   }
 }
 
@@ -78,7 +95,7 @@ TEST(SegmentImage, SlicCellsDoNotCrossAStrongEdge) {
   options.slic_region_size = 40;
   const LabelMap map = SegmentImage(image, options);
   ExpectEveryPixelLabelled(map, image);
-  EXPECT_EQ(SegmentsStraddling(map, 93), 0);
+  EXPECT_EQ(PixelsAcrossTheEdge(map, 93), 0);
   // About (200 * 120) / 40^2 = 15 cells.
   EXPECT_GE(CountLabels(map), 6);
   EXPECT_LE(CountLabels(map), 40);

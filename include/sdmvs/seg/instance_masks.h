@@ -27,6 +27,11 @@ struct SegmentationOptions {
   // images (the walnut scene is mostly below gray 80).
   bool contrast_stretch = true;
 
+  // Built-in segmentations: a segment most of whose pixels lie on a run of at most this many
+  // pixels in x or y (a strip along an edge, left by the graph method's pre-blur of a crisp
+  // edge) is dissolved into its neighbours by colour. 0 = keep strips.
+  int thin_segment_width = 3;  // pixels
+
   // Graph segmentation. Defaults measured on Middlebury temple (640x480) and Art (695x555)
   // and the walnut (1280x1024); docs/masks.md lists the numbers.
   double graph_sigma = 0.8;  // pixels: Gaussian pre-smoothing
