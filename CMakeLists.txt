@@ -91,6 +91,12 @@ if(SDMVS_BUILD_TESTS)
         get_filename_component(group ${dir} NAME)
         add_executable(test_${group} ${srcs})
         target_link_libraries(test_${group} PRIVATE sdmvs_test_support)
+        # Some tests run the command-line programs.
+        foreach(app sdmvs_cli sdmvs-synth)
+          if(TARGET ${app})
+            add_dependencies(test_${group} ${app})
+          endif()
+        endforeach()
         gtest_discover_tests(test_${group}
           PROPERTIES ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;SDMVS_CACHE_DIR=${CMAKE_BINARY_DIR}/kernel-cache"
           DISCOVERY_TIMEOUT 60)

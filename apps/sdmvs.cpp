@@ -80,6 +80,9 @@ void VisitWorkspaceOptions(WorkspaceOptions& o, Visitor&& visit) {
         "degrees: shared sparse points below it do not count for view selection");
   visit("depth_min", o.depth_min, "scene units; 0 = from sparse points / cams");
   visit("depth_max", o.depth_max, "scene units; 0 = from sparse points / cams");
+  visit("bbox", o.bbox,
+        "region of interest xmin,ymin,zmin,xmax,ymax,zmax: depth ranges from its corners, fused "
+        "points outside it dropped");
 }
 
 template <typename Visitor>
@@ -95,7 +98,9 @@ void VisitFusionOptions(FusionOptions& o, Visitor&& visit) {
 template <typename Options, typename Visit>
 nlohmann::json ToJson(Options options, Visit visit_fields) {
   nlohmann::json json = nlohmann::json::object();
-  visit_fields(options, [&](const char* name, const auto& value, const char*) { json[name] = JsonValue(value); });
+  visit_fields(options, [&](const char* name, const auto& value, const char*) {
+    json[name] = JsonValue(value);
+  });
   return json;
 }
 
@@ -152,8 +157,9 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
     app->add_option("--views", s.views,
                     "i:j computes only views i..j-1 (sharding across machines); default all")
         ->group(general);
-    CLI::Option* seed = app->add_option("--seed", s.patch_match.seed, "shortcut for --PatchMatch.seed")
-                            ->group(general);
+    CLI::Option* seed =
+        app->add_option("--seed", s.patch_match.seed, "shortcut for --PatchMatch.seed")
+            ->group(general);
     AddValue(app, "--write_previews", s.stage.write_previews,
              "write stereo/previews/<name>.depth.png (true | false)", general);
     VisitPatchMatchOptions(s.patch_match, [&](const char* name, auto& value, const char* help) {
@@ -388,7 +394,8 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
   report["options"]["PatchMatch"] = ToJson(s.patch_match, [](auto& o, auto&& v) {
     VisitPatchMatchOptions(o, v);
   });
-  report["options"]["Fusion"] = ToJson(s.fusion, [](auto& o, auto&& v) { VisitFusionOptions(o, v); });
+  report["options"]["Fusion"] =
+      ToJson(s.fusion, [](auto& o, auto&& v) { VisitFusionOptions(o, v); });
   report["options"]["views"] = {s.stage.view_begin, s.stage.view_end};
   report["seconds"]["load"] = load_seconds;
   report["seconds"]["depth"] = depth.seconds;

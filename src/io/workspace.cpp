@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <iostream>
 #include <sstream>
 
@@ -122,6 +123,23 @@ std::string MapPath(const Workspace& ws, int view, const std::string& folder,
 
 }  // namespace
 
+void ParseBoundingBox(const std::string& text, Eigen::Vector3d* min, Eigen::Vector3d* max) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const double value = std::strtod(item.c_str(), &end);
+    Require(end != item.c_str() && *end == '\0' && std::isfinite(value),
+            "--bbox '" + text + "': '" + item + "' is not a number (expected xmin,ymin,zmin,xmax,ymax,zmax)");
+    v.push_back(value);
+  }
+  Require(v.size() == 6, "--bbox '" + text + "': expected 6 numbers xmin,ymin,zmin,xmax,ymax,zmax");
+  *min = Eigen::Vector3d(v[0], v[1], v[2]);
+  *max = Eigen::Vector3d(v[3], v[4], v[5]);
+  Require((min->array() < max->array()).all(), "--bbox '" + text + "': each min must be below its max");
+}
+
 void WorkspaceOptions::Check() const {
   Require(input_format == "auto" || input_format == "colmap" || input_format == "mvsnet" ||
               input_format == "middlebury",
@@ -136,6 +154,10 @@ void WorkspaceOptions::Check() const {
           "--depth_min must be >= 0 (0 = from the input), got " + std::to_string(depth_min));
   Require(std::isfinite(depth_max) && depth_max >= 0,
           "--depth_max must be >= 0 (0 = from the input), got " + std::to_string(depth_max));
+  if (!bbox.empty()) {
+    Eigen::Vector3d lo, hi;
+    ParseBoundingBox(bbox, &lo, &hi);
+  }
   Require(depth_min == 0 || depth_max == 0 || depth_min < depth_max,
           "--depth_min (" + std::to_string(depth_min) + ") must be below --depth_max (" +
               std::to_string(depth_max) + ")");
@@ -153,6 +175,7 @@ void WorkspaceOptions::Print() const {
             << "  min_triangulation_angle = " << min_triangulation_angle << "\n"
             << "  depth_min = " << depth_min << "\n"
             << "  depth_max = " << depth_max << "\n"
+            << "  bbox = " << bbox << "\n"
             << "  max_image_size = " << max_image_size << "\n";
 }
 
@@ -201,6 +224,27 @@ Workspace LoadWorkspace(const std::string& root_in, const WorkspaceOptions& opti
       const int w = std::max(1, static_cast<int>(std::lround(width * scale)));
       const int h = std::max(1, static_cast<int>(std::lround(height * scale)));
       view.camera = view.camera.Resized(w, h);
+    }
+  }
+
+  if (!options.bbox.empty()) {
+    ws.has_roi = true;
+    ParseBoundingBox(options.bbox, &ws.roi_min, &ws.roi_max);
+    // Depth range of each view: the box corners' camera depths, 2 % margin either side.
+    model.depth_min.assign(model.views.size(), 0.0);
+    model.depth_max.assign(model.views.size(), 0.0);
+    for (size_t i = 0; i < model.views.size(); ++i) {
+      double lo = std::numeric_limits<double>::max(), hi = 0;
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d X((c & 1) ? ws.roi_max.x() : ws.roi_min.x(), (c & 2) ? ws.roi_max.y() : ws.roi_min.y(),
+                                (c & 4) ? ws.roi_max.z() : ws.roi_min.z());
+        const double z = model.views[i].camera.ToCamera(X).z();
+        lo = std::min(lo, z);
+        hi = std::max(hi, z);
+      }
+      Require(hi > 0, "--bbox '" + options.bbox + "' lies behind view '" + model.views[i].name + "'");
+      model.depth_min[i] = std::max(0.98 * lo, 1e-3 * hi);
+      model.depth_max[i] = 1.02 * hi;
     }
   }
 

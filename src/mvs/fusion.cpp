@@ -63,7 +63,8 @@ void CheckView(const FusionView& view, size_t index) {
               std::to_string(view.depth.width) + "x" + std::to_string(view.depth.height) + ")");
   Require(view.depth.data.size() == static_cast<size_t>(view.depth.width) * view.depth.height,
           what + ": depth map data size does not match its header");
-  Require(view.normal.data.size() == static_cast<size_t>(view.normal.width) * view.normal.height * 3,
+  Require(view.normal.data.size() ==
+              static_cast<size_t>(view.normal.width) * view.normal.height * 3,
           what + ": normal map data size does not match its header");
   Require(view.rgb.empty() ||
               view.rgb.size() == static_cast<size_t>(view.depth.width) * view.depth.height * 3,
@@ -98,6 +99,23 @@ void FusionOptions::Print() const {
             << "  max_normal_error = " << max_normal_error << "\n"
             << "  input_type = " << input_type << "\n"
             << "  max_image_size = " << max_image_size << "\n";
+}
+
+void CropToBox(PointCloud* cloud, const Eigen::Vector3f& min, const Eigen::Vector3f& max) {
+  size_t kept = 0;
+  for (size_t i = 0; i < cloud->points.size(); ++i) {
+    const Eigen::Vector3f& p = cloud->points[i];
+    if ((p.array() < min.array()).any() || (p.array() > max.array()).any()) continue;
+    cloud->points[kept] = p;
+    if (!cloud->normals.empty()) cloud->normals[kept] = cloud->normals[i];
+    if (!cloud->colors.empty()) cloud->colors[kept] = cloud->colors[i];
+    if (!cloud->visibility.empty()) cloud->visibility[kept] = std::move(cloud->visibility[i]);
+    ++kept;
+  }
+  cloud->points.resize(kept);
+  if (!cloud->normals.empty()) cloud->normals.resize(kept);
+  if (!cloud->colors.empty()) cloud->colors.resize(kept);
+  if (!cloud->visibility.empty()) cloud->visibility.resize(kept);
 }
 
 PointCloud FuseDepthMaps(const std::vector<FusionView>& views, const std::vector<Problem>& problems,
@@ -210,7 +228,8 @@ PointCloud FuseDepthMaps(const std::vector<FusionView>& views, const std::vector
           normal_sum += m.normal;
           const std::vector<uint8_t>& rgb = views[m.view].rgb;
           if (!rgb.empty()) {
-            color_sum += Eigen::Vector3d(rgb[3 * m.pixel], rgb[3 * m.pixel + 1], rgb[3 * m.pixel + 2]);
+            color_sum +=
+                Eigen::Vector3d(rgb[3 * m.pixel], rgb[3 * m.pixel + 1], rgb[3 * m.pixel + 2]);
             ++color_count;
           }
           visible.push_back(static_cast<uint32_t>(m.view));
@@ -221,7 +240,8 @@ PointCloud FuseDepthMaps(const std::vector<FusionView>& views, const std::vector
         const double count = static_cast<double>(matches.size() + 1);
         cloud.points.push_back((point_sum / count).cast<float>());
         const double normal_length = normal_sum.norm();
-        const Eigen::Vector3d normal = normal_length > 0 ? Eigen::Vector3d(normal_sum / normal_length) : n_w;
+        const Eigen::Vector3d normal =
+            normal_length > 0 ? Eigen::Vector3d(normal_sum / normal_length) : n_w;
         cloud.normals.push_back(normal.cast<float>());
         std::array<uint8_t, 3> color{128, 128, 128};
         if (color_count > 0) {
@@ -307,8 +327,8 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   std::vector<FusionView> views(num_views);
 
   // Reading and decoding is independent per view; a few threads hide the disk and decoder.
-  const int num_threads =
-      std::max(1, std::min<int>(num_views, std::min(4u, std::max(1u, std::thread::hardware_concurrency()))));
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int num_threads = std::max(1, std::min({num_views, 4, cores}));
   std::atomic<int> next{0};
   std::mutex error_mutex;
   std::exception_ptr first_error;
@@ -329,7 +349,8 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   for (std::thread& thread : threads) thread.join();
   if (first_error) std::rethrow_exception(first_error);
 
-  const PointCloud cloud = FuseDepthMaps(views, workspace.problems, options);
+  PointCloud cloud = FuseDepthMaps(views, workspace.problems, options);
+  if (workspace.has_roi) CropToBox(&cloud, workspace.roi_min.cast<float>(), workspace.roi_max.cast<float>());
   // fused.ply and fused.ply.vis together; a stale .vis would not match an empty cloud.
   WritePlyVisibility(report.path, cloud);
   if (cloud.points.empty()) std::filesystem::remove(report.path + ".vis");

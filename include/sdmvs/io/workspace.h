@@ -19,6 +19,10 @@ struct WorkspaceOptions {
   double depth_min = 0;                // scene units; 0 = from sparse points / cams
   double depth_max = 0;                // scene units; 0 = from sparse points / cams
   int max_image_size = 0;              // pixels, longest side; 0 = full resolution
+  // Region of interest "xmin,ymin,zmin,xmax,ymax,zmax" in world units (e.g. Middlebury's
+  // published bounding box); "" = none. Sets each view's depth range from the box corners
+  // (unless --depth_min/--depth_max are given) and fusion keeps only points inside it.
+  std::string bbox;
 
   void Check() const;   // throws Error naming the option
   void Print() const;   // to stdout, one "  name = value" line per field
@@ -30,12 +34,17 @@ struct Workspace {
   std::string format;             // the detected or forced input format
   Model model;                    // cameras at the working resolution (max_image_size)
   std::vector<Problem> problems;  // one per view, same order as model.views
+  bool has_roi = false;           // --bbox given
+  Eigen::Vector3d roi_min = Eigen::Vector3d::Zero(), roi_max = Eigen::Vector3d::Zero();
 
   std::string DepthMapPath(int view, const std::string& kind) const;   // kind: photometric|geometric
   std::string NormalMapPath(int view, const std::string& kind) const;
   std::string CostMapPath(int view, const std::string& kind) const;
   std::string FusedPath() const;  // <output_root>/fused.ply
 };
+
+// Parses "xmin,ymin,zmin,xmax,ymax,zmax"; throws Error naming --bbox.
+void ParseBoundingBox(const std::string& text, Eigen::Vector3d* min, Eigen::Vector3d* max);
 
 // Loads the model, checks every camera, checks each image's header size against its camera
 // (without decoding), applies max_image_size to the cameras, selects sources and depth ranges.

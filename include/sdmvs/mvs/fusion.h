@@ -38,6 +38,9 @@ struct FusionView {
 PointCloud FuseDepthMaps(const std::vector<FusionView>& views, const std::vector<Problem>& problems,
                          const FusionOptions& options);
 
+// Keeps the points inside the axis-aligned box [min, max] (with their normals, colours, views).
+void CropToBox(PointCloud* cloud, const Eigen::Vector3f& min, const Eigen::Vector3f& max);
+
 struct FusionReport {
   size_t num_points = 0;
   double seconds = 0;
