@@ -21,7 +21,8 @@ std::string Trim(const std::string& text) {
 // Drops a comment: '#' or ';' at the start or preceded by white space.
 std::string StripComment(const std::string& line) {
   for (size_t i = 0; i < line.size(); ++i) {
-    if ((line[i] == '#' || line[i] == ';') && (i == 0 || line[i - 1] == ' ' || line[i - 1] == '\t')) {
+    const bool after_space = i == 0 || line[i - 1] == ' ' || line[i - 1] == '\t';
+    if ((line[i] == '#' || line[i] == ';') && after_space) {
       return line.substr(0, i);
     }
   }

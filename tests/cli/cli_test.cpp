@@ -98,7 +98,7 @@ TEST_F(Cli, UsageErrorsExitTwo) {
   ExpectOneLineError(r, "--no_such_flag");
   r = Sdmvs("run ws --PatchMatch.refine foo", dir_);
   EXPECT_EQ(r.code, 2);
-  ExpectOneLineError(r, "--PatchMatch.refine 'foo': allowed values are acmmp, none");
+  ExpectOneLineError(r, "--PatchMatch.refine 'foo': allowed values are acmmp");
   r = Sdmvs("run ws --PatchMatch.window_radius abc", dir_);
   EXPECT_EQ(r.code, 2);
   ExpectOneLineError(r, "--PatchMatch.window_radius");
@@ -127,7 +127,7 @@ TEST_F(Cli, ConfigErrorsNameFileAndLine) {
   WriteText(dir_ + "/bad_value.ini", "# options\n[PatchMatch]\nrefine = foo\n");
   Result r = Sdmvs("run ws --config bad_value.ini", dir_);
   EXPECT_EQ(r.code, 2);
-  ExpectOneLineError(r, "bad_value.ini:3: --PatchMatch.refine 'foo': allowed values are acmmp, none");
+  ExpectOneLineError(r, "bad_value.ini:3: --PatchMatch.refine 'foo': allowed values are acmmp");
 
   WriteText(dir_ + "/unknown_key.ini", "[Fusion]\n\nbogus = 1\n");
   r = Sdmvs("fuse ws --config unknown_key.ini", dir_);

@@ -22,8 +22,13 @@
 #include <set>
 #include <tuple>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "sdmvs/core/error.h"
+#include "sdmvs/io/dense_map_io.h"
+#include "sdmvs/io/ply.h"
 #include "sdmvs/mvs/fusion.h"
+#include "test_support.h"
 
 namespace sdmvs {
 namespace {
@@ -321,6 +326,78 @@ TEST(Fusion, OptionsCheckNamesTheOption) {
   EXPECT_THROW(options.Check(), Error);
 }
 
+// ---- RunFusion: the same lattice scene written as a workspace --------------------------------
+// The images and the model's cameras are at twice the maps' resolution, so RunFusion has to
+// scale the cameras to the maps (Camera::Resized) and resample the images; the result must
+// equal the in-memory fusion of the lattice scene.
+Workspace WriteLatticeWorkspace(const LatticeScene& scene, const std::string& dir,
+                                const std::string& kind) {
+  Workspace ws;
+  ws.root = dir;
+  ws.output_root = dir;
+  ws.format = "colmap";
+  std::filesystem::create_directories(dir + "/images");
+  for (size_t i = 0; i < scene.views.size(); ++i) {
+    View view;
+    view.name = "v" + std::to_string(i) + ".png";
+    view.path = dir + "/images/" + view.name;
+    view.camera = scene.views[i].camera.Resized(2 * kWidth, 2 * kHeight);
+    const auto color = ViewColor(static_cast<int>(i));
+    cv::Mat image(2 * kHeight, 2 * kWidth, CV_8UC3, cv::Scalar(color[2], color[1], color[0]));
+    EXPECT_TRUE(cv::imwrite(view.path, image));
+    ws.model.views.push_back(view);
+  }
+  ws.problems = scene.problems;
+  for (size_t i = 0; i < scene.views.size(); ++i) {
+    WriteDenseMap(ws.DepthMapPath(static_cast<int>(i), kind), scene.views[i].depth);
+    WriteDenseMap(ws.NormalMapPath(static_cast<int>(i), kind), scene.views[i].normal);
+  }
+  return ws;
+}
+
+TEST(Fusion, RunFusionReadsScalesWritesAndResumes) {
+  const LatticeScene scene = MakeLatticeScene();
+  const std::string dir = test::TempDir();
+  const Workspace ws = WriteLatticeWorkspace(scene, dir, "geometric");
+  FusionOptions options;
+  const FusionReport report = RunFusion(ws, options, /*overwrite=*/false);
+  EXPECT_EQ(report.path, ws.FusedPath());
+  const PointCloud expected = FuseDepthMaps(scene.views, scene.problems, options);
+  ASSERT_EQ(report.num_points, expected.points.size());
+  const PointCloud cloud = ReadPly(ws.FusedPath());
+  ASSERT_EQ(cloud.points.size(), expected.points.size());
+  for (size_t p = 0; p < cloud.points.size(); ++p) {
+    ASSERT_NEAR((cloud.points[p] - expected.points[p]).norm(), 0, 1e-5) << p;
+    ASSERT_EQ(cloud.colors[p], expected.colors[p]) << p;
+  }
+  EXPECT_EQ(ReadPlyVisibility(ws.FusedPath() + ".vis"), expected.visibility);
+
+  // Resume: an existing fused.ply is kept (its count reported), unless overwrite.
+  testing::internal::CaptureStdout();
+  FusionOptions strict = options;
+  strict.min_consistent = 3;
+  EXPECT_EQ(RunFusion(ws, strict, false).num_points, expected.points.size());
+  EXPECT_NE(testing::internal::GetCapturedStdout().find("skipped"), std::string::npos);
+  EXPECT_LT(RunFusion(ws, strict, true).num_points, expected.points.size());
+}
+
+TEST(Fusion, RunFusionNamesTheMissingMap) {
+  const LatticeScene scene = MakeLatticeScene();
+  const std::string dir = test::TempDir();
+  const Workspace ws = WriteLatticeWorkspace(scene, dir, "photometric");
+  try {
+    RunFusion(ws, FusionOptions(), false);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(ws.DepthMapPath(0, "geometric")), std::string::npos) << message;
+    EXPECT_NE(message.find("--Fusion.input_type photometric"), std::string::npos) << message;
+  }
+  FusionOptions photometric;
+  photometric.input_type = "photometric";
+  EXPECT_GT(RunFusion(ws, photometric, false).num_points, 0u);
+}
+
 // ---- tilted scene ----------------------------------------------------------------------------
 struct TiltedScene {
   std::vector<FusionView> views;
@@ -386,7 +463,8 @@ TEST(Fusion, TiltedPlanePointsLieOnThePlane) {
   // The depth maps themselves must face the cameras (sanity of the scene).
   ASSERT_LT((scene.views[0].camera.R * scene.normal).z(), 0);
   const PointCloud cloud = FuseDepthMaps(scene.views, scene.problems, FusionOptions());
-  const size_t pixels = static_cast<size_t>(scene.views[0].depth.width) * scene.views[0].depth.height;
+  const size_t pixels =
+      static_cast<size_t>(scene.views[0].depth.width) * scene.views[0].depth.height;
   EXPECT_GT(cloud.points.size(), pixels / 2);
   EXPECT_TRUE(cloud.colors.size() == cloud.points.size());
   size_t sources_seen = 0;

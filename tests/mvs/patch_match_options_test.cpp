@@ -23,15 +23,29 @@ std::string CheckMessage(const PatchMatchOptions& options) {
 TEST(PatchMatchOptions, DefaultsAreValid) { EXPECT_EQ(CheckMessage(PatchMatchOptions()), ""); }
 
 TEST(PatchMatchOptions, NamedValuesEchoTheAllowedList) {
+  // The lists grow as methods are added; the message form and the default's presence do not
+  // change. "acmmp, none" is the refine list this test was written against.
   PatchMatchOptions options;
   options.refine = "foo";
-  EXPECT_EQ(CheckMessage(options), "--PatchMatch.refine 'foo': allowed values are acmmp, none");
-  options = PatchMatchOptions();
-  options.propagation = "deformed";
-  EXPECT_EQ(CheckMessage(options), "--PatchMatch.propagation 'deformed': allowed values are acmmp");
-  options = PatchMatchOptions();
-  options.cost_patch = "";
-  EXPECT_EQ(CheckMessage(options), "--PatchMatch.cost_patch '': allowed values are square");
+  const std::string refine = CheckMessage(options);
+  EXPECT_EQ(refine.rfind("--PatchMatch.refine 'foo': allowed values are acmmp", 0), 0u) << refine;
+  EXPECT_NE(refine.find("none"), std::string::npos) << refine;
+  struct Case {
+    const char* field;
+    std::string PatchMatchOptions::*member;
+  };
+  for (const Case& c : {Case{"cost_patch", &PatchMatchOptions::cost_patch},
+                        Case{"propagation", &PatchMatchOptions::propagation},
+                        Case{"refine", &PatchMatchOptions::refine}}) {
+    SCOPED_TRACE(c.field);
+    options = PatchMatchOptions();
+    const std::string default_value = options.*c.member;
+    options.*c.member = "";
+    const std::string message = CheckMessage(options);
+    const std::string prefix = std::string("--PatchMatch.") + c.field + " '': allowed values are ";
+    EXPECT_EQ(message.rfind(prefix, 0), 0u) << message;
+    EXPECT_NE(message.find(default_value, prefix.size()), std::string::npos) << message;
+  }
   options = PatchMatchOptions();
   options.refine = "none";
   EXPECT_EQ(CheckMessage(options), "");

@@ -53,7 +53,8 @@ TEST(IniFile, SectionsKeysAndComments) {
 TEST(IniFile, ErrorsNameFileAndLine) {
   EXPECT_EQ(ErrorOf("a = 1\nno equals sign\n"),
             "x.ini:2: expected 'key = value' or '[section]', found 'no equals sign'");
-  EXPECT_EQ(ErrorOf("\n\n[PatchMatch\n"), "x.ini:3: section header '[PatchMatch' lacks its closing ']'");
+  EXPECT_EQ(ErrorOf("\n\n[PatchMatch\n"),
+            "x.ini:3: section header '[PatchMatch' lacks its closing ']'");
   EXPECT_EQ(ErrorOf("= 3\n"), "x.ini:1: missing key before '='");
   EXPECT_EQ(ErrorOf("[]\n"), "x.ini:1: empty section name '[]'");
   EXPECT_EQ(ErrorOf("a b = 3\n"), "x.ini:1: key 'a b' has a bad character ' '");
