@@ -160,6 +160,10 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
     CLI::Option* seed =
         app->add_option("--seed", s.patch_match.seed, "shortcut for --PatchMatch.seed")
             ->group(general);
+    AddValue(app, "--segmentation", s.stage.segmentation.method,
+             "instance masks for --PatchMatch.cost_patch/propagation deformed: auto (masks/ when "
+             "every view has one, else graph) | sam (masks/ required) | graph | slic | none",
+             general);
     AddValue(app, "--write_previews", s.stage.write_previews,
              "write stereo/previews/<name>.depth.png (true | false)", general);
     VisitPatchMatchOptions(s.patch_match, [&](const char* name, auto& value, const char* help) {

@@ -31,11 +31,11 @@ std::string IntermediatePath(const Workspace& ws, int view, int pass) {
       .string();
 }
 
-// Gray images at the working resolution, loaded once per view.
-class GrayImageCache {
+// Images at the working resolution, loaded once per view.
+class ImageCache {
  public:
-  explicit GrayImageCache(const Workspace& ws) : ws_(ws) {}
-  const std::vector<float>& Get(int view) {
+  explicit ImageCache(const Workspace& ws) : ws_(ws) {}
+  const Image& Get(int view) {
     auto it = images_.find(view);
     if (it != images_.end()) return it->second;
     const View& v = ws_.model.views[view];
@@ -43,12 +43,12 @@ class GrayImageCache {
     if (image.width != v.camera.width || image.height != v.camera.height) {
       image = ResizeImage(image, v.camera.width, v.camera.height);
     }
-    return images_.emplace(view, std::move(image.gray)).first->second;
+    return images_.emplace(view, std::move(image)).first->second;
   }
 
  private:
   const Workspace& ws_;
-  std::map<int, std::vector<float>> images_;
+  std::map<int, Image> images_;
 };
 
 // The previous pass's 5-channel maps (depth, normal, cost), read once per pass.
@@ -159,7 +159,13 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
   const DeviceInfo device = SelectDevice(stage.device);
   report.device = device.Describe();
   std::unique_ptr<PatchMatch> patch_match;  // created on first use: resume needs no device
-  GrayImageCache images(ws);
+  ImageCache images(ws);
+  SegmentationOptions segmentation = stage.segmentation;
+  if (options.UsesInstanceMasks()) {
+    segmentation.Check();
+    segmentation.method = ResolveSegmentationMethod(ws.root, ws.model.views, segmentation);
+  }
+  std::map<int, LabelMap> labels;  // reference views' instance masks, made once
   Progress progress((end - begin) * (last_pass + 1), "depth", stage.quiet);
 
   for (int pass = 0; pass <= last_pass; ++pass) {
@@ -181,12 +187,19 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
       in.depth_min = problem.depth_min;
       in.depth_max = problem.depth_max;
       in.ref.camera = v.camera;
-      in.ref.gray = images.Get(view).data();
+      in.ref.gray = images.Get(view).gray.data();
+      if (options.UsesInstanceMasks()) {
+        auto it = labels.find(view);
+        if (it == labels.end()) {
+          it = labels.emplace(view, InstanceMaskForView(ws.root, v, images.Get(view), segmentation)).first;
+        }
+        in.labels = &it->second;
+      }
       if (pass > 0) in.init = &previous.Get(view);
       for (int s : problem.srcs) {
         PatchMatchView src;
         src.camera = ws.model.views[s].camera;
-        src.gray = images.Get(s).data();
+        src.gray = images.Get(s).gray.data();
         if (pass > 0) src.depth = &previous.Get(s);
         in.sources.push_back(src);
       }

@@ -7,6 +7,7 @@
 
 #include "sdmvs/io/workspace.h"
 #include "sdmvs/mvs/patch_match_options.h"
+#include "sdmvs/seg/instance_masks.h"
 
 namespace sdmvs {
 
@@ -17,6 +18,7 @@ struct DepthStageOptions {
   int view_end = -1;            // one past the last view index; -1 = all
   bool write_previews = true;   // stereo/previews/<name>.depth.png
   bool quiet = false;           // no per-view lines
+  SegmentationOptions segmentation;  // instance masks, when the PatchMatch options use them
 };
 
 struct DepthStageReport {
