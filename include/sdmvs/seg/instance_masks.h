@@ -39,7 +39,8 @@ struct SegmentationOptions {
                              // scaled with the image size: with min_size a share of the
                              // pixels, the segment count stayed stable at k fixed from 0.25x to
                              // full size, while k scaled with the area over-segmented the small
-                             // images (Art at 0.5x: 106 segments instead of 53).
+                             // images (Art at 0.5x, no stretch: 106 segments
+                             // with k scaled to 125, 42 with k = 500).
   double graph_min_size = 0.002;  // share of the image's pixels (0.002 = 0.2 %): smaller
                                   // segments are merged into a neighbour
 
@@ -65,12 +66,12 @@ struct LabelMap {
 // Number of distinct labels in `map` (0 counts when present).
 int CountLabels(const LabelMap& map);
 
-// Reads a label image: 8- or 16-bit single channel PNG (values are the labels), or a 3- or
-// 4-channel image whose colours (alpha ignored) are instances: black stays 0 (unlabelled),
-// the other colours become 1..n in increasing packed-RGB order. When expected_width and
-// expected_height are > 0 the mask must have that size, else Error("mask '<path>' is 320x240
-// but image '<image_name>' is 640x480"); 0 accepts any size. A missing, unreadable or
-// non-integer image throws Error naming `path`.
+// Reads a label image: an 8- or 16-bit single-channel PNG whose values are the labels (a second,
+// alpha channel is ignored), or a 3- or 4-channel image whose colours (alpha ignored; palette
+// PNGs by colour) are instances: black stays 0 (unlabelled), the other colours become 1..n in
+// increasing packed-RGB order. When expected_width and expected_height are > 0 the mask must
+// have that size, else Error("mask '<path>' is 320x240 but image '<image_name>' is 640x480");
+// 0 accepts any size. A missing, unreadable or non-integer image throws Error naming `path`.
 LabelMap LoadInstanceMask(const std::string& path, int expected_width, int expected_height,
                           const std::string& image_name = "");
 
