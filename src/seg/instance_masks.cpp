@@ -71,7 +71,8 @@ std::vector<uint16_t> CompactLabels(const std::vector<T>& values, bool keep_zero
 
 std::vector<uchar> ReadBytes(const std::string& path) {
   std::error_code ec;
-  Require(fs::is_regular_file(path, ec), "cannot read mask '" + path + "': no such file");
+  Require(fs::exists(path, ec), "cannot read mask '" + path + "': no such file");
+  Require(fs::is_regular_file(path, ec), "cannot read mask '" + path + "': not a regular file");
   std::ifstream in(path, std::ios::binary);
   Require(static_cast<bool>(in), "cannot read mask '" + path + "': cannot open the file");
   std::vector<uchar> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
