@@ -37,6 +37,23 @@ struct CleanupOptions {
   void Print() const;   // to stdout, one "  name = value" line per field
 };
 
+// Calls visit(name, field, help) for every field, in declaration order: the CLI's
+// --Cleanup.<name> flags, the [Cleanup] section of --config and the run report come from it.
+template <typename Options, typename Visitor>
+void VisitCleanupOptions(Options& o, Visitor&& visit) {
+  visit("remove_outliers", o.remove_outliers, "run outlier removal (true | false)");
+  visit("outlier_neighbors", o.outlier_neighbors, "k nearest neighbours scoring a point (RMS distance)");
+  visit("outlier_percent", o.outlier_percent, "percent of the points removed, worst first (outlier_distance = 0)");
+  visit("outlier_distance", o.outlier_distance, "scene units: remove points scoring above it; 0 = use outlier_percent");
+  visit("grid_cell", o.grid_cell, "scene units, grid simplification cell; 0 = off");
+  visit("estimate_normals", o.estimate_normals, "missing | always | never");
+  visit("normal_neighbors", o.normal_neighbors, "k of the jet fit and the orientation graph");
+  visit("keep_unoriented", o.keep_unoriented, "keep points whose normal could not be oriented (true | false)");
+  visit("smooth_iterations", o.smooth_iterations, "bilateral smoothing passes; 0 = off");
+  visit("smooth_neighbors", o.smooth_neighbors, "k of each smoothing pass");
+  visit("smooth_sharpness", o.smooth_sharpness, "degrees: normals differing more are an edge");
+}
+
 struct CleanupStep {
   std::string name;       // "outliers", "grid", "normals", "smoothing"
   bool ran = false;       // false when switched off or not needed

@@ -39,6 +39,25 @@ struct MeshOptions {
   void Print() const;   // to stdout
 };
 
+// Calls visit(name, field, help) for every field, in declaration order (CLI --Mesh.<name>,
+// the [Mesh] section of --config, the run report).
+template <typename Options, typename Visitor>
+void VisitMeshOptions(Options& o, Visitor&& visit) {
+  visit("method", o.method, "poisson | scale_space | advancing_front");
+  visit("trim_distance", o.trim_distance, "multiples of the average spacing: faces farther from the cloud go; 0 = keep all");
+  visit("spacing_neighbors", o.spacing_neighbors, "k of the average-spacing estimate");
+  visit("poisson_angle", o.poisson_angle, "degrees, minimum triangle angle (<= 30)");
+  visit("poisson_radius", o.poisson_radius, "multiples of the average spacing, maximum triangle size");
+  visit("poisson_distance", o.poisson_distance, "multiples of the average spacing, surface approximation error");
+  visit("scale_iterations", o.scale_iterations, "scale-space smoothing passes");
+  visit("scale_neighbors", o.scale_neighbors, "scale-space smoother: mean neighbours");
+  visit("scale_samples", o.scale_samples, "scale-space smoother: samples of the radius estimate");
+  visit("scale_separate_shells", o.scale_separate_shells, "alpha-shape mesher: one shell per component (true | false)");
+  visit("scale_force_manifold", o.scale_force_manifold, "alpha-shape mesher: drop non-manifold faces (true | false)");
+  visit("front_radius_ratio_bound", o.front_radius_ratio_bound, "advancing front: radius-ratio bound of candidates");
+  visit("front_beta", o.front_beta, "advancing front: radians, maximum dihedral change at a border");
+}
+
 struct MeshReport {
   std::string method;
   size_t input_points = 0;
