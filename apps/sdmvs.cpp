@@ -1,5 +1,6 @@
 // sdmvs: the command-line front end. It only parses options and calls one library entry point
-// per stage (LoadWorkspace, RunDepthStage, RunFusion); everything else lives in libsdmvs.
+// per stage (LoadWorkspace, RunDepthStage, RunFusion, RunCleanup, RunMeshing, RunCloudEval,
+// EvaluateDepthMaps, RunExportDepth); everything else lives in libsdmvs.
 //
 // Exit codes: 0 success, 1 an error while running (the message names the file or option),
 // 2 a usage error (unknown flag, bad value, bad --config line).
@@ -23,6 +24,11 @@
 
 #include "sdmvs/cl/devices.h"
 #include "sdmvs/core/error.h"
+#include "sdmvs/eval/cloud_eval.h"
+#include "sdmvs/eval/depth_eval.h"
+#include "sdmvs/geometry/point_cleanup.h"
+#include "sdmvs/geometry/surface.h"
+#include "sdmvs/io/depth_export.h"
 #include "sdmvs/io/workspace.h"
 #include "sdmvs/mvs/depth_stage.h"
 #include "sdmvs/mvs/fusion.h"
@@ -112,6 +118,12 @@ struct Settings {
   PatchMatchOptions patch_match;
   FusionOptions fusion;
   DepthStageOptions stage;
+  CleanupOptions cleanup;
+  MeshOptions mesh;
+  bool run_clean = true;    // run: clean fused.ply into cleaned.ply
+  bool run_mesh = true;     // run: mesh the (cleaned) cloud into mesh.ply
+  std::string input_path;   // clean / mesh: --input (default in the workspace)
+  std::string output_file;  // clean / mesh: --output (default in the workspace)
   std::string views;        // --views i:j
   std::string config_path;  // --config
   bool quiet = false;
@@ -123,6 +135,8 @@ struct Settings {
 struct Flags {
   bool depth = false;   // device, PatchMatch, views, seed
   bool fusion = false;  // Fusion
+  bool cleanup = false; // Cleanup
+  bool mesh = false;    // Mesh
 };
 
 template <typename T>
@@ -177,6 +191,23 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
       AddValue(app, std::string("--Fusion.") + name, value, help, "Fusion");
     });
   }
+  if (flags.cleanup) {
+    VisitCleanupOptions(s.cleanup, [&](const char* name, auto& value, const char* help) {
+      AddValue(app, std::string("--Cleanup.") + name, value, help, "Cleanup");
+    });
+  }
+  if (flags.mesh) {
+    VisitMeshOptions(s.mesh, [&](const char* name, auto& value, const char* help) {
+      AddValue(app, std::string("--Mesh.") + name, value, help, "Mesh");
+    });
+  }
+}
+
+// clean / mesh: one input and one output file, defaults inside the workspace.
+void AddFileFlags(CLI::App* app, Settings& s, const std::string& input_help,
+                  const std::string& output_help) {
+  app->add_option("--input", s.input_path, input_help)->group("General");
+  app->add_option("--output", s.output_file, output_help)->group("General");
 }
 
 // ---- --config ---------------------------------------------------------------------------------
@@ -189,7 +220,8 @@ std::string FlagForEntry(const IniEntry& entry) {
   if (entry.section.empty() || entry.section == "general") {
     return "--" + entry.key;  // dotted keys ("PatchMatch.refine") work here too
   }
-  if (entry.section == "PatchMatch" || entry.section == "Fusion") {
+  if (entry.section == "PatchMatch" || entry.section == "Fusion" || entry.section == "Cleanup" ||
+      entry.section == "Mesh") {
     return "--" + entry.section + "." + entry.key;
   }
   return "";
@@ -200,7 +232,10 @@ std::string FlagForEntry(const IniEntry& entry) {
 std::set<std::string> AllKnownFlags() {
   CLI::App scratch;
   Settings s;
-  AddWorkspaceFlags(&scratch, s, Flags{true, true});
+  AddWorkspaceFlags(&scratch, s, Flags{true, true, true, true});
+  AddFileFlags(&scratch, s, "", "");
+  AddValue(&scratch, "--clean", s.run_clean, "", "General");
+  AddValue(&scratch, "--mesh", s.run_mesh, "", "General");
   std::set<std::string> names;
   for (const CLI::Option* option : scratch.get_options()) {
     for (const std::string& name : option->get_lnames()) names.insert("--" + name);
@@ -223,7 +258,7 @@ ConfigOrigins ApplyConfig(CLI::App* app, const std::string& path) {
     const std::string flag = FlagForEntry(entry);
     if (flag.empty()) {
       throw UsageError(where + ": unknown section [" + entry.section +
-                       "]: allowed sections are general, PatchMatch, Fusion");
+                       "]: allowed sections are general, PatchMatch, Fusion, Cleanup, Mesh");
     }
     if (flag == "--config" || flag == "--help") {
       throw UsageError(where + ": '" + entry.key + "' cannot be set from a config file");
@@ -329,6 +364,44 @@ void PrintBanner(const Settings& s, bool depth, bool fusion, std::string* device
   std::cout << std::flush;
 }
 
+// The output root without loading the model: --output_path or the workspace.
+std::string OutputRoot(const Settings& s) {
+  return s.workspace_options.output_path.empty() ? s.workspace : s.workspace_options.output_path;
+}
+
+std::string InRoot(const std::string& root, const char* name) {
+  return (std::filesystem::path(root) / name).string();
+}
+
+// Resume: true when `output` exists and is not older than `input`.
+bool UpToDate(const std::string& output, const std::string& input) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(output, ec)) return false;
+  const auto out_time = std::filesystem::last_write_time(output, ec);
+  if (ec) return false;
+  const auto in_time = std::filesystem::last_write_time(input, ec);
+  return !ec && out_time >= in_time;
+}
+
+nlohmann::json CleanupJson(const CleanupReport& report) {
+  nlohmann::json steps = nlohmann::json::array();
+  for (const CleanupStep& step : report.steps) {
+    steps.push_back({{"name", step.name}, {"ran", step.ran}, {"points_in", step.points_in},
+                     {"points_out", step.points_out}, {"seconds", step.seconds},
+                     {"note", step.note}});
+  }
+  return {{"points_in", report.points_in}, {"points_out", report.points_out},
+          {"seconds", report.seconds}, {"steps", steps}};
+}
+
+nlohmann::json MeshJson(const MeshReport& report) {
+  return {{"method", report.method}, {"input_points", report.input_points},
+          {"average_spacing", report.average_spacing},
+          {"faces_before_trim", report.faces_before_trim}, {"vertices", report.vertices},
+          {"faces", report.faces}, {"reconstruct_seconds", report.reconstruct_seconds},
+          {"seconds", report.seconds}, {"path", report.path}};
+}
+
 Workspace LoadAndDescribe(const Settings& s) {
   const auto start = Clock::now();
   Workspace workspace = LoadWorkspace(s.workspace, s.workspace_options);
@@ -373,6 +446,114 @@ int RunFuse(Settings& s) {
   return 0;
 }
 
+int RunClean(Settings& s) {
+  if (!s.quiet) s.cleanup.Print();
+  const std::string root = OutputRoot(s);
+  RunCleanup(s.input_path.empty() ? InRoot(root, "fused.ply") : s.input_path,
+             s.output_file.empty() ? InRoot(root, "cleaned.ply") : s.output_file, s.cleanup);
+  return 0;
+}
+
+// Default mesh input: cleaned.ply when `sdmvs clean` made one, else fused.ply.
+std::string DefaultMeshInput(const std::string& root) {
+  const std::string cleaned = InRoot(root, "cleaned.ply");
+  return std::filesystem::is_regular_file(cleaned) ? cleaned : InRoot(root, "fused.ply");
+}
+
+int RunMesh(Settings& s) {
+  if (!s.quiet) s.mesh.Print();
+  const std::string root = OutputRoot(s);
+  RunMeshing(s.input_path.empty() ? DefaultMeshInput(root) : s.input_path,
+             s.output_file.empty() ? InRoot(root, "mesh.ply") : s.output_file, s.mesh);
+  return 0;
+}
+
+struct EvalSettings {
+  std::string reconstruction;   // cloud or mesh file
+  std::string gt;               // cloud or mesh file
+  std::string tolerances;       // a,b,c
+  CloudEvalOptions cloud;
+  std::string depth_workspace;  // --depth_maps: evaluate depth maps against <ws>/gt/
+  std::string kind = "geometric";
+  std::string output_path;      // where stereo/ is for --depth_maps (default the workspace)
+  std::string json;             // --json
+};
+
+std::vector<double> ParseTolerances(const std::string& text) {
+  std::vector<double> values;
+  std::stringstream list(text);
+  std::string item;
+  while (std::getline(list, item, ',')) {
+    size_t used = 0;
+    double value = 0;
+    try {
+      value = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size()) {
+      throw UsageError("--tolerances '" + text + "': expected comma-separated numbers, e.g. 0.0005,0.001,0.002");
+    }
+    values.push_back(value);
+  }
+  return values;
+}
+
+int RunEval(EvalSettings& e) {
+  if (!e.depth_workspace.empty()) {
+    if (!e.reconstruction.empty()) {
+      throw UsageError("sdmvs eval: give either <cloud> <gt> or --depth_maps <workspace>, not both");
+    }
+    const std::vector<DepthEvalResult> results =
+        EvaluateDepthMaps(e.depth_workspace, e.kind, e.output_path);
+    PrintDepthEval(results);
+    const std::string json =
+        e.json.empty() ? InRoot(e.output_path.empty() ? e.depth_workspace : e.output_path,
+                                "depth_eval.json")
+                       : e.json;
+    const std::string text = DepthEvalToJson(results) + "\n";
+    WriteFileAtomically(json, [&](std::ostream& out) { out << text; });
+    std::cout << "Wrote " << json << "\n";
+    return 0;
+  }
+  if (e.reconstruction.empty() || e.gt.empty()) {
+    throw UsageError("sdmvs eval: expected <cloud.ply> <gt.ply> --tolerances a,b,c, or "
+                     "--depth_maps <workspace> (see 'sdmvs eval --help')");
+  }
+  if (!e.tolerances.empty()) e.cloud.tolerances = ParseTolerances(e.tolerances);
+  std::string json = e.json;
+  if (json.empty()) {
+    json = (std::filesystem::path(e.reconstruction).replace_extension("").string()) + ".eval.json";
+  }
+  RunCloudEval(e.reconstruction, e.gt, e.cloud, json);
+  return 0;
+}
+
+struct ExportSettings {
+  std::string workspace;
+  ExportDepthOptions options;
+  std::string formats = "png16";
+  std::string maps = "depth";
+  std::string output_root;  // --output_path: where stereo/ is
+};
+
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream list(text);
+  std::string item;
+  while (std::getline(list, item, ',')) {
+    if (!item.empty()) items.push_back(item);
+  }
+  return items;
+}
+
+int RunExport(ExportSettings& e) {
+  e.options.formats = SplitList(e.formats);
+  e.options.maps = SplitList(e.maps);
+  RunExportDepth(e.workspace, e.options, e.output_root);
+  return 0;
+}
+
 int RunAll(Settings& s, const std::vector<std::string>& argv) {
   const auto start = Clock::now();
   std::string device;
@@ -400,6 +581,11 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
   });
   report["options"]["Fusion"] =
       ToJson(s.fusion, [](auto& o, auto&& v) { VisitFusionOptions(o, v); });
+  report["options"]["Cleanup"] =
+      ToJson(s.cleanup, [](auto& o, auto&& v) { VisitCleanupOptions(o, v); });
+  report["options"]["Mesh"] = ToJson(s.mesh, [](auto& o, auto&& v) { VisitMeshOptions(o, v); });
+  report["options"]["clean"] = s.run_clean;
+  report["options"]["mesh"] = s.run_mesh;
   report["options"]["views"] = {s.stage.view_begin, s.stage.view_end};
   report["seconds"]["load"] = load_seconds;
   report["seconds"]["depth"] = depth.seconds;
@@ -415,6 +601,31 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
     report["seconds"]["fusion"] = fusion.seconds;
     report["points"] = fusion.num_points;
     report["fused_path"] = fusion.path;
+    // Clean and mesh; an output newer than its input is kept unless --overwrite.
+    std::string surface_input = fusion.path;
+    if (s.run_clean) {
+      const std::string cleaned = InRoot(workspace.output_root, "cleaned.ply");
+      if (!s.stage.overwrite && UpToDate(cleaned, fusion.path)) {
+        std::cout << "cleanup: skipped, " << cleaned << " is up to date\n";
+      } else {
+        const CleanupReport cleanup = RunCleanup(fusion.path, cleaned, s.cleanup);
+        report["seconds"]["clean"] = cleanup.seconds;
+        report["cleanup"] = CleanupJson(cleanup);
+      }
+      report["cleaned_path"] = cleaned;
+      surface_input = cleaned;
+    }
+    if (s.run_mesh) {
+      const std::string mesh_path = InRoot(workspace.output_root, "mesh.ply");
+      if (!s.stage.overwrite && UpToDate(mesh_path, surface_input)) {
+        std::cout << "mesh: skipped, " << mesh_path << " is up to date\n";
+      } else {
+        const MeshReport mesh = RunMeshing(surface_input, mesh_path, s.mesh);
+        report["seconds"]["mesh"] = mesh.seconds;
+        report["mesh"] = MeshJson(mesh);
+      }
+      report["mesh_path"] = mesh_path;
+    }
   } else {
     std::cout << "fusion: skipped, --views " << s.views << " covers only part of the "
               << workspace.model.views.size()
@@ -465,27 +676,87 @@ int Main(int argc, char** argv) {
   app.set_help_all_flag("--help-all", "help for every subcommand");
   Settings s;
 
-  CLI::App* run = app.add_subcommand("run", "depth maps, then fusion into fused.ply");
-  AddWorkspaceFlags(run, s, Flags{true, true});
+  CLI::App* run = app.add_subcommand(
+      "run", "depth maps, fusion into fused.ply, cleanup into cleaned.ply, surface mesh.ply");
+  AddWorkspaceFlags(run, s, Flags{true, true, true, true});
+  AddValue(run, "--clean", s.run_clean, "run: clean fused.ply into cleaned.ply (true | false)",
+           "General");
+  AddValue(run, "--mesh", s.run_mesh,
+           "run: reconstruct mesh.ply from cleaned.ply (or fused.ply) (true | false)", "General");
   CLI::App* depth = app.add_subcommand("depth", "depth and normal maps per view (stereo/)");
   AddWorkspaceFlags(depth, s, Flags{true, false});
   CLI::App* fuse = app.add_subcommand("fuse", "fuse existing depth maps into fused.ply");
   AddWorkspaceFlags(fuse, s, Flags{false, true});
+  CLI::App* clean = app.add_subcommand(
+      "clean", "CGAL cleanup of fused.ply: outliers, grid, normals, smoothing -> cleaned.ply");
+  AddWorkspaceFlags(clean, s, Flags{false, false, true, false});
+  AddFileFlags(clean, s, "input cloud (default <workspace>/fused.ply)",
+               "output cloud (default <workspace>/cleaned.ply)");
+  CLI::App* mesh = app.add_subcommand(
+      "mesh", "surface reconstruction (Poisson / scale-space / advancing front) -> mesh.ply");
+  AddWorkspaceFlags(mesh, s, Flags{false, false, false, true});
+  AddFileFlags(mesh, s, "input cloud (default <workspace>/cleaned.ply, else fused.ply)",
+               "output mesh, .ply | .obj | .off (default <workspace>/mesh.ply)");
+
+  EvalSettings eval_settings;
+  CLI::App* eval = app.add_subcommand(
+      "eval", "accuracy / completeness / F1 of a cloud or mesh against a GT cloud or mesh; "
+              "or depth-map error against gt/ depth maps (--depth_maps)");
+  eval->add_option("reconstruction", eval_settings.reconstruction, "cloud or mesh (.ply/.obj/.off)");
+  eval->add_option("gt", eval_settings.gt, "ground-truth cloud or mesh (.ply/.obj/.off)");
+  eval->add_option("--tolerances", eval_settings.tolerances,
+                   "scene units, comma-separated (default 0.01,0.02,0.05)");
+  AddValue(eval, "--voxel_size", eval_settings.cloud.voxel_size,
+           "scene units: both clouds reduced to one point per voxel first; 0 = off", "General");
+  AddValue(eval, "--mesh_sample_spacing", eval_settings.cloud.mesh_sample_spacing,
+           "scene units between samples of a mesh; 0 = smallest tolerance / 4", "General");
+  eval->add_option("--depth_maps", eval_settings.depth_workspace,
+                   "workspace: compare stereo/depth_maps/*.<kind>.bin with gt/<name>.depth.bin");
+  AddValue(eval, "--kind", eval_settings.kind, "--depth_maps: geometric | photometric", "General");
+  eval->add_option("--output_path", eval_settings.output_path,
+                   "--depth_maps: where stereo/ is (default the workspace)");
+  eval->add_option("--json", eval_settings.json,
+                   "JSON result (default <reconstruction>.eval.json or <workspace>/depth_eval.json)");
+
+  ExportSettings export_settings;
+  CLI::App* export_depth = app.add_subcommand(
+      "export-depth", "depth / normal / cost maps as png16, pfm, npy or colour previews");
+  export_depth->add_option("workspace", export_settings.workspace, "workspace folder")->required();
+  AddValue(export_depth, "--formats", export_settings.formats,
+           "comma-separated: png16 (value = depth * scale, see png16_scale.txt), pfm, npy, preview",
+           "General");
+  AddValue(export_depth, "--maps", export_settings.maps, "comma-separated: depth, normal, cost",
+           "General");
+  AddValue(export_depth, "--kind", export_settings.options.kind, "geometric | photometric",
+           "General");
+  export_depth->add_option("--output", export_settings.options.output_path,
+                           "folder (default <output>/stereo/export)");
+  export_depth->add_option("--output_path", export_settings.output_root,
+                           "where stereo/ is (default the workspace)");
+  AddValue(export_depth, "--png16_scale", export_settings.options.png16_scale,
+           "png16 value per scene unit; 0 = the largest power of ten that fits every view",
+           "General");
+  AddValue(export_depth, "--preview_colormap", export_settings.options.preview.colormap,
+           "turbo | jet | viridis | inferno | gray", "General");
+
   CLI::App* devices = app.add_subcommand("devices", "list the OpenCL devices (--device ids)");
   devices->add_flag("--check", s.check_devices, "build and run a small kernel on each device");
   CLI::App* version = app.add_subcommand("version", "print the version");
   CLI::App* help = app.add_subcommand("help", "help for sdmvs or for one subcommand");
-  help->add_option("subcommand", s.help_topic, "run | depth | fuse | devices | version");
+  help->add_option("subcommand", s.help_topic,
+                   "run | depth | fuse | clean | mesh | eval | export-depth | devices | version");
 
   if (argc > 1 && argv[1][0] != '-') {
     const std::string name = argv[1];
     bool known = false;
-    for (const char* sub : {"run", "depth", "fuse", "devices", "version", "help"}) {
+    for (const char* sub : {"run", "depth", "fuse", "clean", "mesh", "eval", "export-depth",
+                            "devices", "version", "help"}) {
       known = known || name == sub;
     }
     if (!known) {
       std::cerr << "error: unknown subcommand '" << name
-                << "': allowed values are run, depth, fuse, devices, version, help\n";
+                << "': allowed values are run, depth, fuse, clean, mesh, eval, "
+                   "export-depth, devices, version, help\n";
       return 2;
     }
   }
@@ -512,14 +783,17 @@ int Main(int argc, char** argv) {
       std::cout << app.get_subcommand(s.help_topic)->help();
     } catch (const CLI::OptionNotFound&) {
       std::cerr << "error: no subcommand '" << s.help_topic
-                << "': allowed values are run, depth, fuse, devices, version, help\n";
+                << "': allowed values are run, depth, fuse, clean, mesh, eval, "
+                   "export-depth, devices, version, help\n";
       return 2;
     }
     return 0;
   }
   if (*devices) return RunDevices(s);
+  if (*eval) return RunEval(eval_settings);
+  if (*export_depth) return RunExport(export_settings);
 
-  CLI::App* active = *run ? run : (*depth ? depth : fuse);
+  CLI::App* active = *run ? run : (*depth ? depth : (*clean ? clean : (*mesh ? mesh : fuse)));
   ConfigOrigins origins;
   if (!s.config_path.empty()) origins = ApplyConfig(active, s.config_path);
   ParseViews(s.views, &s.stage);
@@ -532,8 +806,10 @@ int Main(int argc, char** argv) {
   }
   try {
     s.workspace_options.Check();
-    if (active != fuse) s.patch_match.Check();
-    if (active != depth) s.fusion.Check();
+    if (active == run || active == depth) s.patch_match.Check();
+    if (active == run || active == fuse) s.fusion.Check();
+    if (active == run || active == clean) s.cleanup.Check();
+    if (active == run || active == mesh) s.mesh.Check();
   } catch (const UsageError&) {
     throw;
   } catch (const Error& e) {
@@ -542,6 +818,8 @@ int Main(int argc, char** argv) {
 
   if (active == run) return RunAll(s, std::vector<std::string>(argv, argv + argc));
   if (active == depth) return RunDepth(s);
+  if (active == clean) return RunClean(s);
+  if (active == mesh) return RunMesh(s);
   return RunFuse(s);
 }
 
