@@ -172,7 +172,12 @@ Mesh ReconstructSurface(const PointCloud& cloud, const MeshOptions& options, dou
   return gi::AdvancingFrontSurface(cloud.points, options.front_radius_ratio_bound, options.front_beta);
 }
 
-size_t TrimMesh(Mesh* mesh, const std::vector<Eigen::Vector3f>& points, double max_distance) {
+namespace {
+
+// Keeps the faces whose corners and centroid all pass `near(query, nearest point, squared
+// distance)`; then drops unused vertices.
+template <typename Near>
+size_t TrimFaces(Mesh* mesh, const std::vector<Eigen::Vector3f>& points, Near near) {
   const size_t before = mesh->faces.size();
   for (const auto& face : mesh->faces) {
     for (uint32_t v : face) {
@@ -184,32 +189,64 @@ size_t TrimMesh(Mesh* mesh, const std::vector<Eigen::Vector3f>& points, double m
     mesh->faces.clear();
   } else {
     gi::PointKdTree tree(points);
-    const double max_sq = max_distance * max_distance;
-    std::vector<double> vertex_sq(mesh->vertices.size(), -1.0);  // -1 = not computed yet
-    auto far = [&](const Eigen::Vector3f& p) {
+    auto is_near = [&](const Eigen::Vector3f& q) {
       double sq = 0;
-      tree.Nearest(p, &sq);
-      return sq > max_sq;
+      const uint32_t nearest = tree.Nearest(q, &sq);
+      return near(nearest, sq);
     };
+    std::vector<int8_t> vertex_near(mesh->vertices.size(), -1);  // -1 = not computed yet
     std::vector<std::array<uint32_t, 3>> kept;
     kept.reserve(before);
     for (const auto& face : mesh->faces) {
-      bool remove = false;
+      bool keep = true;
       for (uint32_t v : face) {
-        if (vertex_sq[v] < 0) tree.Nearest(mesh->vertices[v], &vertex_sq[v]);
-        remove = remove || vertex_sq[v] > max_sq;
+        if (vertex_near[v] < 0) vertex_near[v] = is_near(mesh->vertices[v]) ? 1 : 0;
+        keep = keep && vertex_near[v] == 1;
       }
-      if (!remove) {
-        const Eigen::Vector3f centroid =
-            (mesh->vertices[face[0]] + mesh->vertices[face[1]] + mesh->vertices[face[2]]) / 3.0f;
-        remove = far(centroid);
+      if (keep) {
+        keep = is_near((mesh->vertices[face[0]] + mesh->vertices[face[1]] + mesh->vertices[face[2]]) / 3.0f);
       }
-      if (!remove) kept.push_back(face);
+      if (keep) kept.push_back(face);
     }
     mesh->faces = std::move(kept);
   }
   RemoveUnusedVertices(mesh);
   return before - mesh->faces.size();
+}
+
+}  // namespace
+
+std::vector<float> LocalSpacing(const std::vector<Eigen::Vector3f>& points, int k) {
+  Require(k >= 1 && points.size() > static_cast<size_t>(k),
+          "local spacing needs more than " + std::to_string(k) + " points, got " +
+              std::to_string(points.size()));
+  gi::PointKdTree tree(points);
+  std::vector<uint32_t> indices;
+  std::vector<float> distances;
+  std::vector<float> spacing(points.size(), 0.0f);
+  for (size_t i = 0; i < points.size(); ++i) {
+    tree.Knn(points[i], static_cast<size_t>(k) + 1, &indices, &distances);
+    double sum = 0;
+    for (size_t j = 1; j < distances.size(); ++j) sum += std::sqrt(static_cast<double>(distances[j]));
+    spacing[i] = distances.size() > 1 ? static_cast<float>(sum / (distances.size() - 1)) : 0.0f;
+  }
+  return spacing;
+}
+
+size_t TrimMesh(Mesh* mesh, const std::vector<Eigen::Vector3f>& points, double max_distance) {
+  const double max_sq = max_distance * max_distance;
+  return TrimFaces(mesh, points, [&](uint32_t, double sq) { return sq <= max_sq; });
+}
+
+size_t TrimMeshLocal(Mesh* mesh, const std::vector<Eigen::Vector3f>& points,
+                     const std::vector<float>& local_spacing, double factor) {
+  Require(local_spacing.size() == points.size(),
+          "TrimMeshLocal: " + std::to_string(local_spacing.size()) + " spacings for " +
+              std::to_string(points.size()) + " points");
+  return TrimFaces(mesh, points, [&](uint32_t nearest, double sq) {
+    const double limit = factor * local_spacing[nearest];
+    return sq <= limit * limit;
+  });
 }
 
 MeshReport RunMeshing(const std::string& input_ply, const std::string& output_path,
@@ -232,7 +269,8 @@ MeshReport RunMeshing(const std::string& input_ply, const std::string& output_pa
 
   const Clock::time_point trim_start = Clock::now();
   if (options.trim_distance > 0) {
-    TrimMesh(&mesh, cloud.points, options.trim_distance * report.average_spacing);
+    TrimMeshLocal(&mesh, cloud.points, LocalSpacing(cloud.points, options.spacing_neighbors),
+                  options.trim_distance);
   } else {
     RemoveUnusedVertices(&mesh);
   }

@@ -165,6 +165,33 @@ TEST(Surface, TrimMeshRemovesFarFacesAndUnusedVertices) {
   EXPECT_THROW(TrimMesh(&bad, points, 1.0), Error);
 }
 
+TEST(Surface, LocalTrimFollowsTheLocalDensity) {
+  // A dense grid (spacing 0.01) at x < 1 and a sparse one (spacing 0.1) at x > 2, in z = 0.
+  std::vector<Eigen::Vector3f> points;
+  for (int i = 0; i < 100; ++i) {
+    for (int j = 0; j < 20; ++j) points.emplace_back(0.01f * i, 0.01f * j, 0.0f);
+  }
+  for (int i = 0; i < 10; ++i) {
+    for (int j = 0; j < 10; ++j) points.emplace_back(2.0f + 0.1f * i, 0.1f * j, 0.0f);
+  }
+  const std::vector<float> spacing = LocalSpacing(points, 4);
+  EXPECT_NEAR(spacing[20 * 50 + 10], 0.01, 1e-4);         // interior of the dense grid
+  EXPECT_NEAR(spacing[2000 + 10 * 5 + 5], 0.1, 1e-3);    // interior of the sparse grid
+  // Small faces 0.05 above each grid: within 2 local spacings of the sparse grid only.
+  Mesh mesh;
+  mesh.vertices = {{0.5f, 0.1f, 0.05f}, {0.51f, 0.1f, 0.05f}, {0.5f, 0.11f, 0.05f},
+                   {2.5f, 0.5f, 0.05f}, {2.51f, 0.5f, 0.05f}, {2.5f, 0.51f, 0.05f}};
+  mesh.faces = {{0, 1, 2}, {3, 4, 5}};
+  Mesh global = mesh;
+  EXPECT_EQ(TrimMeshLocal(&mesh, points, spacing, 2.0), 1u);
+  ASSERT_EQ(mesh.faces.size(), 1u);
+  EXPECT_GT(mesh.vertices[mesh.faces[0][0]].x(), 2.0f) << "the face over the sparse grid stays";
+  // A global threshold of 2 average spacings keeps neither (the average is ~0.014).
+  EXPECT_EQ(TrimMesh(&global, points, 2.0 * AverageSpacing(points, 4)), 2u);
+  std::vector<float> short_list(3, 1.0f);
+  EXPECT_THROW(TrimMeshLocal(&mesh, points, short_list, 2.0), Error);
+}
+
 TEST(Surface, OptionsAreChecked) {
   MeshOptions options;
   EXPECT_NO_THROW(options.Check());

@@ -15,9 +15,11 @@ namespace sdmvs {
 
 struct MeshOptions {
   std::string method = "poisson";   // poisson | scale_space | advancing_front
-  double trim_distance = 2.0;       // multiples of the cloud's average spacing: faces with a
-                                    // vertex or centroid farther from every input point are
-                                    // removed; 0 = keep all faces
+  double trim_distance = 2.0;       // multiples of the local spacing: a face goes when a vertex
+                                    // or its centroid lies farther from its nearest input point
+                                    // than trim_distance times that point's mean distance to
+                                    // its spacing_neighbors neighbours (so sparse regions of a
+                                    // fused cloud keep their faces); 0 = keep all faces
   int spacing_neighbors = 6;        // k of the average-spacing estimate
   // --- poisson (CGAL::poisson_surface_reconstruction_delaunay); needs oriented normals ---
   double poisson_angle = 20;        // degrees, minimum triangle angle of the surface mesher
@@ -82,9 +84,16 @@ double AverageSpacing(const std::vector<Eigen::Vector3f>& points, int k);
 Mesh ReconstructSurface(const PointCloud& cloud, const MeshOptions& options,
                         double average_spacing);
 
+// Mean distance of every point to its k nearest neighbours (itself excluded).
+std::vector<float> LocalSpacing(const std::vector<Eigen::Vector3f>& points, int k);
+
 // Removes faces with a vertex or the centroid farther than max_distance (scene units) from
 // every point of `points`, then the vertices no face uses. Returns the faces removed.
 size_t TrimMesh(Mesh* mesh, const std::vector<Eigen::Vector3f>& points, double max_distance);
+// The same with a threshold per input point: a query q is near when |q - p| <= factor *
+// local_spacing[p] for its nearest point p (local_spacing as from LocalSpacing).
+size_t TrimMeshLocal(Mesh* mesh, const std::vector<Eigen::Vector3f>& points,
+                     const std::vector<float>& local_spacing, double factor);
 
 // Writes by extension: .ply (binary LE), .obj, .off. Atomic. Throws Error naming the path
 // for another extension.
