@@ -776,7 +776,8 @@ int Main(int argc, char** argv) {
   }
   if (*help) {
     if (s.help_topic.empty()) {
-      std::cout << app.help();
+      // Not app.help(): after parsing it delegates to the selected subcommand, i.e. `help`.
+      std::cout << app.get_formatter()->make_help(&app, "sdmvs", CLI::AppFormatMode::Normal);
       return 0;
     }
     try {

@@ -72,8 +72,11 @@ TEST_F(Cli, Version) {
 TEST_F(Cli, HelpListsSubcommandsAndOptions) {
   Result r = Sdmvs("help", dir_);
   EXPECT_EQ(r.code, 0);
-  for (const char* sub : {"run", "depth", "fuse", "devices", "version"}) {
-    EXPECT_NE(r.out.find(sub), std::string::npos) << sub;
+  // The top-level help (not the help of `help`): every subcommand with its description.
+  EXPECT_EQ(r.out.find("Usage: sdmvs help"), std::string::npos) << r.out;
+  for (const char* line : {"fuse existing depth maps into fused.ply", "print the version",
+                           "list the OpenCL devices"}) {
+    EXPECT_NE(r.out.find(line), std::string::npos) << line << "\n" << r.out;
   }
   r = Sdmvs("help run", dir_);
   EXPECT_EQ(r.code, 0);
