@@ -181,3 +181,19 @@ inline float3 PerturbNormal(RandomStream* rng, float3 n, float3 ray, float max_a
   if (dot(p, ray) >= 0.0f) p = n;
   return normalize(p);
 }
+
+// Rodrigues' rotation of v about the unit axis k by angle theta (full formula: it preserves
+// |v| for any axis, not only for k perpendicular to v).
+inline float3 RotateRodrigues(float3 v, float3 k, float theta) {
+  const float c = cos(theta), s = sin(theta);
+  return v * c + cross(k, v) * s + k * (dot(k, v) * (1.0f - c));
+}
+
+// A random unit vector perpendicular to the unit vector n.
+inline float3 RandomPerpendicular(RandomStream* rng, float3 n) {
+  const float phi = 2.0f * M_PI_F * NextUniform(rng);
+  const float3 helper = fabs(n.x) < 0.9f ? (float3)(1.0f, 0.0f, 0.0f) : (float3)(0.0f, 1.0f, 0.0f);
+  const float3 a = normalize(cross(n, helper));
+  const float3 b = cross(n, a);
+  return a * cos(phi) + b * sin(phi);
+}

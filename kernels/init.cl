@@ -3,7 +3,7 @@
 // What it computes, per pixel: a plane — from the previous pass's depth and normal where that
 // depth is valid (geometric passes), else depth ~ U(depth_min, depth_max) and a uniform random
 // normal facing the camera — and its initial cost: the mean of the best k = min(4, #valid)
-// per-source costs (photometric, plus lambda * reprojection error in geometric passes);
+// per-source aggregated costs C_ag,j (problem.cl);
 // selected views = the sources at or below the k-th best cost.
 //
 // Defines: NUM_SOURCES, WINDOW_RADIUS, WINDOW_STEP, SIGMA_SPATIAL, SIGMA_COLOR.
@@ -44,9 +44,9 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
   float c[NUM_SOURCES];
   int valid = 0;
   for (int j = 0; j < NUM_SOURCES; ++j) {
-    c[j] = SourceCost(&patch, K, x, y, plane, src_params, view_info, images, j);
-    if (c[j] < COST_MAX) ++valid;
-    if (geometric) c[j] += geom_weight * SourceGeometricCost(&pb, x, y, plane, j);
+    const float ms = SourceCost(&patch, K, x, y, plane, src_params, view_info, images, j);
+    if (ms < COST_MAX) ++valid;
+    c[j] = w_ms * ms + ExtraCost(&pb, x, y, plane, j);
   }
   // k smallest by insertion into a sorted copy.
   float sorted[NUM_SOURCES];

@@ -31,18 +31,18 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
   for (int d = 0; d < NUM_CANDIDATES; ++d) winner[d] = winners[NUM_CANDIDATES * center + d];
 
   float photo[NUM_CANDIDATES * NUM_SOURCES];
-  float geom[NUM_CANDIDATES * NUM_SOURCES];
+  float extra[NUM_CANDIDATES * NUM_SOURCES];  // w_rp C_rp + w_pc C_pc
   for (int d = 0; d < NUM_CANDIDATES; ++d) {
     const float4 plane = winner[d] >= 0 ? planes[winner[d]] : (float4)(0.0f, 0.0f, -1.0f, 1.0f);
     for (int j = 0; j < NUM_SOURCES; ++j) {
-      float c = COST_MAX, g = geom_max_cost;
+      float c = COST_MAX, g = 0.0f;
       if (winner[d] >= 0) {
         c = SourceCost(&patch, K, x, y, plane, src_params, view_info, images, j);
-        g = geometric ? SourceGeometricCost(&pb, x, y, plane, j) : 0.0f;
+        g = ExtraCost(&pb, x, y, plane, j);
         ++evals;
       }
       photo[d * NUM_SOURCES + j] = c;
-      geom[d * NUM_SOURCES + j] = g;
+      extra[d * NUM_SOURCES + j] = g;
     }
   }
 
@@ -69,8 +69,7 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
     float acc = 0.0f;
     for (int j = 0; j < NUM_SOURCES; ++j) {
       if (weights[j] > 0.0f) {
-        acc += weights[j] * (photo[d * NUM_SOURCES + j] +
-                             (geometric ? geom_weight * geom[d * NUM_SOURCES + j] : 0.0f));
+        acc += weights[j] * (w_ms * photo[d * NUM_SOURCES + j] + extra[d * NUM_SOURCES + j]);
       }
     }
     acc /= weight_sum;
@@ -91,8 +90,12 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
     }
   }
 
-#ifndef REFINE_NONE
   RandomStream refine_rng = MakeStream(seed_lo, seed_hi, view_id, (uint)center, rng_iteration, 2u);
+#if defined(REFINE_SPHERICAL)
+  RefineSpherical(&pb, &patch, planes, x, y, &plane, &cost, weights, weight_sum, &refine_rng, &evals);
+#elif defined(REFINE_GIPUMA)
+  RefineGipuma(&pb, &patch, x, y, &plane, &cost, weights, weight_sum, &refine_rng, &evals);
+#elif !defined(REFINE_NONE)
   RefineAcmmp(&pb, &patch, x, y, &plane, &cost, weights, weight_sum, &refine_rng, &evals);
 #endif
 

@@ -1,13 +1,42 @@
-// refine.cl — ACMMP's plane refinement (DESIGN §3.10, `--refine acmmp`).
+// refine.cl — plane refinement, chosen by -D (DESIGN §3.7, §3.10):
+//  * default (`--refine acmmp`): five candidates around the current plane — (d_rand, n),
+//    (d, n_rand), (d_rand, n_rand), (d, n_pert), (d_pert, n) with d_pert within +-2 % of d
+//    (inside the depth range) and n_pert three random rotations of at most +-0.01 pi.
+//  * REFINE_GIPUMA: 6 rounds of joint perturbation of depth and normal, the range halved every
+//    round, starting from the full depth range and +-pi/2 on the normal.
+//  * REFINE_SPHERICAL (SD-MVS): N_max = 3 rounds; round i rotates n about e1 by theta1 and the
+//    result about e2 by theta2 (Rodrigues), theta ~ U[0, 5 deg 2^(N_max - i)]; the first round
+//    (and any round after a rejected one) draws a random orthonormal pair perpendicular to n,
+//    after an accepted round e1 <- normalize(n'' - n), e2 <- e1 x n'' (descend along the last
+//    successful move). Depth: d' ~ U[min, max] of the current depths inside the patch scaled to
+//    level N_max - i (coarse to fine, so the interval narrows), read at pixels of the other
+//    colour only (they are not written by this launch). Candidates (d', n), (d, n''),
+//    (d', n''). Normals facing away from the camera are rejected.
+//  * REFINE_NONE: no refinement.
+// Every candidate is scored with the current view weights and kept if it is cheaper and its
+// depth is inside the view's range.
 //
-// What it computes: five candidates around the current plane — (d_rand, n), (d, n_rand),
-// (d_rand, n_rand), (d, n_pert), (d_pert, n) with d_pert within +-2 % of d (inside the depth
-// range) and n_pert three random rotations of at most +-0.01 pi — each scored with the current
-// view weights; the cheapest one that improves the cost and stays in range is kept.
-//
-// Defines: NUM_SOURCES.
+// Defines: NUM_SOURCES; REFINE_GIPUMA | REFINE_SPHERICAL | REFINE_NONE (none = ACMMP).
 
 #define REFINE_DEPTH_PERTURBATION 0.02f
+#define SPHERICAL_ROUNDS 3
+#define GIPUMA_ROUNDS 6
+
+inline void TryCandidate(const Problem* pb, const RefPatch* patch, int x, int y, float3 n,
+                         float depth, float4* plane, float* cost, const float* weights,
+                         float weight_sum, uint* evals, bool* accepted) {
+  const float u = (float)x + 0.5f, v = (float)y + 0.5f;
+  if (!(dot(n, PixelRay(pb->K, u, v)) < 0.0f)) return;  // faces away from the camera
+  const float4 candidate = (float4)(n.x, n.y, n.z, PlaneDistance(pb->K, n, u, v, depth));
+  const float d = DepthFromPlane(pb->K, candidate, u, v);
+  if (!DepthInRange(pb, d)) return;
+  const float c = WeightedCost(pb, patch, x, y, candidate, weights, weight_sum, evals);
+  if (c < *cost) {
+    *plane = candidate;
+    *cost = c;
+    *accepted = true;
+  }
+}
 
 inline void RefineAcmmp(const Problem* pb, const RefPatch* patch, int x, int y, float4* plane,
                         float* cost, const float* weights, float weight_sum, RandomStream* rng,
@@ -25,14 +54,91 @@ inline void RefineAcmmp(const Problem* pb, const RefPatch* patch, int x, int y, 
 
   const float depths[5] = {depth_rand, depth, depth_rand, depth, depth_pert};
   const float3 normals[5] = {n, n_rand, n_rand, n_pert, n};
+  bool accepted = false;
   for (int i = 0; i < 5; ++i) {
-    const float3 ni = normals[i];
-    const float4 candidate = (float4)(ni.x, ni.y, ni.z, PlaneDistance(pb->K, ni, u, v, depths[i]));
-    const float c = WeightedCost(pb, patch, x, y, candidate, weights, weight_sum, evals);
-    const float d = DepthFromPlane(pb->K, candidate, u, v);
-    if (DepthInRange(pb, d) && c < *cost) {
-      *plane = candidate;
-      *cost = c;
+    TryCandidate(pb, patch, x, y, normals[i], depths[i], plane, cost, weights, weight_sum, evals,
+                 &accepted);
+  }
+}
+
+inline void RefineGipuma(const Problem* pb, const RefPatch* patch, int x, int y, float4* plane,
+                         float* cost, const float* weights, float weight_sum, RandomStream* rng,
+                         uint* evals) {
+  const float u = (float)x + 0.5f, v = (float)y + 0.5f;
+  const float3 ray = PixelRay(pb->K, u, v);
+  float half_range = 0.5f * (pb->depth_max - pb->depth_min);
+  float angle = 0.5f * M_PI_F;
+  for (int round = 0; round < GIPUMA_ROUNDS; ++round) {
+    const float3 n = (float3)((*plane).x, (*plane).y, (*plane).z);
+    const float depth = DepthFromPlane(pb->K, *plane, u, v);
+    const float d = clamp(depth + (2.0f * NextUniform(rng) - 1.0f) * half_range, pb->depth_min,
+                          pb->depth_max);
+    const float3 np = PerturbNormal(rng, n, ray, 2.0f * angle);
+    bool accepted = false;
+    TryCandidate(pb, patch, x, y, np, d, plane, cost, weights, weight_sum, evals, &accepted);
+    half_range *= 0.5f;
+    angle *= 0.5f;
+  }
+}
+
+// [min, max] of the current depths at the patch samples scaled to `level`, read at pixels of
+// the other colour. Falls back to [d, d] when no sample is inside the image.
+inline float2 PatchDepthInterval(const Problem* pb, const RefPatch* patch,
+                                 __global const float4* planes, int x, int y, int level,
+                                 float depth) {
+  float lo = depth, hi = depth;
+  const float scale = (float)(1 << level);
+  for (int k = 0; k < patch->count[0]; ++k) {
+    int xx = x + (int)rint(patch->ox[0][k] * scale);
+    const int yy = y + (int)rint(patch->oy[0][k] * scale);
+    if (((xx + yy) & 1) == ((x + y) & 1)) xx += xx + 1 < pb->width ? 1 : -1;
+    if (xx < 0 || xx >= pb->width || yy < 0 || yy >= pb->height) continue;
+    const float d = DepthFromPlane(pb->K, planes[yy * pb->width + xx], (float)xx + 0.5f, (float)yy + 0.5f);
+    if (!DepthInRange(pb, d)) continue;
+    lo = fmin(lo, d);
+    hi = fmax(hi, d);
+  }
+  return (float2)(lo, hi);
+}
+
+inline void RefineSpherical(const Problem* pb, const RefPatch* patch,
+                            __global const float4* planes, int x, int y, float4* plane,
+                            float* cost, const float* weights, float weight_sum,
+                            RandomStream* rng, uint* evals) {
+  const float u = (float)x + 0.5f, v = (float)y + 0.5f;
+  float3 e1 = (float3)(0.0f, 0.0f, 0.0f), e2 = e1;
+  bool follow = false;  // the previous round was accepted: descend along its move
+  for (int round = 1; round <= SPHERICAL_ROUNDS; ++round) {
+    const float3 n = (float3)((*plane).x, (*plane).y, (*plane).z);
+    const float depth = DepthFromPlane(pb->K, *plane, u, v);
+    if (!follow) {
+      e1 = RandomPerpendicular(rng, n);
+      e2 = cross(n, e1);
+    }
+    const float max_angle = (5.0f * M_PI_F / 180.0f) * (float)(1 << (SPHERICAL_ROUNDS - round));
+    const float theta1 = NextUniform(rng) * max_angle;
+    const float theta2 = NextUniform(rng) * max_angle;
+    const float3 n1 = RotateRodrigues(n, e1, theta1);
+    const float3 n2 = normalize(RotateRodrigues(n1, e2, theta2));
+    const float2 interval = PatchDepthInterval(pb, patch, planes, x, y, SPHERICAL_ROUNDS - round, depth);
+    const float d = interval.x + NextUniform(rng) * (interval.y - interval.x);
+    bool accepted = false, normal_moved = false;
+    TryCandidate(pb, patch, x, y, n, d, plane, cost, weights, weight_sum, evals, &accepted);
+    bool step = false;
+    TryCandidate(pb, patch, x, y, n2, depth, plane, cost, weights, weight_sum, evals, &step);
+    normal_moved |= step;
+    step = false;
+    TryCandidate(pb, patch, x, y, n2, d, plane, cost, weights, weight_sum, evals, &step);
+    normal_moved |= step;
+    follow = false;
+    if (normal_moved) {
+      const float3 move = n2 - n;
+      const float len = length(move);
+      if (len > 1e-6f) {
+        e1 = move / len;
+        e2 = normalize(cross(e1, n2));
+        follow = true;
+      }
     }
   }
 }

@@ -63,6 +63,8 @@ std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_s
     << " -DCOST_SCALES=" << options.cost_scales;
   if (options.cost_patch == "deformed") s << " -DCOST_PATCH_DEFORMED";
   if (options.refine == "none") s << " -DREFINE_NONE";
+  if (options.refine == "gipuma") s << " -DREFINE_GIPUMA";
+  if (options.refine == "spherical") s << " -DREFINE_SPHERICAL";
   if (options.min_texture > 0) {
     s << " -DMIN_REF_VARIANCE=" << FloatLiteral(std::max(1e-5f, options.min_texture * options.min_texture));
   }
@@ -145,6 +147,25 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
     info[v * kViewInfoStride + kViewInfoExtra] = static_cast<int>(depth_floats);
     if (in.geometric) depth_floats += static_cast<size_t>(pv.camera.width) * pv.camera.height;
   }
+  // Level-0 Laplacians for C_pc, at the same offsets as the images (other levels unused).
+  std::vector<float> laplacians(images.size(), 0.0f);
+  const float w_ms = in.weights[0] >= 0 ? in.weights[0] : opt.weight_ms;
+  const float w_rp = in.weights[1] >= 0 ? in.weights[1] : opt.weight_rp;
+  const float w_pc = in.weights[2] >= 0 ? in.weights[2] : opt.weight_pc;
+  if (w_pc > 0) {
+    for (int v = 0; v <= S; ++v) {
+      const int w = info[v * kViewInfoStride], h = info[v * kViewInfoStride + 1];
+      const float* g = images.data() + info[v * kViewInfoStride + 2];
+      float* out = laplacians.data() + info[v * kViewInfoStride + 2];
+      for (int y = 0; y < h; ++y) {
+        const int ym = std::max(y - 1, 0), yp = std::min(y + 1, h - 1);
+        for (int x = 0; x < w; ++x) {
+          const int xm = std::max(x - 1, 0), xp = std::min(x + 1, w - 1);
+          out[y * w + x] = g[ym * w + x] + g[yp * w + x] + g[y * w + xm] + g[y * w + xp] - 4.0f * g[y * w + x];
+        }
+      }
+    }
+  }
   std::vector<float> depths(std::max<size_t>(depth_floats, 1), 0.0f);
   if (in.geometric) {
     for (int j = 0; j < S; ++j) {
@@ -222,6 +243,7 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   cl::Buffer d_params = make(params.size() * sizeof(float), "camera parameters");
   cl::Buffer d_info = make(info.size() * sizeof(int), "view table");
   cl::Buffer d_depths = make(depths.size() * sizeof(float), "source depth maps");
+  cl::Buffer d_laplacians = make((w_pc > 0 ? laplacians.size() : 1) * sizeof(float), "Laplacian images");
   cl::Buffer d_planes = make(N * sizeof(cl_float4), "plane hypotheses");
   cl::Buffer d_costs = make(N * sizeof(float), "costs");
   cl::Buffer d_selected = make(N * sizeof(cl_uint), "selected views");
@@ -243,6 +265,7 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
     q.enqueueWriteBuffer(d_params, CL_FALSE, 0, params.size() * sizeof(float), params.data());
     q.enqueueWriteBuffer(d_info, CL_FALSE, 0, info.size() * sizeof(int), info.data());
     q.enqueueWriteBuffer(d_depths, CL_FALSE, 0, depths.size() * sizeof(float), depths.data());
+    q.enqueueWriteBuffer(d_laplacians, CL_FALSE, 0, (w_pc > 0 ? laplacians.size() : 1) * sizeof(float), laplacians.data());
     q.enqueueWriteBuffer(d_init_depth, CL_FALSE, 0, init_depth.size() * sizeof(float), init_depth.data());
     q.enqueueWriteBuffer(d_init_normal, CL_FALSE, 0, init_normal.size() * sizeof(float), init_normal.data());
     q.enqueueWriteBuffer(d_labels, CL_FALSE, 0, labels.size() * sizeof(cl_ushort), labels.data());
@@ -261,7 +284,7 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   const cl_uint seed_lo = static_cast<cl_uint>(opt.seed & 0xffffffffu);
   const cl_uint seed_hi = static_cast<cl_uint>(opt.seed >> 32);
   const cl_int geometric = in.geometric ? 1 : 0;
-  // Arguments 0..12 of every PatchMatch kernel (PROBLEM_ARGS in kernels/problem.cl).
+  // Arguments 0..15 of every PatchMatch kernel (PROBLEM_ARGS in kernels/problem.cl).
   auto set_problem_args = [&](cl::Kernel& k) {
     k.setArg(0, d_images);
     k.setArg(1, W);
@@ -271,29 +294,33 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
     k.setArg(5, d_info);
     k.setArg(6, d_boundaries);
     k.setArg(7, d_depths);
-    k.setArg(8, geometric);
-    k.setArg(9, opt.geom_consistency_weight);
-    k.setArg(10, opt.geom_max_cost);
-    k.setArg(11, static_cast<float>(in.depth_min));
-    k.setArg(12, static_cast<float>(in.depth_max));
+    k.setArg(8, d_laplacians);
+    k.setArg(9, geometric);
+    k.setArg(10, w_ms);
+    k.setArg(11, w_rp);
+    k.setArg(12, w_pc);
+    k.setArg(13, opt.geom_max_cost);
+    k.setArg(14, static_cast<float>(in.depth_min));
+    k.setArg(15, static_cast<float>(in.depth_max));
   };
+  constexpr int kFirst = 16;  // first kernel-specific argument
 
   const cl::NDRange local(16, 4);
   const cl::NDRange full(RoundUp(W, 16), RoundUp(H, 4));
   const cl::NDRange half(RoundUp((W + 1) / 2, 16), RoundUp(H, 4));
 
   set_problem_args(init_kernel);
-  init_kernel.setArg(13, d_planes);
-  init_kernel.setArg(14, d_costs);
-  init_kernel.setArg(15, d_selected);
-  init_kernel.setArg(16, d_evals);
-  init_kernel.setArg(17, d_init_depth);
-  init_kernel.setArg(18, d_init_normal);
-  init_kernel.setArg(19, cl_int(use_init ? 1 : 0));
-  init_kernel.setArg(20, cl_uint(RngIteration(in.pass, 0, 0) - 1u));
-  init_kernel.setArg(21, seed_lo);
-  init_kernel.setArg(22, seed_hi);
-  init_kernel.setArg(23, cl_uint(in.view_id));
+  init_kernel.setArg(kFirst + 0, d_planes);
+  init_kernel.setArg(kFirst + 1, d_costs);
+  init_kernel.setArg(kFirst + 2, d_selected);
+  init_kernel.setArg(kFirst + 3, d_evals);
+  init_kernel.setArg(kFirst + 4, d_init_depth);
+  init_kernel.setArg(kFirst + 5, d_init_normal);
+  init_kernel.setArg(kFirst + 6, cl_int(use_init ? 1 : 0));
+  init_kernel.setArg(kFirst + 7, cl_uint(RngIteration(in.pass, 0, 0) - 1u));
+  init_kernel.setArg(kFirst + 8, seed_lo);
+  init_kernel.setArg(kFirst + 9, seed_hi);
+  init_kernel.setArg(kFirst + 10, cl_uint(in.view_id));
   ctx.Launch(init_kernel, full, local);
 
   domain_kernel.setArg(0, d_costs);
@@ -310,21 +337,21 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
 
   const int iterations = in.geometric ? opt.num_geom_iterations : opt.num_iterations;
   set_problem_args(update_kernel);
-  update_kernel.setArg(13, d_planes);
-  update_kernel.setArg(14, d_costs);
-  update_kernel.setArg(15, d_selected);
-  update_kernel.setArg(16, d_evals);
-  update_kernel.setArg(17, d_winners);
+  update_kernel.setArg(kFirst + 0, d_planes);
+  update_kernel.setArg(kFirst + 1, d_costs);
+  update_kernel.setArg(kFirst + 2, d_selected);
+  update_kernel.setArg(kFirst + 3, d_evals);
+  update_kernel.setArg(kFirst + 4, d_winners);
   for (int it = 0; it < iterations; ++it) {
     for (int color = 0; color < 2; ++color) {
       domain_kernel.setArg(8, cl_int(color));
       ctx.Launch(domain_kernel, domain_global, domain_local);
-      update_kernel.setArg(18, cl_int(color));
-      update_kernel.setArg(19, cl_int(it));
-      update_kernel.setArg(20, cl_uint(RngIteration(in.pass, it, color)));
-      update_kernel.setArg(21, seed_lo);
-      update_kernel.setArg(22, seed_hi);
-      update_kernel.setArg(23, cl_uint(in.view_id));
+      update_kernel.setArg(kFirst + 5, cl_int(color));
+      update_kernel.setArg(kFirst + 6, cl_int(it));
+      update_kernel.setArg(kFirst + 7, cl_uint(RngIteration(in.pass, it, color)));
+      update_kernel.setArg(kFirst + 8, seed_lo);
+      update_kernel.setArg(kFirst + 9, seed_hi);
+      update_kernel.setArg(kFirst + 10, cl_uint(in.view_id));
       ctx.Launch(update_kernel, half, local);
     }
   }

@@ -63,14 +63,17 @@ void PatchMatchOptions::Check() const {
   CheckRange("num_iterations", num_iterations, 1, 1000);
   CheckRange("num_geom_passes", num_geom_passes, 0, 5);
   CheckRange("num_geom_iterations", num_geom_iterations, 1, 1000);
-  CheckNonNegative("geom_consistency_weight", geom_consistency_weight, "weight");
+  CheckNonNegative("weight_ms", weight_ms, "weight");
+  CheckNonNegative("weight_rp", weight_rp, "weight");
+  CheckNonNegative("weight_pc", weight_pc, "weight");
+  Require(weight_ms + weight_rp + weight_pc > 0, "--PatchMatch.weight_ms/weight_rp/weight_pc: all zero");
   CheckPositive("geom_max_cost", geom_max_cost, "number of pixels");
   CheckRange("num_view_samples", num_view_samples, 1, 64);
   CheckNamed("propagation", propagation, {"acmmp", "deformed"});
   CheckRange("prop_scales", prop_scales, 1, 3);
   CheckNamed("domain_search", domain_search, {"balanced", "serial"});
   CheckNonNegative("min_texture", min_texture, "number of gray levels");
-  CheckNamed("refine", refine, {"acmmp", "none"});
+  CheckNamed("refine", refine, {"none", "gipuma", "acmmp", "spherical"});
   CheckNonNegative("filter_min_cost", filter_min_cost, "cost");
   Require(std::isfinite(max_output_cost) && max_output_cost > 0 && max_output_cost <= 2,
           "--PatchMatch.max_output_cost " + Text(max_output_cost) +

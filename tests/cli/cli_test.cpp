@@ -234,7 +234,7 @@ TEST_F(Cli, RunFuseAndResumeOnATinyScene) {
   EXPECT_EQ(report["version"], SDMVS_VERSION);
   EXPECT_EQ(report["points"], cloud.points.size());
   EXPECT_EQ(report["options"]["PatchMatch"]["num_iterations"], 1);
-  EXPECT_EQ(report["options"]["PatchMatch"]["geom_consistency_weight"], 0.2);
+  EXPECT_EQ(report["options"]["PatchMatch"]["weight_rp"], 0.2);
   EXPECT_EQ(report["options"]["Fusion"]["min_consistent"], 1);
   EXPECT_GT(report["seconds"]["depth"].get<double>(), 0);
   EXPECT_EQ(report["depth"]["views_computed"], 6);

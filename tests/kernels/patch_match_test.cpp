@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <functional>
 
 #include <Eigen/Geometry>
 
@@ -160,6 +161,47 @@ TEST(PatchMatch, RecoversSlantedPlaneWithinOnePercent) {
     EXPECT_GE(gshare, 0.97) << device.Id() << " geometric";
     EXPECT_GE(gshare + 0.01, share) << "the geometric pass must not lose accuracy";
     std::printf("[%s] within 1%%: photometric %.4f, geometric %.4f\n", device.Id().c_str(), share, gshare);
+  }
+}
+
+// Every method variant of the ablation switches must still recover the textured plane.
+TEST(PatchMatch, EveryVariantRecoversThePlane) {
+  const auto devices = test::TestDevices();
+  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  const Scene scene;
+  LabelMap labels;  // two instances split by a vertical line: exercises the deformation
+  labels.width = kW;
+  labels.height = kH;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) labels.labels.push_back(x < kW / 3 ? 1 : 2);
+  struct Variant {
+    const char* name;
+    std::function<void(PatchMatchOptions*)> set;
+    double min_share = 0.95;  // measured 2026-12-12: 0.9994 .. 1.0000, "refine none" 0.83
+  };
+  const std::vector<Variant> variants = {
+      {"refine none", [](PatchMatchOptions* o) { o->refine = "none"; }, 0.75},
+      {"refine gipuma", [](PatchMatchOptions* o) { o->refine = "gipuma"; }},
+      {"refine spherical", [](PatchMatchOptions* o) { o->refine = "spherical"; }},
+      {"serial domains", [](PatchMatchOptions* o) { o->domain_search = "serial"; }},
+      {"full SD-MVS", [](PatchMatchOptions* o) {
+         o->cost_patch = "deformed";
+         o->cost_scales = 3;
+         o->propagation = "deformed";
+         o->prop_scales = 3;
+         o->refine = "spherical";
+         o->weight_pc = 0.2f;
+       }, 0.95}};
+  for (const Variant& variant : variants) {
+    PatchMatchOptions o = FastOptions();
+    variant.set(&o);
+    PatchMatch pm(devices[0], o);
+    PatchMatchInput in = scene.Input(0);
+    in.labels = &labels;
+    const PatchMatchOutput out = pm.Run(in);
+    const double share = ShareWithin(out.depth, scene.depth[0], 0.01);
+    std::printf("%-18s within 1%%: %.4f\n", variant.name, share);
+    EXPECT_GE(share, variant.min_share) << variant.name;
   }
 }
 

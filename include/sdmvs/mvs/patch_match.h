@@ -2,6 +2,7 @@
 // host class hides every OpenCL object; callers hand in images, cameras and (for geometric
 // passes) the sources' depth maps, and get depth, normal and cost maps back.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -32,6 +33,8 @@ struct PatchMatchInput {
   // Instance labels of ref at its resolution; needed by --PatchMatch.cost_patch deformed and
   // --PatchMatch.propagation deformed (nullptr: one instance, i.e. square patches).
   const LabelMap* labels = nullptr;
+  // (w_ms, w_rp, w_pc) of this pass, e.g. from the EM M-step; negative = the options' values.
+  std::array<float, 3> weights = {-1.0f, -1.0f, -1.0f};
 };
 
 struct PatchMatchOutput {

@@ -20,7 +20,11 @@ struct PatchMatchOptions {
   int num_iterations = 3;            // red+black sweeps of the photometric pass
   int num_geom_passes = 2;           // geometric passes after the photometric one
   int num_geom_iterations = 2;       // sweeps per geometric pass
-  float geom_consistency_weight = 0.2f;  // lambda on the reprojection term (§3.10)
+  // Aggregated cost C_ag = w_ms C_ms + w_rp C_rp + w_pc C_pc (§3.5); w_rp only acts in
+  // geometric passes. (1, 0.2, 0) is the ACMMP baseline; SD-MVS starts from (1, 0.2, 0.2).
+  float weight_ms = 1.0f;            // weight of the (multi-scale) bilateral NCC cost
+  float weight_rp = 0.2f;            // weight of the reprojection term, lambda in ACMMP
+  float weight_pc = 0.0f;            // weight of the truncated Laplacian difference C_pc
   float geom_max_cost = 3.0f;        // pixels, cap of the reprojection term
   // View selection (§3.4).
   int num_view_samples = 15;         // Monte-Carlo draws of view weights per pixel
@@ -28,7 +32,7 @@ struct PatchMatchOptions {
   std::string propagation = "acmmp";  // acmmp | deformed (by the instance masks, §3.6)
   int prop_scales = 1;               // pyramid levels the domains gather candidates from, 1..3
   std::string domain_search = "balanced";  // balanced (work-group reduction) | serial
-  std::string refine = "acmmp";       // acmmp | none
+  std::string refine = "acmmp";       // none | gipuma | acmmp | spherical (§3.7)
   // Median filter after each pass (§3.10).
   bool filter = true;                // checkerboard median filter after every pass
   float filter_min_cost = 0.001f;    // NCC cost below which a pixel is left unfiltered
@@ -58,15 +62,16 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("num_iterations", o.num_iterations, "red+black sweeps of the photometric pass");
   visit("num_geom_passes", o.num_geom_passes, "geometric passes after the photometric one (0..5)");
   visit("num_geom_iterations", o.num_geom_iterations, "sweeps per geometric pass");
-  visit("geom_consistency_weight", o.geom_consistency_weight,
-        "weight of the reprojection term in geometric passes");
+  visit("weight_ms", o.weight_ms, "w_ms: weight of the bilateral NCC cost C_ms");
+  visit("weight_rp", o.weight_rp, "w_rp: weight of the reprojection term (geometric passes)");
+  visit("weight_pc", o.weight_pc, "w_pc: weight of the truncated Laplacian difference C_pc");
   visit("geom_max_cost", o.geom_max_cost, "pixels, cap of the reprojection term");
   visit("num_view_samples", o.num_view_samples, "Monte-Carlo draws of view weights (1..64)");
   visit("propagation", o.propagation, "propagation domains: acmmp | deformed (by the instance masks)");
   visit("prop_scales", o.prop_scales, "pyramid levels the propagation domains gather from (1..3)");
   visit("domain_search", o.domain_search,
         "domain argmin: balanced (work-group reduction) | serial (one work-item per pixel)");
-  visit("refine", o.refine, "refinement: acmmp | none");
+  visit("refine", o.refine, "refinement: none | gipuma | acmmp | spherical");
   visit("filter", o.filter, "checkerboard median filter after every pass (true | false)");
   visit("filter_min_cost", o.filter_min_cost, "cost below which a pixel is left unfiltered");
   visit("max_output_cost", o.max_output_cost, "cost above which a depth is written as 0");

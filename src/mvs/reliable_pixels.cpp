@@ -1,0 +1,148 @@
+// Reliable pixels: SIFT matches between the reference and its sources that the known
+// epipolar geometry confirms.
+#include "sdmvs/mvs/reliable_pixels.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include "sdmvs/core/error.h"
+
+namespace sdmvs {
+namespace {
+
+struct Features {
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+};
+
+Features DetectSift(const Image& image, int max_features) {
+  cv::Mat gray(image.height, image.width, CV_8UC1);
+  for (int y = 0; y < image.height; ++y) {
+    uint8_t* row = gray.ptr<uint8_t>(y);
+    for (int x = 0; x < image.width; ++x) {
+      row[x] = cv::saturate_cast<uint8_t>(image.gray[static_cast<size_t>(y) * image.width + x]);
+    }
+  }
+  Features features;
+  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(max_features);
+  sift->detectAndCompute(gray, cv::noArray(), features.keypoints, features.descriptors);
+  return features;
+}
+
+// OpenCV pixel centres are integers, COLMAP's are at +0.5.
+Eigen::Vector2d ToContinuous(const cv::Point2f& pt) {
+  return Eigen::Vector2d(pt.x + 0.5, pt.y + 0.5);
+}
+
+void CheckImage(const Image& image, const Camera& camera, const std::string& what) {
+  Require(image.width == camera.width && image.height == camera.height,
+          "ReliablePixels: " + what + " image is " + std::to_string(image.width) + "x" +
+              std::to_string(image.height) + " but its camera is " + std::to_string(camera.width) +
+              "x" + std::to_string(camera.height));
+  Require(image.gray.size() == static_cast<size_t>(image.width) * image.height,
+          "ReliablePixels: " + what + " image has " + std::to_string(image.gray.size()) +
+              " gray values for " + std::to_string(image.width) + "x" +
+              std::to_string(image.height) + " pixels");
+}
+
+}  // namespace
+
+Eigen::Matrix3d FundamentalMatrix(const Camera& ref, const Camera& src) {
+  const Eigen::Matrix3d R = src.R * ref.R.transpose();
+  const Eigen::Vector3d t = src.t - R * ref.t;
+  Eigen::Matrix3d t_cross;
+  t_cross << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+  return src.K.inverse().transpose() * t_cross * R * ref.K.inverse();
+}
+
+double SampsonDistance(const Eigen::Matrix3d& F, const Eigen::Vector2d& x_ref,
+                       const Eigen::Vector2d& x_src) {
+  const Eigen::Vector3d r = x_ref.homogeneous();
+  const Eigen::Vector3d s = x_src.homogeneous();
+  const Eigen::Vector3d line_src = F * r;
+  const Eigen::Vector3d line_ref = F.transpose() * s;
+  const double algebraic = s.dot(line_src);
+  const double norm2 = line_src.head<2>().squaredNorm() + line_ref.head<2>().squaredNorm();
+  if (!(norm2 > 0)) return algebraic == 0 ? 0 : std::numeric_limits<double>::infinity();
+  return std::abs(algebraic) / std::sqrt(norm2);
+}
+
+double EpipolarDistance(const Eigen::Matrix3d& F, const Eigen::Vector2d& x_ref,
+                        const Eigen::Vector2d& x_src) {
+  const Eigen::Vector3d line = F * x_ref.homogeneous();
+  const double norm = line.head<2>().norm();
+  const double algebraic = x_src.homogeneous().dot(line);
+  if (!(norm > 0)) return algebraic == 0 ? 0 : std::numeric_limits<double>::infinity();
+  return std::abs(algebraic) / norm;
+}
+
+std::vector<ReliableMatch> ReliableMatches(const Image& ref, const Camera& ref_cam,
+                                           const std::vector<const Image*>& sources,
+                                           const std::vector<Camera>& src_cams,
+                                           const EmOptions& options) {
+  options.Check();
+  Require(sources.size() == src_cams.size(),
+          "ReliablePixels: " + std::to_string(sources.size()) + " source images but " +
+              std::to_string(src_cams.size()) + " source cameras");
+  CheckImage(ref, ref_cam, "reference");
+  for (size_t j = 0; j < sources.size(); ++j) {
+    Require(sources[j] != nullptr, "ReliablePixels: source " + std::to_string(j) + " is null");
+    CheckImage(*sources[j], src_cams[j], "source " + std::to_string(j));
+  }
+  std::vector<ReliableMatch> matches;
+  const Features ref_features = DetectSift(ref, options.max_features);
+  if (ref_features.keypoints.empty()) return matches;
+  cv::BFMatcher matcher(cv::NORM_L2);
+  for (size_t j = 0; j < sources.size(); ++j) {
+    const Features src_features = DetectSift(*sources[j], options.max_features);
+    // The ratio test needs a second-best neighbour.
+    if (src_features.keypoints.size() < 2) continue;
+    std::vector<std::vector<cv::DMatch>> knn;
+    matcher.knnMatch(ref_features.descriptors, src_features.descriptors, knn, 2);
+    const Eigen::Matrix3d F = FundamentalMatrix(ref_cam, src_cams[j]);
+    for (const std::vector<cv::DMatch>& pair : knn) {
+      if (pair.size() < 2 || !(pair[0].distance < options.sift_ratio * pair[1].distance)) continue;
+      ReliableMatch match;
+      match.x_ref = ToContinuous(ref_features.keypoints[pair[0].queryIdx].pt);
+      match.x_src = ToContinuous(src_features.keypoints[pair[0].trainIdx].pt);
+      match.source = static_cast<int>(j);
+      match.sampson_px = SampsonDistance(F, match.x_ref, match.x_src);
+      if (match.sampson_px <= options.max_sampson_px) matches.push_back(match);
+    }
+  }
+  return matches;
+}
+
+std::vector<Eigen::Vector2i> ReliablePixels(const std::vector<ReliableMatch>& matches, int width,
+                                            int height) {
+  std::vector<Eigen::Vector2i> pixels;
+  for (const ReliableMatch& match : matches) {
+    const double fx = std::floor(match.x_ref.x());
+    const double fy = std::floor(match.x_ref.y());
+    if (fx < 0 || fy < 0 || fx >= width || fy >= height) continue;
+    pixels.emplace_back(static_cast<int>(fx), static_cast<int>(fy));
+  }
+  auto row_major = [](const Eigen::Vector2i& a, const Eigen::Vector2i& b) {
+    return a.y() != b.y() ? a.y() < b.y() : a.x() < b.x();
+  };
+  std::sort(pixels.begin(), pixels.end(), row_major);
+  pixels.erase(std::unique(pixels.begin(), pixels.end()), pixels.end());
+  return pixels;
+}
+
+std::vector<Eigen::Vector2i> ReliablePixels(const Image& ref, const Camera& ref_cam,
+                                            const std::vector<const Image*>& sources,
+                                            const std::vector<Camera>& src_cams,
+                                            const EmOptions& options) {
+  return ReliablePixels(ReliableMatches(ref, ref_cam, sources, src_cams, options), ref.width,
+                        ref.height);
+}
+
+}  // namespace sdmvs
