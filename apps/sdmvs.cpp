@@ -594,6 +594,11 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
                      {"view_seconds", depth.view_seconds},
                      {"evaluations", depth.evaluations},
                      {"peak_device_bytes", depth.peak_device_bytes}};
+  report["depth"]["weights"] = nlohmann::json::array();
+  for (const PassWeights& w : depth.weights) {
+    report["depth"]["weights"].push_back({{"view", w.view}, {"pass", w.pass}, {"w_ms", w.w_ms},
+                                          {"w_rp", w.w_rp}, {"w_pc", w.w_pc}, {"em", w.em_log}});
+  }
 
   if (CoversAllViews(s.stage, workspace.model.views.size())) {
     const FusionReport fusion = RunFusion(workspace, s.fusion, s.stage.overwrite);

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -16,6 +17,7 @@
 #include "sdmvs/core/image.h"
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/mvs/patch_match.h"
+#include "sdmvs/mvs/reliable_pixels.h"
 #include "sdmvs/util/atomic_file.h"
 #include "sdmvs/util/progress.h"
 
@@ -166,6 +168,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
     segmentation.method = ResolveSegmentationMethod(ws.root, ws.model.views, segmentation);
   }
   std::map<int, LabelMap> labels;  // reference views' instance masks, made once
+  std::map<int, std::vector<Eigen::Vector2i>> em_pixels;  // reliable pixels per view (EM)
   Progress progress((end - begin) * (last_pass + 1), "depth", stage.quiet);
 
   for (int pass = 0; pass <= last_pass; ++pass) {
@@ -196,6 +199,21 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
         in.labels = &it->second;
       }
       if (pass > 0) in.init = &previous.Get(view);
+      if (options.em == "on" && pass > 0) {
+        auto it = em_pixels.find(view);
+        if (it == em_pixels.end()) {
+          std::vector<const Image*> src_images;
+          std::vector<Camera> src_cams;
+          for (int s : problem.srcs) {
+            src_images.push_back(&images.Get(s));
+            src_cams.push_back(ws.model.views[s].camera);
+          }
+          EmOptions em;
+          em.eta = options.em_eta;
+          it = em_pixels.emplace(view, ReliablePixels(images.Get(view), v.camera, src_images, src_cams, em)).first;
+        }
+        in.em_pixels = &it->second;
+      }
       for (int s : problem.srcs) {
         PatchMatchView src;
         src.camera = ws.model.views[s].camera;
@@ -210,6 +228,15 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
         if (pass > 0) WriteUserMaps(ws, view, "geometric", out, problem, options.max_output_cost);
         if (stage.write_previews) WriteDepthPreview(ws, view, out, problem, options.max_output_cost);
       }
+      PassWeights record;
+      record.view = v.name;
+      record.pass = pass;
+      record.w_ms = out.weights[0];
+      record.w_rp = out.weights[1];
+      record.w_pc = out.weights[2];
+      record.em_log = out.em_log;
+      report.weights.push_back(record);
+      if (!out.em_log.empty() && !stage.quiet) std::printf("  EM %s pass %d: %s\n", v.name.c_str(), pass, out.em_log.c_str());
       ++report.views_computed;
       report.view_seconds.push_back(out.seconds);
       report.evaluations += out.evaluations;

@@ -13,6 +13,7 @@
 #include "mvs/pyramid.h"
 #include "mvs/source_params.h"
 #include "sdmvs/core/error.h"
+#include "sdmvs/mvs/em_weights.h"
 #include "seg/boundary_distances_cl.h"
 
 namespace sdmvs {
@@ -23,7 +24,7 @@ const std::vector<std::string> kDomainFiles = {"domains.cl"};
 // Kernel files of one PatchMatch program, in dependency order.
 const std::vector<std::string> kPatchMatchFiles = {
     "common.cl", "cost.cl",      "problem.cl", "view_selection.cl",
-    "refine.cl", "propagate.cl", "init.cl",    "filter.cl"};
+    "refine.cl", "propagate.cl", "init.cl",    "filter.cl", "terms.cl"};
 
 constexpr int kViewInfoStride = 12;  // kernels/cost.cl VIEW_INFO_STRIDE
 constexpr int kViewInfoExtra = 9;    // kernels/cost.cl VIEW_INFO_EXTRA
@@ -149,10 +150,12 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   }
   // Level-0 Laplacians for C_pc, at the same offsets as the images (other levels unused).
   std::vector<float> laplacians(images.size(), 0.0f);
-  const float w_ms = in.weights[0] >= 0 ? in.weights[0] : opt.weight_ms;
-  const float w_rp = in.weights[1] >= 0 ? in.weights[1] : opt.weight_rp;
-  const float w_pc = in.weights[2] >= 0 ? in.weights[2] : opt.weight_pc;
-  if (w_pc > 0) {
+  float w_ms = in.weights[0] >= 0 ? in.weights[0] : opt.weight_ms;
+  float w_rp = in.weights[1] >= 0 ? in.weights[1] : opt.weight_rp;
+  float w_pc = in.weights[2] >= 0 ? in.weights[2] : opt.weight_pc;
+  const bool m_step = in.em_pixels != nullptr && in.init != nullptr && in.geometric;
+  const bool need_laplacians = w_pc > 0 || m_step;
+  if (need_laplacians) {
     for (int v = 0; v <= S; ++v) {
       const int w = info[v * kViewInfoStride], h = info[v * kViewInfoStride + 1];
       const float* g = images.data() + info[v * kViewInfoStride + 2];
@@ -243,7 +246,7 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   cl::Buffer d_params = make(params.size() * sizeof(float), "camera parameters");
   cl::Buffer d_info = make(info.size() * sizeof(int), "view table");
   cl::Buffer d_depths = make(depths.size() * sizeof(float), "source depth maps");
-  cl::Buffer d_laplacians = make((w_pc > 0 ? laplacians.size() : 1) * sizeof(float), "Laplacian images");
+  cl::Buffer d_laplacians = make((need_laplacians ? laplacians.size() : 1) * sizeof(float), "Laplacian images");
   cl::Buffer d_planes = make(N * sizeof(cl_float4), "plane hypotheses");
   cl::Buffer d_costs = make(N * sizeof(float), "costs");
   cl::Buffer d_selected = make(N * sizeof(cl_uint), "selected views");
@@ -265,7 +268,7 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
     q.enqueueWriteBuffer(d_params, CL_FALSE, 0, params.size() * sizeof(float), params.data());
     q.enqueueWriteBuffer(d_info, CL_FALSE, 0, info.size() * sizeof(int), info.data());
     q.enqueueWriteBuffer(d_depths, CL_FALSE, 0, depths.size() * sizeof(float), depths.data());
-    q.enqueueWriteBuffer(d_laplacians, CL_FALSE, 0, (w_pc > 0 ? laplacians.size() : 1) * sizeof(float), laplacians.data());
+    q.enqueueWriteBuffer(d_laplacians, CL_FALSE, 0, (need_laplacians ? laplacians.size() : 1) * sizeof(float), laplacians.data());
     q.enqueueWriteBuffer(d_init_depth, CL_FALSE, 0, init_depth.size() * sizeof(float), init_depth.data());
     q.enqueueWriteBuffer(d_init_normal, CL_FALSE, 0, init_normal.size() * sizeof(float), init_normal.data());
     q.enqueueWriteBuffer(d_labels, CL_FALSE, 0, labels.size() * sizeof(cl_ushort), labels.data());
@@ -323,6 +326,45 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   init_kernel.setArg(kFirst + 10, cl_uint(in.view_id));
   ctx.Launch(init_kernel, full, local);
 
+  PatchMatchOutput out;
+  if (m_step) {
+    // M-step on the previous pass's hypotheses (now loaded into d_planes by the init kernel).
+    cl::Kernel terms_kernel = ctx.Kernel(program, "ExportCostTerms");
+    cl::Buffer d_terms = make(3 * N * sizeof(float), "cost terms");
+    set_problem_args(terms_kernel);
+    terms_kernel.setArg(kFirst + 0, d_planes);
+    terms_kernel.setArg(kFirst + 1, d_selected);
+    terms_kernel.setArg(kFirst + 2, d_terms);
+    ctx.Launch(terms_kernel, full, local);
+    std::vector<float> terms(3 * N);
+    try {
+      q.enqueueReadBuffer(d_terms, CL_TRUE, 0, 3 * N * sizeof(float), terms.data());
+    } catch (const cl::Error& e) {
+      ctx.Fail(e, "reading the cost terms of " + view);
+    }
+    CostTerms samples;
+    for (const Eigen::Vector2i& p : *in.em_pixels) {
+      if (p.x() < 0 || p.x() >= W || p.y() < 0 || p.y() >= H) continue;
+      const size_t i = static_cast<size_t>(p.y()) * W + p.x();
+      samples.ms.push_back(terms[i]);
+      samples.rp.push_back(terms[N + i]);
+      samples.pc.push_back(terms[2 * N + i]);
+    }
+    EmOptions em;
+    em.eta = opt.em_eta;
+    EmWeights previous;
+    previous.w_ms = w_ms;
+    previous.w_rp = w_rp;
+    previous.w_pc = w_pc;
+    const EmWeights solved = SolveWeights(samples, previous, em, &out.em_log);
+    w_ms = solved.w_ms;
+    w_rp = solved.w_rp;
+    w_pc = solved.w_pc;
+    set_problem_args(init_kernel);  // rescore the loaded hypotheses with the new weights
+    ctx.Launch(init_kernel, full, local);
+  }
+  out.weights = {w_ms, w_rp, w_pc};
+
   domain_kernel.setArg(0, d_costs);
   domain_kernel.setArg(1, W);
   domain_kernel.setArg(2, H);
@@ -379,7 +421,6 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   export_kernel.setArg(7, d_out_cost);
   ctx.Launch(export_kernel, full, local);
 
-  PatchMatchOutput out;
   out.depth = DenseMap(W, H, 1);
   out.normal = DenseMap(W, H, 3);
   out.cost = DenseMap(W, H, 1);

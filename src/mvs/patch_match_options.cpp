@@ -75,6 +75,9 @@ void PatchMatchOptions::Check() const {
   CheckNonNegative("min_texture", min_texture, "number of gray levels");
   CheckNamed("refine", refine, {"none", "gipuma", "acmmp", "spherical"});
   CheckNonNegative("filter_min_cost", filter_min_cost, "cost");
+  CheckNamed("em", em, {"off", "on"});
+  Require(std::isfinite(em_eta) && em_eta >= 0 && em_eta <= 1.0f / 3.0f,
+          "--PatchMatch.em_eta " + Text(em_eta) + ": must be in [0, 1/3]");
   Require(std::isfinite(max_output_cost) && max_output_cost > 0 && max_output_cost <= 2,
           "--PatchMatch.max_output_cost " + Text(max_output_cost) +
               ": must be in (0, 2] (costs are 1 - NCC)");

@@ -21,6 +21,14 @@ struct DepthStageOptions {
   SegmentationOptions segmentation;  // instance masks, when the PatchMatch options use them
 };
 
+// The weights one pass of one view ran with (after its M-step when EM is on).
+struct PassWeights {
+  std::string view;   // image name
+  int pass = 0;       // 0 photometric, 1.. geometric
+  float w_ms = 0, w_rp = 0, w_pc = 0;
+  std::string em_log;  // the M-step's line ("" without EM)
+};
+
 struct DepthStageReport {
   std::string device;                 // DeviceInfo::Describe()
   int views_computed = 0;
@@ -29,6 +37,7 @@ struct DepthStageReport {
   std::vector<double> view_seconds;   // per computed view and pass, in order
   double evaluations = 0;             // hypothesis x source cost evaluations (all passes)
   uint64_t peak_device_bytes = 0;
+  std::vector<PassWeights> weights;   // per computed view pass, in order
 };
 
 DepthStageReport RunDepthStage(const Workspace& workspace, const PatchMatchOptions& options,

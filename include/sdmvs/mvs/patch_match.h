@@ -4,6 +4,9 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <string>
+
+#include <Eigen/Core>
 #include <memory>
 #include <vector>
 
@@ -35,6 +38,10 @@ struct PatchMatchInput {
   const LabelMap* labels = nullptr;
   // (w_ms, w_rp, w_pc) of this pass, e.g. from the EM M-step; negative = the options' values.
   std::array<float, 3> weights = {-1.0f, -1.0f, -1.0f};
+  // EM (--PatchMatch.em on): the reliable reference pixels of the M-step. In a pass that
+  // starts from `init`, the M-step runs on the init hypotheses first (they are the previous
+  // pass's E-step result) and this pass then runs with the weights it chose.
+  const std::vector<Eigen::Vector2i>* em_pixels = nullptr;
 };
 
 struct PatchMatchOutput {
@@ -44,6 +51,8 @@ struct PatchMatchOutput {
   double evaluations = 0;  // hypothesis x source cost evaluations
   double seconds = 0;
   uint64_t device_bytes = 0;  // bytes this pass allocated on the device
+  std::array<float, 3> weights = {0, 0, 0};  // (w_ms, w_rp, w_pc) this pass ran with
+  std::string em_log;         // the M-step's log line, "" when it did not run
 };
 
 class PatchMatch {

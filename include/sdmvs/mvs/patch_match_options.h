@@ -33,6 +33,10 @@ struct PatchMatchOptions {
   int prop_scales = 1;               // pyramid levels the domains gather candidates from, 1..3
   std::string domain_search = "balanced";  // balanced (work-group reduction) | serial
   std::string refine = "acmmp";       // none | gipuma | acmmp | spherical (§3.7)
+  // EM weight optimisation (§3.8): an M-step on SIFT-verified pixels before every geometric
+  // pass re-chooses (w_ms, w_rp, w_pc); the weights above are the initial ones.
+  std::string em = "off";            // off | on
+  float em_eta = 0.1f;               // lower bound of every weight after an M-step
   // Median filter after each pass (§3.10).
   bool filter = true;                // checkerboard median filter after every pass
   float filter_min_cost = 0.001f;    // NCC cost below which a pixel is left unfiltered
@@ -72,6 +76,8 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("domain_search", o.domain_search,
         "domain argmin: balanced (work-group reduction) | serial (one work-item per pixel)");
   visit("refine", o.refine, "refinement: none | gipuma | acmmp | spherical");
+  visit("em", o.em, "EM weight optimisation before every geometric pass: off | on");
+  visit("em_eta", o.em_eta, "lower bound of every weight after an M-step (0..1/3)");
   visit("filter", o.filter, "checkerboard median filter after every pass (true | false)");
   visit("filter_min_cost", o.filter_min_cost, "cost below which a pixel is left unfiltered");
   visit("max_output_cost", o.max_output_cost, "cost above which a depth is written as 0");
