@@ -36,9 +36,15 @@ Features DetectSift(const Image& image, int max_features) {
   return features;
 }
 
-// OpenCV pixel centres are integers, COLMAP's are at +0.5.
+// OpenCV puts pixel centres on integers, COLMAP at +0.5; but OpenCV 4.6's SIFT finds its
+// keypoints on the image upsampled 2x (cv::resize, half-pixel centres) and halves their
+// coordinates without undoing that resize's -0.25 px shift, so its pt sits 0.25 px past
+// OpenCV's own convention (measured on rendered blobs: pt = centre - 0.25 in COLMAP terms, the
+// same in every octave). Later OpenCV versions offer enable_precise_upscale; 4.6 has none.
+constexpr double kSiftToContinuous = 0.25;
+
 Eigen::Vector2d ToContinuous(const cv::Point2f& pt) {
-  return Eigen::Vector2d(pt.x + 0.5, pt.y + 0.5);
+  return Eigen::Vector2d(pt.x + kSiftToContinuous, pt.y + kSiftToContinuous);
 }
 
 void CheckImage(const Image& image, const Camera& camera, const std::string& what) {
@@ -53,6 +59,20 @@ void CheckImage(const Image& image, const Camera& camera, const std::string& wha
 }
 
 }  // namespace
+
+std::vector<Eigen::Vector2d> DetectSiftKeypoints(const Image& image, int max_features) {
+  Require(image.width > 0 && image.height > 0 &&
+              image.gray.size() == static_cast<size_t>(image.width) * image.height,
+          "DetectSiftKeypoints: image has " + std::to_string(image.gray.size()) +
+              " gray values for " + std::to_string(image.width) + "x" +
+              std::to_string(image.height) + " pixels");
+  Require(max_features >= 1, "DetectSiftKeypoints: max_features must be >= 1");
+  std::vector<Eigen::Vector2d> points;
+  for (const cv::KeyPoint& keypoint : DetectSift(image, max_features).keypoints) {
+    points.push_back(ToContinuous(keypoint.pt));
+  }
+  return points;
+}
 
 Eigen::Matrix3d FundamentalMatrix(const Camera& ref, const Camera& src) {
   const Eigen::Matrix3d R = src.R * ref.R.transpose();

@@ -3,8 +3,9 @@
 // with the KNOWN cameras (Sampson distance under their fundamental matrix <= max_sampson_px).
 //
 // Coordinates are COLMAP's continuous ones (camera.h: pixel (u, v) covers [u, u+1) x [v, v+1),
-// centre (u + 0.5, v + 0.5)). OpenCV keypoints put pixel centres on integers, so a keypoint
-// at pt is at pt + (0.5, 0.5) here, and it lies in pixel floor(pt + 0.5).
+// centre (u + 0.5, v + 0.5)). OpenCV puts pixel centres on integers, and OpenCV 4.6's SIFT
+// reports its keypoints a further 0.25 px off (its 2x upsampled first octave), so a keypoint
+// at pt is at pt + (0.25, 0.25) here (checked on rendered blobs in tests/em).
 #pragma once
 #include <Eigen/Core>
 #include <vector>
@@ -14,6 +15,10 @@
 #include "sdmvs/mvs/em_weights.h"
 
 namespace sdmvs {
+
+// OpenCV SIFT keypoints of `image` (8-bit from Image::gray) in continuous coordinates, at most
+// max_features (strongest first). One entry per keypoint orientation, so positions can repeat.
+std::vector<Eigen::Vector2d> DetectSiftKeypoints(const Image& image, int max_features);
 
 // F with x_src^T F x_ref = 0 for corresponding continuous homogeneous coordinates:
 // F = K_s^-T [t]x R K_r^-1, (R, t) the pose of src relative to ref (X_s = R X_r + t).
