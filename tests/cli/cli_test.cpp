@@ -101,7 +101,7 @@ TEST_F(Cli, UsageErrorsExitTwo) {
   ExpectOneLineError(r, "--no_such_flag");
   r = Sdmvs("run ws --PatchMatch.refine foo", dir_);
   EXPECT_EQ(r.code, 2);
-  ExpectOneLineError(r, "--PatchMatch.refine 'foo': allowed values are acmmp");
+  ExpectOneLineError(r, "--PatchMatch.refine 'foo': allowed values are none, gipuma, acmmp, spherical");
   r = Sdmvs("run ws --PatchMatch.window_radius abc", dir_);
   EXPECT_EQ(r.code, 2);
   ExpectOneLineError(r, "--PatchMatch.window_radius");
@@ -130,7 +130,7 @@ TEST_F(Cli, ConfigErrorsNameFileAndLine) {
   WriteText(dir_ + "/bad_value.ini", "# options\n[PatchMatch]\nrefine = foo\n");
   Result r = Sdmvs("run ws --config bad_value.ini", dir_);
   EXPECT_EQ(r.code, 2);
-  ExpectOneLineError(r, "bad_value.ini:3: --PatchMatch.refine 'foo': allowed values are acmmp");
+  ExpectOneLineError(r, "bad_value.ini:3: --PatchMatch.refine 'foo': allowed values are none, gipuma, acmmp, spherical");
 
   WriteText(dir_ + "/unknown_key.ini", "[Fusion]\n\nbogus = 1\n");
   r = Sdmvs("fuse ws --config unknown_key.ini", dir_);

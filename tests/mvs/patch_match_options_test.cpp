@@ -24,11 +24,11 @@ TEST(PatchMatchOptions, DefaultsAreValid) { EXPECT_EQ(CheckMessage(PatchMatchOpt
 
 TEST(PatchMatchOptions, NamedValuesEchoTheAllowedList) {
   // The lists grow as methods are added; the message form and the default's presence do not
-  // change. "acmmp, none" is the refine list this test was written against.
+  // change.
   PatchMatchOptions options;
   options.refine = "foo";
   const std::string refine = CheckMessage(options);
-  EXPECT_EQ(refine.rfind("--PatchMatch.refine 'foo': allowed values are acmmp", 0), 0u) << refine;
+  EXPECT_EQ(refine, "--PatchMatch.refine 'foo': allowed values are none, gipuma, acmmp, spherical");
   EXPECT_NE(refine.find("none"), std::string::npos) << refine;
   struct Case {
     const char* field;
