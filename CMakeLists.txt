@@ -67,7 +67,11 @@ if(SDMVS_BUILD_BENCH)
   foreach(src ${SDMVS_BENCH_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE sdmvs CLI11::CLI11)
+    # Benchmarks may time single kernels, so they see the internal headers too.
+    target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src)
+    target_compile_definitions(${name} PRIVATE
+      CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS)
+    target_link_libraries(${name} PRIVATE sdmvs CLI11::CLI11 OpenCL::OpenCL)
   endforeach()
 endif()
 

@@ -72,13 +72,15 @@ std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_s
   return s.str();
 }
 
-std::string DomainProgramOptions(const PatchMatchOptions& options) {
+std::string DomainProgramOptions(const PatchMatchOptions& options, const std::string& device_type) {
   std::string s = std::string("-cl-std=CL1.2 ") +
                   (options.propagation == "deformed" ? "-DPROPAGATION_DEFORMED" : "-DPROPAGATION_ACMMP") +
                   " -DPROP_SCALES=" + std::to_string(options.prop_scales) +
                   " -DPROP_PATCH_SIDE=47 -DDOMAIN_TILE=" + std::to_string(kDomainTile) +
                   " -DDOMAIN_CHUNK=" + std::to_string(kDomainChunk);
-  if (options.domain_search == "serial") s += " -DDOMAIN_SEARCH_SERIAL";
+  const bool serial = options.domain_search == "serial" ||
+                      (options.domain_search == "auto" && device_type == "cpu");
+  if (serial) s += " -DDOMAIN_SEARCH_SERIAL";
   return s;
 }
 
@@ -225,7 +227,7 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   cl::Kernel update_kernel = ctx.Kernel(program, "CheckerboardUpdate");
   cl::Kernel filter_kernel = ctx.Kernel(program, "CheckerboardMedianFilter");
   cl::Kernel export_kernel = ctx.Kernel(program, "ExportMaps");
-  cl::Program& domain_program = ctx.Program(kDomainFiles, DomainProgramOptions(opt));
+  cl::Program& domain_program = ctx.Program(kDomainFiles, DomainProgramOptions(opt, ctx.info().type));
   cl::Kernel domain_kernel = ctx.Kernel(domain_program, "DomainArgmin");
 
   const uint64_t bytes_before = ctx.bytes_allocated();

@@ -71,7 +71,7 @@ void PatchMatchOptions::Check() const {
   CheckRange("num_view_samples", num_view_samples, 1, 64);
   CheckNamed("propagation", propagation, {"acmmp", "deformed"});
   CheckRange("prop_scales", prop_scales, 1, 3);
-  CheckNamed("domain_search", domain_search, {"balanced", "serial"});
+  CheckNamed("domain_search", domain_search, {"auto", "balanced", "serial"});
   CheckNonNegative("min_texture", min_texture, "number of gray levels");
   CheckNamed("refine", refine, {"none", "gipuma", "acmmp", "spherical"});
   CheckNonNegative("filter_min_cost", filter_min_cost, "cost");

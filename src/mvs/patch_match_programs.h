@@ -12,7 +12,8 @@ constexpr int kDomainChunk = 1024;  // (pixel, domain, candidate) triples per re
 // -D options of the PatchMatch program (common.cl ... filter.cl) for num_sources sources.
 std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_sources);
 
-// -D options of kernels/domains.cl for these options.
-std::string DomainProgramOptions(const PatchMatchOptions& options);
+// -D options of kernels/domains.cl for these options; `device_type` ("cpu", "gpu", ...)
+// resolves domain_search auto.
+std::string DomainProgramOptions(const PatchMatchOptions& options, const std::string& device_type);
 
 }  // namespace sdmvs

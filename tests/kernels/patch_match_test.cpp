@@ -183,6 +183,7 @@ TEST(PatchMatch, EveryVariantRecoversThePlane) {
       {"refine none", [](PatchMatchOptions* o) { o->refine = "none"; }, 0.75},
       {"refine gipuma", [](PatchMatchOptions* o) { o->refine = "gipuma"; }},
       {"refine spherical", [](PatchMatchOptions* o) { o->refine = "spherical"; }},
+      {"balanced domains", [](PatchMatchOptions* o) { o->domain_search = "balanced"; }},
       {"serial domains", [](PatchMatchOptions* o) { o->domain_search = "serial"; }},
       {"full SD-MVS", [](PatchMatchOptions* o) {
          o->cost_patch = "deformed";

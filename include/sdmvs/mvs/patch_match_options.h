@@ -31,7 +31,10 @@ struct PatchMatchOptions {
   // Propagation (§3.6) and refinement (§3.10).
   std::string propagation = "acmmp";  // acmmp | deformed (by the instance masks, §3.6)
   int prop_scales = 1;               // pyramid levels the domains gather candidates from, 1..3
-  std::string domain_search = "balanced";  // balanced (work-group reduction) | serial
+  // auto | balanced (work-group reduction) | serial (one work-item per pixel). auto picks
+  // serial on CPU devices, where PoCL runs barrier-heavy kernels ~10x slower (measured by
+  // bench_domains), and balanced elsewhere.
+  std::string domain_search = "auto";
   std::string refine = "acmmp";       // none | gipuma | acmmp | spherical (§3.7)
   // EM weight optimisation (§3.8): an M-step on SIFT-verified pixels before every geometric
   // pass re-chooses (w_ms, w_rp, w_pc); the weights above are the initial ones.
@@ -74,7 +77,7 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("propagation", o.propagation, "propagation domains: acmmp | deformed (by the instance masks)");
   visit("prop_scales", o.prop_scales, "pyramid levels the propagation domains gather from (1..3)");
   visit("domain_search", o.domain_search,
-        "domain argmin: balanced (work-group reduction) | serial (one work-item per pixel)");
+        "domain argmin: auto (serial on CPUs, balanced elsewhere) | balanced (work-group reduction) | serial");
   visit("refine", o.refine, "refinement: none | gipuma | acmmp | spherical");
   visit("em", o.em, "EM weight optimisation before every geometric pass: off | on");
   visit("em_eta", o.em_eta, "lower bound of every weight after an M-step (0..1/3)");
