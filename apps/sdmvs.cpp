@@ -178,6 +178,9 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
              "instance masks for --PatchMatch.cost_patch/propagation deformed: auto (masks/ when "
              "every view has one, else graph) | sam (masks/ required) | graph | slic | none",
              general);
+    VisitSegmentationOptions(s.stage.segmentation, [&](const char* name, auto& value, const char* help) {
+      AddValue(app, std::string("--Segmentation.") + name, value, help, "Segmentation");
+    });
     AddValue(app, "--write_previews", s.stage.write_previews,
              "write stereo/previews/<name>.depth.png (true | false)", general);
     VisitPatchMatchOptions(s.patch_match, [&](const char* name, auto& value, const char* help) {
@@ -221,7 +224,7 @@ std::string FlagForEntry(const IniEntry& entry) {
     return "--" + entry.key;  // dotted keys ("PatchMatch.refine") work here too
   }
   if (entry.section == "PatchMatch" || entry.section == "Fusion" || entry.section == "Cleanup" ||
-      entry.section == "Mesh") {
+      entry.section == "Mesh" || entry.section == "Segmentation") {
     return "--" + entry.section + "." + entry.key;
   }
   return "";
@@ -258,7 +261,7 @@ ConfigOrigins ApplyConfig(CLI::App* app, const std::string& path) {
     const std::string flag = FlagForEntry(entry);
     if (flag.empty()) {
       throw UsageError(where + ": unknown section [" + entry.section +
-                       "]: allowed sections are general, PatchMatch, Fusion, Cleanup, Mesh");
+                       "]: allowed sections are general, PatchMatch, Fusion, Cleanup, Mesh, Segmentation");
     }
     if (flag == "--config" || flag == "--help") {
       throw UsageError(where + ": '" + entry.key + "' cannot be set from a config file");

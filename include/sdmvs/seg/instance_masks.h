@@ -54,6 +54,20 @@ struct SegmentationOptions {
   void Print() const;  // to stdout, one "  name = value" line per field
 };
 
+// Calls visit(name, field, help) for every field but `method` (the CLI spells that one
+// --segmentation): the --Segmentation.<name> flags and the [Segmentation] INI keys.
+template <typename Options, typename Visitor>
+void VisitSegmentationOptions(Options& o, Visitor&& visit) {
+  visit("contrast_stretch", o.contrast_stretch, "stretch the 1st..99th gray percentile before segmenting (true | false)");
+  visit("thin_segment_width", o.thin_segment_width, "pixels: edge strips this thin are merged into a neighbour");
+  visit("graph_sigma", o.graph_sigma, "pixels: Gaussian pre-smoothing of the graph segmentation");
+  visit("graph_k", o.graph_k, "graph segmentation threshold: larger = fewer, larger segments");
+  visit("graph_min_size", o.graph_min_size, "share of the pixels: smaller segments are merged");
+  visit("slic_region_size", o.slic_region_size, "pixels: SLIC cell side");
+  visit("slic_ruler", o.slic_ruler, "SLIC compactness");
+  visit("slic_iterations", o.slic_iterations, "SLIC k-means iterations");
+}
+
 // A label per pixel; 0 = unlabelled (a label like any other for boundary distances).
 struct LabelMap {
   int width = 0;
