@@ -61,20 +61,12 @@ int main(int argc, char** argv) {
           o.domain_search = search;
           cl::Program& program = ctx.Program({"domains.cl"}, DomainProgramOptions(o, ctx.info().type));
           cl::Kernel k = ctx.Kernel(program, "DomainArgmin");
-          k.setArg(0, d_costs);
-          k.setArg(1, width);
-          k.setArg(2, height);
-          k.setArg(3, d_labels);
-          k.setArg(4, d_bound);
-          k.setArg(5, cl_int4{{widths[0], widths[1], widths[2], 0}});
-          k.setArg(6, cl_int4{{heights[0], heights[1], heights[2], 0}});
-          k.setArg(7, cl_int4{{offsets[0], offsets[1], offsets[2], 0}});
-          k.setArg(9, d_winners);
-          const size_t gx = ((width + 1) / 2 + kDomainTile - 1) / kDomainTile * kDomainTile;
+          SetDomainKernelArgs(k, d_costs, width, height, d_labels, d_bound, {widths[0], widths[1], widths[2]},
+                              {heights[0], heights[1], heights[2]}, {offsets[0], offsets[1], offsets[2]}, d_winners);
           auto run = [&] {
             for (int color = 0; color < 2; ++color) {
               k.setArg(8, cl_int(color));
-              ctx.Launch(k, cl::NDRange(gx, height), cl::NDRange(kDomainTile, 1));
+              ctx.Launch(k, DomainGlobalSize(width, height), DomainLocalSize());
             }
             ctx.queue().finish();
           };

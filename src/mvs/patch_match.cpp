@@ -84,6 +84,27 @@ std::string DomainProgramOptions(const PatchMatchOptions& options, const std::st
   return s;
 }
 
+void SetDomainKernelArgs(cl::Kernel& kernel, const cl::Buffer& costs, int width, int height,
+                         const cl::Buffer& labels, const cl::Buffer& boundaries,
+                         const std::array<int, 3>& level_width, const std::array<int, 3>& level_height,
+                         const std::array<int, 3>& level_offset, const cl::Buffer& winners) {
+  kernel.setArg(0, costs);
+  kernel.setArg(1, width);
+  kernel.setArg(2, height);
+  kernel.setArg(3, labels);
+  kernel.setArg(4, boundaries);
+  kernel.setArg(5, cl_int4{{level_width[0], level_width[1], level_width[2], 0}});
+  kernel.setArg(6, cl_int4{{level_height[0], level_height[1], level_height[2], 0}});
+  kernel.setArg(7, cl_int4{{level_offset[0], level_offset[1], level_offset[2], 0}});
+  kernel.setArg(9, winners);
+}
+
+cl::NDRange DomainGlobalSize(int width, int height) {
+  return cl::NDRange(RoundUp((width + 1) / 2, kDomainTile), height);
+}
+
+cl::NDRange DomainLocalSize() { return cl::NDRange(kDomainTile, 1); }
+
 struct PatchMatch::Impl {
   PatchMatchOptions options;
   ocl::ClContext context;
@@ -367,17 +388,12 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   }
   out.weights = {w_ms, w_rp, w_pc};
 
-  domain_kernel.setArg(0, d_costs);
-  domain_kernel.setArg(1, W);
-  domain_kernel.setArg(2, H);
-  domain_kernel.setArg(3, d_labels);
-  domain_kernel.setArg(4, d_boundaries);
-  domain_kernel.setArg(5, cl_int4{{boundary_width[0], boundary_width[1], boundary_width[2], 0}});
-  domain_kernel.setArg(6, cl_int4{{boundary_height[0], boundary_height[1], boundary_height[2], 0}});
-  domain_kernel.setArg(7, cl_int4{{boundary_offset[0], boundary_offset[1], boundary_offset[2], 0}});
-  domain_kernel.setArg(9, d_winners);
-  const cl::NDRange domain_global(RoundUp((W + 1) / 2, kDomainTile), H);
-  const cl::NDRange domain_local(kDomainTile, 1);
+  SetDomainKernelArgs(domain_kernel, d_costs, W, H, d_labels, d_boundaries,
+                      {boundary_width[0], boundary_width[1], boundary_width[2]},
+                      {boundary_height[0], boundary_height[1], boundary_height[2]},
+                      {boundary_offset[0], boundary_offset[1], boundary_offset[2]}, d_winners);
+  const cl::NDRange domain_global = DomainGlobalSize(W, H);
+  const cl::NDRange domain_local = DomainLocalSize();
 
   const int iterations = in.geometric ? opt.num_geom_iterations : opt.num_iterations;
   set_problem_args(update_kernel);

@@ -1,6 +1,9 @@
 // Program options of the PatchMatch kernels, shared by the host driver and the kernel tests.
 #pragma once
+#include <array>
 #include <string>
+
+#include "cl/context.h"
 
 #include "sdmvs/mvs/patch_match_options.h"
 
@@ -15,5 +18,17 @@ std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_s
 // -D options of kernels/domains.cl for these options; `device_type` ("cpu", "gpu", ...)
 // resolves domain_search auto.
 std::string DomainProgramOptions(const PatchMatchOptions& options, const std::string& device_type);
+
+// Binds the arguments of kernels/domains.cl DomainArgmin except the colour (argument 8):
+// level-0 costs and labels, the boundary distances of up to 3 levels (per-level width, height
+// and offset into `boundaries`), and the winners buffer (8 ints per pixel).
+void SetDomainKernelArgs(cl::Kernel& kernel, const cl::Buffer& costs, int width, int height,
+                         const cl::Buffer& labels, const cl::Buffer& boundaries,
+                         const std::array<int, 3>& level_width, const std::array<int, 3>& level_height,
+                         const std::array<int, 3>& level_offset, const cl::Buffer& winners);
+
+// Launch geometry of DomainArgmin for a width x height image (one colour per launch).
+cl::NDRange DomainGlobalSize(int width, int height);
+cl::NDRange DomainLocalSize();
 
 }  // namespace sdmvs

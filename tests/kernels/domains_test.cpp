@@ -64,18 +64,12 @@ std::vector<int> RunKernel(ocl::ClContext& ctx, const Field& f, const std::strin
   cl::Buffer d_bound(ctx.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, boundaries.size() * 4, boundaries.data());
   std::vector<int> winners(8 * n, -2);
   cl::Buffer d_winners(ctx.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, 8 * n * 4, winners.data());
-  k.setArg(0, d_costs);
-  k.setArg(1, f.width);
-  k.setArg(2, f.height);
-  k.setArg(3, d_labels);
-  k.setArg(4, d_bound);
-  k.setArg(5, cl_int4{{f.levels.width[0], f.levels.width[1], f.levels.width[2], 0}});
-  k.setArg(6, cl_int4{{f.levels.height[0], f.levels.height[1], f.levels.height[2], 0}});
-  k.setArg(7, cl_int4{{offsets[0], offsets[1], offsets[2], 0}});
+  SetDomainKernelArgs(k, d_costs, f.width, f.height, d_labels, d_bound,
+                      {f.levels.width[0], f.levels.width[1], f.levels.width[2]},
+                      {f.levels.height[0], f.levels.height[1], f.levels.height[2]},
+                      {offsets[0], offsets[1], offsets[2]}, d_winners);
   k.setArg(8, cl_int(color));
-  k.setArg(9, d_winners);
-  const size_t gx = ((f.width + 1) / 2 + kDomainTile - 1) / kDomainTile * kDomainTile;
-  ctx.Launch(k, cl::NDRange(gx, f.height), cl::NDRange(kDomainTile, 1));
+  ctx.Launch(k, DomainGlobalSize(f.width, f.height), DomainLocalSize());
   ctx.queue().enqueueReadBuffer(d_winners, CL_TRUE, 0, 8 * n * 4, winners.data());
   return winners;
 }
