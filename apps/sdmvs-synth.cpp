@@ -35,6 +35,9 @@ int main(int argc, char** argv) {
   app.add_option("--seed", options.seed, "texture and sampling seed")->capture_default_str();
   app.add_option("--supersample", options.supersample, "rays per pixel per axis (box filter)")
       ->capture_default_str();
+  app.add_option("--weak_texture", options.weak_texture,
+                 "relative albedo variation on untextured surfaces (0 = exactly constant)")
+      ->capture_default_str();
   app.add_option("--view_spacing", options.view_spacing,
                  "degrees between neighbouring cameras (whole arc <= 120)")
       ->capture_default_str();

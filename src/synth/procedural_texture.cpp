@@ -56,7 +56,11 @@ Eigen::Vector3d Albedo(const Material& material, const Eigen::Vector3d& p) {
       return patch.albedo;
     }
   }
-  if (!material.textured) return material.base;
+  if (!material.textured) {
+    if (material.weak_texture <= 0) return material.base;
+    const double n = FractalNoise(p / 0.06, MixBits(material.seed ^ 0x3eadULL), 3);
+    return material.base * (1.0 + material.weak_texture * (2.0 * n - 1.0));
+  }
   const Eigen::Vector3d q = p / material.cell_size;
   // A sum of octaves has most of its mass near 0.5; stretch it to use the colour range.
   const double n = std::clamp(0.5 + 2.2 * (FractalNoise(q, material.seed, 4) - 0.5), 0.0, 1.0);

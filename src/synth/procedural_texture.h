@@ -26,6 +26,9 @@ struct Material {
   double blob_threshold = 0.68;         // blobs where a coarse noise (0..1) exceeds this; 1 = none
   uint64_t seed = 0;                    // texture identity (derived from the scene seed)
   std::vector<ConstantPatch> patches;   // untextured regions, first match wins
+  double weak_texture = 0;              // untextured materials only: relative albedo variation
+                                        // of a fine noise (0 = exactly constant), like the faint
+                                        // texture of a real painted wall
 };
 
 // Smooth value noise in [0, 1] on an integer lattice (quintic interpolation, C2).

@@ -243,10 +243,19 @@ SurfaceSample SceneGeometry::SampleSurface(SplitMix64& rng) const {
   return s;
 }
 
-SceneGeometry BuildSceneGeometry(const std::string& scene, uint64_t seed) {
-  if (scene == "textured") return TexturedScene(seed);
-  if (scene == "textureless") return TexturelessScene(seed);
-  throw Error("unknown synthetic scene '" + scene + "' (allowed: textured, textureless)");
+SceneGeometry BuildSceneGeometry(const std::string& scene, uint64_t seed, double weak_texture) {
+  SceneGeometry g;
+  if (scene == "textured") {
+    g = TexturedScene(seed);
+  } else if (scene == "textureless") {
+    g = TexturelessScene(seed);
+  } else {
+    throw Error("unknown synthetic scene '" + scene + "' (allowed: textured, textureless)");
+  }
+  for (Material& m : g.materials) {
+    if (!m.textured) m.weak_texture = weak_texture;
+  }
+  return g;
 }
 
 }  // namespace sdmvs::synth

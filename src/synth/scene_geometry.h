@@ -88,6 +88,7 @@ class SceneGeometry {
 };
 
 // The named scene ("textured" | "textureless") with textures derived from seed.
-SceneGeometry BuildSceneGeometry(const std::string& scene, uint64_t seed);
+// weak_texture: see Material::weak_texture; applied to every untextured material.
+SceneGeometry BuildSceneGeometry(const std::string& scene, uint64_t seed, double weak_texture = 0);
 
 }  // namespace sdmvs::synth

@@ -37,6 +37,7 @@ void SynthOptions::Check() const {
   RequireRange("num_sparse_points", num_sparse_points, 0, 10000000);
   RequireRange("gt_surface_points", gt_surface_points, 0, 50000000);
   RequireRange("supersample", supersample, 1, 16);
+  RequireRange("weak_texture", weak_texture, 0.0, 0.5);
   RequireRange("view_spacing", view_spacing, 1e-3, 120.0);
   RequireRange("view_spacing * (num_views - 1)", view_spacing * (num_views - 1), 0.0, 120.0,
                "the arc of cameras may span at most 120 degrees");
@@ -57,6 +58,7 @@ void SynthOptions::Print() const {
             << "  gt_surface_points = " << gt_surface_points << "\n"
             << "  seed = " << seed << "\n"
             << "  supersample = " << supersample << "\n"
+            << "  weak_texture = " << weak_texture << "\n"
             << "  view_spacing = " << view_spacing << "\n"
             << "  ring_radius = " << ring_radius << "\n"
             << "  camera_height = " << camera_height << "\n"

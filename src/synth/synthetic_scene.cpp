@@ -12,7 +12,7 @@ namespace sdmvs {
 
 SynthScene RenderSyntheticScene(const SynthOptions& options) {
   options.Check();
-  const synth::SceneGeometry geometry = synth::BuildSceneGeometry(options.scene, options.seed);
+  const synth::SceneGeometry geometry = synth::BuildSceneGeometry(options.scene, options.seed, options.weak_texture);
   const std::vector<Camera> cameras = synth::MakeRingCameras(options);
 
   SynthScene scene;

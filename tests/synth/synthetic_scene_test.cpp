@@ -453,6 +453,44 @@ TEST(SynthScene, TexturelessSceneHasConstantRoomAndTexturedBox) {
             100u);
 }
 
+// --weak_texture: the untextured room gets a faint surface texture (a few gray levels), the
+// textured box is unchanged, and the faint texture is multi-view consistent like any albedo.
+TEST(SynthScene, WeakTextureIsFaintAndLeavesTexturedSurfacesAlone) {
+  SynthOptions o = SmallOptions();
+  o.scene = "textureless";
+  o.num_views = 5;
+  o.gt_surface_points = 1000;
+  o.num_sparse_points = 50;
+  const SynthScene flat = RenderSyntheticScene(o);
+  o.weak_texture = 0.04;
+  const SynthScene weak = RenderSyntheticScene(o);
+  const int wall = LabelId(weak, "wall.back"), box = LabelId(weak, "box.+x");
+  std::set<int> wall_values;
+  int max_wall_diff = 0, box_diff = 0;
+  for (size_t v = 0; v < weak.views.size(); ++v) {
+    const SynthView& a = flat.views[v];
+    const SynthView& b = weak.views[v];
+    for (int y = 0; y < b.camera.height; ++y) {
+      for (int x = 0; x < b.camera.width; ++x) {
+        if (!InteriorPixel(b, x, y)) continue;
+        const size_t i = 3 * (static_cast<size_t>(y) * b.camera.width + x);
+        const int d = std::abs(static_cast<int>(a.rgb[i]) - static_cast<int>(b.rgb[i]));
+        if (LabelAt(b, x, y) == wall) {
+          wall_values.insert(b.rgb[i]);
+          max_wall_diff = std::max(max_wall_diff, d);
+        }
+        if (LabelAt(b, x, y) == box) box_diff = std::max(box_diff, d);
+      }
+    }
+  }
+  EXPECT_GE(wall_values.size(), 4u);           // no longer one colour
+  EXPECT_LE(max_wall_diff, 12);                // +-4 % of a gray ~180 wall, shading included
+  EXPECT_EQ(box_diff, 0);                      // textured surfaces are untouched
+  SynthOptions bad = o;
+  bad.weak_texture = 0.9;
+  EXPECT_THROW(bad.Check(), Error);
+}
+
 TEST(SynthOptions, CheckNamesTheOffendingOption) {
   auto message = [](const SynthOptions& o) {
     try {

@@ -29,6 +29,8 @@ struct SynthOptions {
   int gt_surface_points = 200000;  // points of gt/surface.ply
   uint64_t seed = 1;               // texture and sampling RNG
   int supersample = 3;             // per axis, for antialiased rendering
+  double weak_texture = 0;         // relative albedo variation on untextured surfaces, 0..0.5
+                                   // (0 = exactly constant; 0.03 ~ +-3 % like a painted wall)
   double view_spacing = 9;         // degrees between neighbouring cameras; whole arc <= 120
   double ring_radius = 3.5;        // scene units, horizontal distance camera -> look-at point
   double camera_height = 1.6;      // scene units above the floor (mean over the views)
