@@ -5,6 +5,7 @@
 //
 //   ablation <workspace> --gt <gt.ply> --tolerances 0.02,0.05 [--max_image_size N]
 //            [--rows full,acm_cost,...] [--scratch DIR] [--device auto]
+//            [--bbox xmin,ymin,zmin,xmax,ymax,zmax]   (region of interest, as `sdmvs run --bbox`)
 //
 // Prints one JSON line per row and a table at the end.
 #include <CLI/CLI.hpp>
@@ -63,6 +64,8 @@ const std::vector<Row>& Rows() {
       {"no_em_055", "w/o EM (1,0.5,0.5)", [](PatchMatchOptions* o) { o->em = "off"; o->weight_rp = 0.5f; o->weight_pc = 0.5f; }},
       {"no_em_022", "w/o EM (1,0.2,0.2)", [](PatchMatchOptions* o) { o->em = "off"; }},
       {"full", "full", [](PatchMatchOptions*) {}},
+      // Not a Table 3 row: every switch at its ACMMP setting, the reference the issues compare to.
+      {"baseline", "ACMMP baseline", [](PatchMatchOptions* o) { *o = PatchMatchOptions(); }},
   };
   return rows;
 }
@@ -79,7 +82,7 @@ std::vector<double> ParseList(const std::string& text) {
 
 int main(int argc, char** argv) {
   CLI::App app{"ablation: the paper's Table 3 rows on one scene"};
-  std::string workspace, gt_path, tolerances = "0.02,0.05", rows_text, scratch, device = "auto";
+  std::string workspace, gt_path, tolerances = "0.02,0.05", rows_text, scratch, device = "auto", bbox;
   int max_image_size = 0;
   app.add_option("workspace", workspace, "workspace folder")->required();
   app.add_option("--gt", gt_path, "GT point cloud or mesh (PLY)")->required();
@@ -88,6 +91,7 @@ int main(int argc, char** argv) {
   app.add_option("--rows", rows_text, "comma-separated row keys (default: all)");
   app.add_option("--scratch", scratch, "folder for the rows' outputs (default: temp)");
   app.add_option("--device", device, "auto | cpu | gpu | <platform>:<device>");
+  app.add_option("--bbox", bbox, "region of interest xmin,ymin,zmin,xmax,ymax,zmax (depth range + fusion crop)");
   CLI11_PARSE(app, argc, argv);
   try {
     if (scratch.empty()) scratch = (fs::temp_directory_path() / "sdmvs-ablation").string();
@@ -106,6 +110,7 @@ int main(int argc, char** argv) {
       row.change(&o);
       WorkspaceOptions wo;
       wo.max_image_size = max_image_size;
+      wo.bbox = bbox;
       wo.output_path = (fs::path(scratch) / row.key).string();
       fs::remove_all(wo.output_path);
       const Workspace ws = LoadWorkspace(workspace, wo);
