@@ -144,6 +144,42 @@ inline float SampleBilinear(__global const float* image, int width, int height, 
   return top * (1.0f - ay) + bottom * ay;
 }
 
+// SampleBilinear at 8 positions at once: the same arithmetic lane by lane, with each row's two
+// neighbours fetched by one vload2 per lane (there is no vector gather in OpenCL C). At the
+// last column x1 = x0 and ax = 0, so reading x0 + 1 instead changes nothing (v * 0 = 0 for the
+// finite images); the host pads the image buffer by one float so that read stays inside it.
+inline void GatherPairs8(__global const float* image, int8 i, float8* left, float8* right) {
+  const float2 p0 = vload2(0, image + i.s0), p1 = vload2(0, image + i.s1);
+  const float2 p2 = vload2(0, image + i.s2), p3 = vload2(0, image + i.s3);
+  const float2 p4 = vload2(0, image + i.s4), p5 = vload2(0, image + i.s5);
+  const float2 p6 = vload2(0, image + i.s6), p7 = vload2(0, image + i.s7);
+  *left = (float8)(p0.x, p1.x, p2.x, p3.x, p4.x, p5.x, p6.x, p7.x);
+  *right = (float8)(p0.y, p1.y, p2.y, p3.y, p4.y, p5.y, p6.y, p7.y);
+}
+
+inline float8 SampleBilinear8(__global const float* image, int width, int height, float8 u,
+                              float8 v) {
+  const float8 px = clamp(u - 0.5f, 0.0f, (float)(width - 1));
+  const float8 py = clamp(v - 0.5f, 0.0f, (float)(height - 1));
+  const int8 x0 = min(convert_int8(px), (int8)(width - 1));
+  const int8 y0 = min(convert_int8(py), (int8)(height - 1));
+  const int8 y1 = min(y0 + 1, (int8)(height - 1));
+  const float8 ax = px - convert_float8(x0);
+  const float8 ay = py - convert_float8(y0);
+  float8 a, b, c, d;
+  GatherPairs8(image, y0 * width + x0, &a, &b);
+  GatherPairs8(image, y1 * width + x0, &c, &d);
+  const float8 top = a * (1.0f - ax) + b * ax;
+  const float8 bottom = c * (1.0f - ax) + d * ax;
+  return top * (1.0f - ay) + bottom * ay;
+}
+
+inline float HorizontalSum8(float8 a) {
+  const float4 b = a.lo + a.hi;
+  const float2 c = b.lo + b.hi;
+  return c.x + c.y;
+}
+
 // Uniform random unit normal (Marsaglia 1972), flipped to face the camera along `ray`.
 inline float3 RandomNormal(RandomStream* rng, float3 ray) {
   float q1, q2, s;

@@ -29,6 +29,11 @@
 
 #define SAMPLES_PER_AXIS ((2 * WINDOW_RADIUS) / WINDOW_STEP + 1)
 #define NUM_SAMPLES (SAMPLES_PER_AXIS * SAMPLES_PER_AXIS)
+// The source half runs 8 samples at a time (float8), so PoCL emits wide code instead of a
+// scalar loop; the sample arrays are padded to a multiple of 8 with zero-weight entries at
+// offset 0 (the pixel itself, always a valid position), which add exactly 0 to every sum.
+#define SAMPLE_LANES 8
+#define NUM_SAMPLES_PADDED (((NUM_SAMPLES + SAMPLE_LANES - 1) / SAMPLE_LANES) * SAMPLE_LANES)
 #define MIN_VARIANCE 1e-5f
 #ifndef MIN_REF_VARIANCE
 #define MIN_REF_VARIANCE MIN_VARIANCE
@@ -44,10 +49,10 @@
 #define VIEW_INFO_EXTRA 9
 
 typedef struct {
-  float ox[COST_SCALES][NUM_SAMPLES];      // sample offset from the pixel, level pixels
-  float oy[COST_SCALES][NUM_SAMPLES];
-  float value[COST_SCALES][NUM_SAMPLES];   // I_r(sample) - I_r(pixel)
-  float weight[COST_SCALES][NUM_SAMPLES];  // bilateral weights normalised to sum 1
+  float ox[COST_SCALES][NUM_SAMPLES_PADDED];      // sample offset from the pixel, level pixels
+  float oy[COST_SCALES][NUM_SAMPLES_PADDED];
+  float value[COST_SCALES][NUM_SAMPLES_PADDED];   // I_r(sample) - I_r(pixel)
+  float weight[COST_SCALES][NUM_SAMPLES_PADDED];  // bilateral weights normalised to sum 1
   int count[COST_SCALES];                  // samples used at the level
   float mean[COST_SCALES];                 // weighted mean of value
   float var[COST_SCALES];                  // weighted variance of value
@@ -129,6 +134,12 @@ inline void BuildRefPatch(__global const float* images, __global const int* info
       mean += patch->weight[level][k] * patch->value[level][k];
       sq += patch->weight[level][k] * patch->value[level][k] * patch->value[level][k];
     }
+    for (int k = n; k < NUM_SAMPLES_PADDED; ++k) {
+      patch->ox[level][k] = 0.0f;
+      patch->oy[level][k] = 0.0f;
+      patch->value[level][k] = 0.0f;
+      patch->weight[level][k] = 0.0f;
+    }
     patch->mean[level] = mean;
     patch->var[level] = sq - mean * mean;
   }
@@ -147,18 +158,25 @@ inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, co
     return COST_MAX;
   }
   const float u = ((float)x + 0.5f) * down, v = ((float)y + 0.5f) * down;
-  float shift = 0.0f, mean = 0.0f, sq = 0.0f, cross = 0.0f;
-  const int n = patch->count[level];
-  for (int k = 0; k < n; ++k) {
-    const float3 q = ApplyHomography(h, (u + patch->ox[level][k]) * up, (v + patch->oy[level][k]) * up);
-    float s = SampleBilinear(src, src_width, src_height, q.x * down, q.y * down);
-    if (k == 0) shift = s;  // shifting by a constant keeps the float sums well conditioned
+  const int chunks = (patch->count[level] + SAMPLE_LANES - 1) / SAMPLE_LANES;
+  float8 sum_mean = (float8)(0.0f), sum_sq = (float8)(0.0f), sum_cross = (float8)(0.0f);
+  float shift = 0.0f;
+  for (int c = 0; c < chunks; ++c) {
+    const float8 pu = (u + vload8(c, patch->ox[level])) * up;
+    const float8 pv = (v + vload8(c, patch->oy[level])) * up;
+    const float8 iw = down / (h[6] * pu + h[7] * pv + h[8]);
+    float8 s = SampleBilinear8(src, src_width, src_height, (h[0] * pu + h[1] * pv + h[2]) * iw,
+                               (h[3] * pu + h[4] * pv + h[5]) * iw);
+    if (c == 0) shift = s.s0;  // shifting by a constant keeps the float sums well conditioned
     s -= shift;
-    const float w = patch->weight[level][k];
-    mean += w * s;
-    sq += w * s * s;
-    cross += w * s * patch->value[level][k];
+    const float8 w = vload8(c, patch->weight[level]);
+    const float8 ws = w * s;
+    sum_mean += ws;
+    sum_sq += ws * s;
+    sum_cross += ws * vload8(c, patch->value[level]);
   }
+  const float mean = HorizontalSum8(sum_mean), sq = HorizontalSum8(sum_sq),
+              cross = HorizontalSum8(sum_cross);
   const float var = sq - mean * mean;
   if (patch->var[level] < MIN_REF_VARIANCE || var < MIN_VARIANCE) return COST_MAX;
   const float cov = cross - mean * patch->mean[level];

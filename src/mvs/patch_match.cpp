@@ -171,6 +171,9 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
     info[v * kViewInfoStride + kViewInfoExtra] = static_cast<int>(depth_floats);
     if (in.geometric) depth_floats += static_cast<size_t>(pv.camera.width) * pv.camera.height;
   }
+  // SampleBilinear8 reads the right-hand neighbour pair with one load even at a level's last
+  // column (weighted by exactly 0 there); this finite tail keeps that read inside the buffer.
+  images.push_back(0.0f);
   // Level-0 Laplacians for C_pc, at the same offsets as the images (other levels unused).
   std::vector<float> laplacians(images.size(), 0.0f);
   float w_ms = in.weights[0] >= 0 ? in.weights[0] : opt.weight_ms;
