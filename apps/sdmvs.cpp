@@ -128,6 +128,7 @@ struct Settings {
   std::string config_path;  // --config
   bool quiet = false;
   bool check_devices = false;
+  bool peak_devices = false;
   std::string help_topic;
 };
 
@@ -659,6 +660,17 @@ int RunDevices(const Settings& s) {
   int failures = 0;
   for (const DeviceInfo& device : devices) {
     std::cout << device.Describe() << "\n" << std::flush;
+    if (s.peak_devices) {
+      try {
+        const DevicePeak peak = MeasurePeakGflops(device);
+        std::printf("  peak: %.1f GFLOP/s fp32 multiply-add (%.3g flop in %.3f s)\n", peak.gflops,
+                    peak.flops, peak.seconds);
+        std::fflush(stdout);
+      } catch (const std::exception& e) {
+        std::cout << "  peak FAILED: " << e.what() << "\n" << std::flush;
+        ++failures;
+      }
+    }
     if (!s.check_devices) continue;
     try {
       std::cout << "  check: " << CheckDevice(device) << "\n" << std::flush;
@@ -749,6 +761,7 @@ int Main(int argc, char** argv) {
 
   CLI::App* devices = app.add_subcommand("devices", "list the OpenCL devices (--device ids)");
   devices->add_flag("--check", s.check_devices, "build and run a small kernel on each device");
+  devices->add_flag("--peak", s.peak_devices, "measure each device's fp32 multiply-add rate (GFLOP/s)");
   CLI::App* version = app.add_subcommand("version", "print the version");
   CLI::App* help = app.add_subcommand("help", "help for sdmvs or for one subcommand");
   help->add_option("subcommand", s.help_topic,

@@ -45,4 +45,13 @@ std::vector<DeviceInfo> DevicesFromEnvironment();
 // OpenCL failure.
 std::string CheckDevice(const DeviceInfo& device);
 
+// Attainable fp32 rate of a device (`sdmvs devices --peak`): wide multiply-add chains
+// (kernels/peak.cl), the launch grown to >= 0.2 s, best of three.
+struct DevicePeak {
+  double gflops = 0.0;   // 1e9 flop per second
+  double flops = 0.0;    // flop in the timed launch
+  double seconds = 0.0;  // wall time of the best timed launch
+};
+DevicePeak MeasurePeakGflops(const DeviceInfo& device);
+
 }  // namespace sdmvs
