@@ -407,7 +407,11 @@ void ClContext::Launch(cl::Kernel& kernel, const cl::NDRange& global, const cl::
     }
   }
   try {
-    queue_.enqueueNDRangeKernel(kernel, cl::NullRange, global, local);
+    // Bounded bookkeeping: a long run reads its finished events every few thousand launches.
+    if (pending_launches_.size() >= 4096) CollectKernelTimes();
+    cl::Event event;
+    queue_.enqueueNDRangeKernel(kernel, cl::NullRange, global, local, nullptr, &event);
+    pending_launches_.emplace_back(name, event);
   } catch (const cl::Error& e) {
     std::string detail = ErrorName(e.err());
     if (e.err() == CL_INVALID_WORK_GROUP_SIZE || e.err() == CL_INVALID_WORK_ITEM_SIZE) {
@@ -429,6 +433,29 @@ void ClContext::Launch(cl::Kernel& kernel, const cl::NDRange& global, const cl::
     }
     throw Error(failed + detail);
   }
+}
+
+void ClContext::CollectKernelTimes() {
+  for (auto& [name, event] : pending_launches_) {
+    KernelTime& t = kernel_times_[name];
+    ++t.launches;
+    try {
+      event.wait();
+      const cl_ulong start = event.getProfilingInfo<CL_PROFILING_COMMAND_START>();
+      const cl_ulong end = event.getProfilingInfo<CL_PROFILING_COMMAND_END>();
+      if (end > start) t.seconds += static_cast<double>(end - start) * 1e-9;
+    } catch (const cl::Error&) {
+      // A failed launch reports itself through Finish; profiling is best effort.
+    }
+  }
+  pending_launches_.clear();
+}
+
+std::map<std::string, ClContext::KernelTime> ClContext::TakeKernelTimes() {
+  CollectKernelTimes();
+  std::map<std::string, KernelTime> times;
+  times.swap(kernel_times_);
+  return times;
 }
 
 void ClContext::Finish(const std::string& what) {

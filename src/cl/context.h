@@ -72,6 +72,13 @@ class ClContext {
 
   // queue().finish(); errors of earlier launches surface here and name `what`.
   void Finish(const std::string& what);
+  // Device time per kernel (OpenCL profiling events of every Launch), summed since the last
+  // call; launches still in the queue are waited for.
+  struct KernelTime {
+    int64_t launches = 0;
+    double seconds = 0.0;  // CL_PROFILING_COMMAND_END - START, summed
+  };
+  std::map<std::string, KernelTime> TakeKernelTimes();
 
   // Wraps `e` in an Error that names `what`.
   [[noreturn]] void Fail(const cl::Error& e, const std::string& what) const;
@@ -113,6 +120,10 @@ class ClContext {
   int programs_loaded_from_cache_ = 0;
   uint64_t bytes_allocated_ = 0;
   uint64_t peak_bytes_allocated_ = 0;
+  // Launch events not read yet, and the per-kernel sums they were read into.
+  void CollectKernelTimes();
+  std::vector<std::pair<std::string, cl::Event>> pending_launches_;
+  std::map<std::string, KernelTime> kernel_times_;
 };
 
 }  // namespace sdmvs::ocl

@@ -240,6 +240,10 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
       ++report.views_computed;
       report.view_seconds.push_back(out.seconds);
       report.evaluations += out.evaluations;
+      for (const auto& [name, k] : out.kernels) {
+        report.kernels[name].launches += k.launches;
+        report.kernels[name].seconds += k.seconds;
+      }
       progress.Done(v.name + " (" + pass_name + ")", out.seconds);
     }
   }

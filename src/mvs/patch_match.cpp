@@ -135,10 +135,17 @@ uint64_t PatchMatch::EstimateDeviceBytes(int width, int height, int num_sources,
   return images + hypotheses + masks + source_depths + init_and_outputs;
 }
 
+double CostFlopsPerEvaluation(const PatchMatchOptions& options) {
+  const int per_axis = (2 * options.window_radius) / options.window_step + 1;
+  const int lanes = (per_axis * per_axis + 7) / 8 * 8;
+  return options.cost_scales * (40.0 * lanes + 90.0);
+}
+
 PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   const auto start = std::chrono::steady_clock::now();
   const PatchMatchOptions& opt = impl_->options;
   ocl::ClContext& ctx = impl_->context;
+  ctx.TakeKernelTimes();  // the per-kernel times of out.kernels are this pass's alone
   const int S = static_cast<int>(in.sources.size());
   const std::string view = "view " + std::to_string(in.view_id);
   Require(S >= 1 && S <= 32, view + ": " + std::to_string(S) +
@@ -455,6 +462,7 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
     ctx.Fail(e, "reading back the maps of " + view);
   }
   out.evaluations = std::accumulate(evals.begin(), evals.end(), 0.0);
+  for (const auto& [name, t] : ctx.TakeKernelTimes()) out.kernels[name] = {t.launches, t.seconds};
   out.device_bytes = this_pass_bytes;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;

@@ -2,10 +2,12 @@
 // OpenCL device (photometric pass, then geometric passes that read the other views' latest
 // maps), written as COLMAP depth/normal/cost maps under <output>/stereo/.
 #pragma once
+#include <map>
 #include <string>
 #include <vector>
 
 #include "sdmvs/io/workspace.h"
+#include "sdmvs/mvs/patch_match.h"
 #include "sdmvs/mvs/patch_match_options.h"
 #include "sdmvs/seg/instance_masks.h"
 
@@ -38,6 +40,7 @@ struct DepthStageReport {
   double evaluations = 0;             // hypothesis x source cost evaluations (all passes)
   uint64_t peak_device_bytes = 0;
   std::vector<PassWeights> weights;   // per computed view pass, in order
+  std::map<std::string, KernelStats> kernels;  // device time per kernel, all computed passes
 };
 
 DepthStageReport RunDepthStage(const Workspace& workspace, const PatchMatchOptions& options,

@@ -7,6 +7,7 @@
 #include <string>
 
 #include <Eigen/Core>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -44,6 +45,11 @@ struct PatchMatchInput {
   const std::vector<Eigen::Vector2i>* em_pixels = nullptr;
 };
 
+struct KernelStats {
+  int64_t launches = 0;
+  double seconds = 0.0;  // device time from OpenCL profiling events
+};
+
 struct PatchMatchOutput {
   DenseMap depth;      // 1 channel, unthresholded plane depth
   DenseMap normal;     // 3 channels, camera frame
@@ -53,7 +59,14 @@ struct PatchMatchOutput {
   uint64_t device_bytes = 0;  // bytes this pass allocated on the device
   std::array<float, 3> weights = {0, 0, 0};  // (w_ms, w_rp, w_pc) this pass ran with
   std::string em_log;         // the M-step's log line, "" when it did not run
+  std::map<std::string, KernelStats> kernels;  // per kernel name, this pass
 };
+
+// Floating-point operations of one hypothesis x source evaluation of the matching cost
+// (the `evaluations` counted by the kernels), for the benchmarks' GFLOP/s: per pyramid level,
+// NUM_SAMPLES rounded up to 8 lanes x 40 flop (homography 15 incl. the divide, bilinear
+// sample 14, NCC sums 7, level scaling 4) plus ~90 for the homography and the NCC itself.
+double CostFlopsPerEvaluation(const PatchMatchOptions& options);
 
 class PatchMatch {
  public:
