@@ -6,6 +6,7 @@
 // 2 a usage error (unknown flag, bad value, bad --config line).
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <opencv2/core/utils/logger.hpp>
 
 #include <unistd.h>
 
@@ -34,6 +35,7 @@
 #include "sdmvs/mvs/fusion.h"
 #include "sdmvs/mvs/patch_match_options.h"
 #include "sdmvs/util/atomic_file.h"
+#include "sdmvs/util/byte_size.h"
 #include "sdmvs/util/ini_file.h"
 
 namespace sdmvs {
@@ -167,7 +169,9 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
                   "the command line win")
       ->group(general);
   if (flags.depth) {
-    AddValue(app, "--device", s.stage.device, "auto | cpu | gpu | <platform>:<device>", general);
+    VisitDepthStageOptions(s.stage, [&](const char* name, auto& value, const char* help) {
+      AddValue(app, std::string("--") + name, value, help, general);
+    });
     app->add_option("--views", s.views,
                     "i:j computes only views i..j-1 (sharding across machines); default all")
         ->group(general);
@@ -181,8 +185,6 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
     VisitSegmentationOptions(s.stage.segmentation, [&](const char* name, auto& value, const char* help) {
       AddValue(app, std::string("--Segmentation.") + name, value, help, "Segmentation");
     });
-    AddValue(app, "--write_previews", s.stage.write_previews,
-             "write stereo/previews/<name>.depth.png (true | false)", general);
     VisitPatchMatchOptions(s.patch_match, [&](const char* name, auto& value, const char* help) {
       CLI::Option* option =
           AddValue(app, std::string("--PatchMatch.") + name, value, help, "PatchMatch");
@@ -357,7 +359,7 @@ void PrintBanner(const Settings& s, bool depth, bool fusion, std::string* device
   if (depth) std::cout << "device: " << *device_line << "\n";
   // The options as INI sections, so that the banner can be pasted into a --config file.
   std::cout << "[general]\n";
-  if (depth) std::cout << "  device = " << s.stage.device << "\n";
+  if (depth) s.stage.Print();
   WorkspaceOptions workspace_options = s.workspace_options;
   VisitWorkspaceOptions(workspace_options, [](const char* name, const auto& value, const char*) {
     std::cout << "  " << name << " = " << value << "\n";
@@ -418,10 +420,31 @@ Workspace LoadAndDescribe(const Settings& s) {
   return workspace;
 }
 
+// Flushed: whoever watches the log (or a test) knows that fusion starts now.
 void PrintDepthReport(const DepthStageReport& report) {
   std::cout << "depth: " << report.views_computed << " view passes computed, "
             << report.views_skipped << " skipped (outputs exist) in " << Seconds(report.seconds)
-            << "\n";
+            << std::endl;
+}
+
+// The memory estimate, after the workspace is loaded and before any work (part of the banner).
+void PrintMemoryEstimate(const Settings& s, const Workspace& workspace, bool depth, bool fusion) {
+  if (s.quiet) return;
+  if (depth) {
+    const DepthStageMemory memory = EstimateDepthStageMemory(workspace, s.patch_match, s.stage);
+    std::cout << "memory: " << memory.Describe();
+    if (memory.passes > 0) {
+      std::cout << "; limit " << (s.stage.max_device_memory == "auto"
+                                      ? std::string("the device's global memory")
+                                      : "--max_device_memory " + s.stage.max_device_memory);
+    }
+    std::cout << "\n";
+  }
+  if (fusion) {
+    std::cout << "memory: fusion host up to "
+              << FormatBytes(EstimateFusionHostBytes(workspace, s.fusion)) << "\n";
+  }
+  std::cout << std::flush;
 }
 
 void PrintFusionReport(const FusionReport& report) {
@@ -435,6 +458,7 @@ int RunDepth(Settings& s) {
   PrintBanner(s, true, false, &device);
   const Workspace workspace = LoadAndDescribe(s);
   CheckViewRange(s.stage, workspace.model.views.size());
+  PrintMemoryEstimate(s, workspace, true, false);
   const DepthStageReport report = RunDepthStage(workspace, s.patch_match, s.stage);
   PrintDepthReport(report);
   return 0;
@@ -444,6 +468,7 @@ int RunFuse(Settings& s) {
   std::string device;
   PrintBanner(s, false, true, &device);
   const Workspace workspace = LoadAndDescribe(s);
+  PrintMemoryEstimate(s, workspace, false, true);
   const FusionReport report = RunFusion(workspace, s.fusion, s.stage.overwrite);
   PrintFusionReport(report);
   return 0;
@@ -565,6 +590,7 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
   const Workspace workspace = LoadAndDescribe(s);
   const double load_seconds = SecondsSince(load_start);
   CheckViewRange(s.stage, workspace.model.views.size());
+  PrintMemoryEstimate(s, workspace, true, CoversAllViews(s.stage, workspace.model.views.size()));
 
   const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage);
   PrintDepthReport(depth);
@@ -579,6 +605,8 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
   report["options"]["general"] = ToJson(s.workspace_options, [](auto& o, auto&& v) {
     VisitWorkspaceOptions(o, v);
   });
+  report["options"]["general"].update(
+      ToJson(s.stage, [](auto& o, auto&& v) { VisitDepthStageOptions(o, v); }));
   report["options"]["PatchMatch"] = ToJson(s.patch_match, [](auto& o, auto&& v) {
     VisitPatchMatchOptions(o, v);
   });
@@ -596,7 +624,9 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
                      {"views_skipped", depth.views_skipped},
                      {"view_seconds", depth.view_seconds},
                      {"evaluations", depth.evaluations},
-                     {"peak_device_bytes", depth.peak_device_bytes}};
+                     {"peak_device_bytes", depth.peak_device_bytes},
+                     {"estimated_device_bytes", depth.memory.device_bytes},
+                     {"estimated_host_bytes", depth.memory.host_bytes}};
   report["depth"]["weights"] = nlohmann::json::array();
   for (const PassWeights& w : depth.weights) {
     report["depth"]["weights"].push_back({{"view", w.view}, {"pass", w.pass}, {"w_ms", w.w_ms},
@@ -607,6 +637,7 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
     const FusionReport fusion = RunFusion(workspace, s.fusion, s.stage.overwrite);
     PrintFusionReport(fusion);
     report["seconds"]["fusion"] = fusion.seconds;
+    report["estimated_fusion_host_bytes"] = EstimateFusionHostBytes(workspace, s.fusion);
     report["points"] = fusion.num_points;
     report["fused_path"] = fusion.path;
     // Clean and mesh; an output newer than its input is kept unless --overwrite.
@@ -815,7 +846,10 @@ int Main(int argc, char** argv) {
   }
   try {
     s.workspace_options.Check();
-    if (active == run || active == depth) s.patch_match.Check();
+    if (active == run || active == depth) {
+      s.patch_match.Check();
+      s.stage.Check();
+    }
     if (active == run || active == fuse) s.fusion.Check();
     if (active == run || active == clean) s.cleanup.Check();
     if (active == run || active == mesh) s.mesh.Check();
@@ -836,6 +870,9 @@ int Main(int argc, char** argv) {
 }  // namespace sdmvs
 
 int main(int argc, char** argv) {
+  // Every problem reaches the user as our one-line error; OpenCV's own log lines would only
+  // repeat it (or confuse it).
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   try {
     return sdmvs::Main(argc, argv);
   } catch (const sdmvs::UsageError& e) {

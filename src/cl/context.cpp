@@ -8,6 +8,8 @@
 // the driver still rejects makes us rebuild from source silently.
 #include "cl/context.h"
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -17,6 +19,7 @@
 
 #include "sdmvs/core/error.h"
 #include "sdmvs/util/atomic_file.h"
+#include "sdmvs/util/byte_size.h"
 
 namespace fs = std::filesystem;
 
@@ -24,8 +27,7 @@ namespace sdmvs::ocl {
 namespace {
 
 constexpr char kCacheMagic[] = "SDMVS-CLBIN 1\n";
-constexpr size_t kBuildLogLines = 20;       // lines of the build log quoted in an Error
-constexpr size_t kBuildLogLineChars = 300;  // longer lines are cut
+constexpr size_t kBuildLogLineChars = 300;  // a longer log line is cut in an Error
 constexpr uint64_t kMaxCachedBytes = 1ull << 30;  // a larger size field means a corrupt file
 
 std::string MiB(uint64_t bytes) {
@@ -51,23 +53,66 @@ std::string RangeText(const cl::NDRange& range) {
   return text;
 }
 
-// First lines of a build log, indented, for an Error message.
-std::string LogExcerpt(const std::string& log) {
+// The line of a build log that says what went wrong first: the first "error" line, else the
+// first non-blank one.
+std::string FirstErrorLine(const std::string& log) {
   std::istringstream in(log);
-  std::string line, text;
-  size_t lines = 0, total = 0;
+  std::string line, first;
   while (std::getline(in, line)) {
-    ++total;
-    if (lines >= kBuildLogLines) continue;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const size_t begin = line.find_first_not_of(" \t\r");
+    if (begin == std::string::npos) continue;
+    line = line.substr(begin);
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
     if (line.size() > kBuildLogLineChars) line = line.substr(0, kBuildLogLineChars) + " ...";
-    text += "\n  " + line;
-    ++lines;
+    if (first.empty()) first = line;
+    if (line.find("error") != std::string::npos) return line;
   }
-  if (total > lines && lines == kBuildLogLines) text += "\n  ... (build log truncated)";
-  if (text.empty()) text = "\n  (the driver gave no build log)";
-  return text;
+  return first;
 }
+
+// Some OpenCL compilers (PoCL's clang) print "2 warnings and 13 errors generated." straight to
+// the process's stderr while clBuildProgram runs, besides the build log. sdmvs promises one
+// error line on stderr, so stderr points at a temporary file while a program builds from source
+// (anything another thread prints meanwhile lands there too); the text joins the saved log.
+class StderrCapture {
+ public:
+  StderrCapture() {
+    std::fflush(stderr);
+    file_ = std::tmpfile();
+    if (file_ == nullptr) return;
+    saved_ = ::dup(2);
+    if (saved_ < 0 || ::dup2(::fileno(file_), 2) < 0) Restore();
+  }
+  ~StderrCapture() { Finish(); }
+  StderrCapture(const StderrCapture&) = delete;
+  StderrCapture& operator=(const StderrCapture&) = delete;
+
+  // Restores stderr and returns what was printed meanwhile.
+  std::string Finish() {
+    if (file_ == nullptr) return text_;
+    std::fflush(stderr);
+    Restore();
+    std::rewind(file_);
+    char buffer[4096];
+    size_t n;
+    while ((n = std::fread(buffer, 1, sizeof(buffer), file_)) > 0) text_.append(buffer, n);
+    std::fclose(file_);
+    file_ = nullptr;
+    return text_;
+  }
+
+ private:
+  void Restore() {
+    if (saved_ >= 0) {
+      ::dup2(saved_, 2);
+      ::close(saved_);
+      saved_ = -1;
+    }
+  }
+  std::FILE* file_ = nullptr;
+  int saved_ = -1;
+  std::string text_;
+};
 
 void PutU64(std::ostream& out, uint64_t value) {
   unsigned char bytes[8];
@@ -184,6 +229,13 @@ std::string DefaultKernelCacheDir() {
 }
 
 ClContext::ClContext(const DeviceInfo& device) : info_(device), cache_dir_(DefaultKernelCacheDir()) {
+  if (const char* extra = std::getenv("SDMVS_EXTRA_CL_OPTIONS")) extra_options_ = extra;
+  if (const char* limit = std::getenv("SDMVS_DEBUG_DEVICE_MEMORY")) {
+    if (*limit != '\0') {
+      debug_memory_text_ = limit;
+      debug_memory_limit_ = ParseByteSize(limit, "SDMVS_DEBUG_DEVICE_MEMORY");
+    }
+  }
   device_ = FindClDevice(info_, &platform_);
   try {
     context_ = cl::Context(device_);
@@ -196,8 +248,27 @@ ClContext::ClContext(const DeviceInfo& device) : info_(device), cache_dir_(Defau
 std::string ClContext::DeviceLabel() const { return info_.name + " (" + info_.Id() + ")"; }
 
 std::string ClContext::MemoryText() const {
+  if (debug_memory_limit_ > 0) {
+    return MiB(bytes_allocated_) + " MiB in use of " + MiB(debug_memory_limit_) +
+           " MiB (SDMVS_DEBUG_DEVICE_MEMORY=" + debug_memory_text_ + " simulates a device of " +
+           "that size; the device reports " + MiB(info_.global_memory) + " MiB)";
+  }
   return MiB(bytes_allocated_) + " MiB in use of " + MiB(info_.global_memory) +
          " MiB (max single allocation " + MiB(info_.max_allocation) + " MiB)";
+}
+
+std::string ClContext::SaveBuildLog(const std::string& key, const std::string& log) const {
+  std::error_code ec;
+  const fs::path folder = !cache_dir_.empty() ? fs::path(cache_dir_) / "build-logs"
+                                              : fs::temp_directory_path(ec) / "sdmvs-build-logs";
+  if (ec) return "";
+  const std::string path = (folder / (Hex64(Fnv1a64(key)) + ".log")).string();
+  try {
+    WriteFileAtomically(path, [&](std::ostream& out) { out << key << "\nbuild log:\n" << log << "\n"; });
+  } catch (const Error&) {
+    return "";
+  }
+  return path;
 }
 
 void ClContext::Fail(const cl::Error& e, const std::string& what) const {
@@ -230,9 +301,12 @@ cl::Program& ClContext::ProgramFromSource(const std::string& source, const std::
                     "#line 1 \"inline_source.cl\"\n" + source, options);
 }
 
-cl::Program& ClContext::GetProgram(const std::string& map_key, const std::string& label,
-                                   const std::string& source, const std::string& options) {
+cl::Program& ClContext::GetProgram(const std::string& map_key_in, const std::string& label,
+                                   const std::string& source, const std::string& options_in) {
   std::lock_guard<std::mutex> lock(mutex_);
+  const std::string options =
+      extra_options_.empty() ? options_in : options_in + " " + extra_options_;
+  const std::string map_key = map_key_in + "\x1f" + extra_options_;
   last_program_from_cache_ = false;
   const auto known = programs_.find(map_key);
   if (known != programs_.end()) {
@@ -263,17 +337,25 @@ cl::Program& ClContext::GetProgram(const std::string& map_key, const std::string
   } else {
     const std::string failed = "building " + label + " with options '" + options + "' failed on " +
                                DeviceLabel();
+    StderrCapture compiler_chatter;
     try {
       program = std::make_unique<cl::Program>(context_, source);
       program->build(std::vector<cl::Device>{device_}, options.c_str());
+      compiler_chatter.Finish();
     } catch (const cl::Error& e) {
+      const std::string chatter = compiler_chatter.Finish();
       std::string log;
       try {
         if (program) log = program->getBuildInfo<CL_PROGRAM_BUILD_LOG>(device_);
       } catch (const cl::Error&) {
         log.clear();
       }
-      throw Error(failed + ": " + ErrorName(e.err()) + LogExcerpt(log));
+      // One line: the first error of the log; the whole log goes to a file for the curious.
+      const std::string saved =
+          SaveBuildLog(key, log + (chatter.empty() ? "" : "\ncompiler output on stderr:\n" + chatter));
+      throw Error(failed + ": " + ErrorName(e.err()) + ": " +
+                  (log.empty() ? std::string("the driver gave no build log") : FirstErrorLine(log)) +
+                  (saved.empty() ? std::string() : " (full build log: " + saved + ")"));
     }
     ++programs_built_from_source_;
     if (!last_program_cache_file_.empty()) StoreCachedBinary(last_program_cache_file_, key, *program);
@@ -363,6 +445,9 @@ cl::Buffer ClContext::Allocate(size_t bytes, const std::string& what, cl_mem_fla
                              DeviceLabel() + ": " + MemoryText();
   const std::string advice = "; reduce --max_image_size or --max_src_images";
   if (bytes > info_.max_allocation) throw Error(failed + advice);
+  if (debug_memory_limit_ > 0 && bytes_allocated_ + bytes > debug_memory_limit_) {
+    throw Error(failed + advice);
+  }
   cl::Buffer buffer;
   try {
     // OpenCL rejects empty buffers; an empty array still gets a valid (1-byte) object.
@@ -375,6 +460,7 @@ cl::Buffer ClContext::Allocate(size_t bytes, const std::string& what, cl_mem_fla
   }
   bytes_allocated_ += bytes;
   peak_bytes_allocated_ = std::max(peak_bytes_allocated_, bytes_allocated_);
+  ++allocations_;
   return buffer;
 }
 

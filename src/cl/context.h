@@ -5,6 +5,13 @@
 // driver, source hash and options.
 // Every OpenCL failure becomes an sdmvs::Error sentence: which call, which kernel, which sizes,
 // and for allocations the memory in use and the device capacity.
+//
+// Test / debug knobs, read from the environment when a ClContext is made (never needed in
+// normal use; docs/errors.md shows them in use):
+//   SDMVS_EXTRA_CL_OPTIONS     appended to the build options of every program (and its cache
+//                              key), e.g. "-DWINDOW_RADIUS=oops" to provoke a build failure.
+//   SDMVS_DEBUG_DEVICE_MEMORY  a byte count ("2M"): Allocate fails once the bytes in use would
+//                              exceed it, as a device that reports more memory than it can give.
 #pragma once
 #include <CL/opencl.hpp>
 
@@ -47,7 +54,8 @@ class ClContext {
 
   // Program from the concatenation of `files` (in order) with `options` such as
   // "-DWINDOW_RADIUS=5 -DNUM_SOURCES=10". Built once per process; on a build failure throws
-  // Error with the first lines of the build log and the options used. Each file is preceded
+  // a one-line Error with the options used, the log's first error line and the path of a file
+  // holding the whole build log. Each file is preceded
   // by `#line 1 "<file>"`, so build logs name the file and line.
   cl::Program& Program(const std::vector<std::string>& files, const std::string& options);
 
@@ -58,12 +66,14 @@ class ClContext {
   cl::Kernel Kernel(cl::Program& program, const std::string& name);
 
   // Device buffer of `bytes`; `what` names it in errors ("depth maps of view 3"). Tracks the
-  // bytes allocated so that an allocation failure reports in-use / capacity. Drivers may defer
-  // the real allocation to the first use, so a later Launch/Finish can still run out.
+  // bytes allocated so that an allocation failure reports in-use / capacity (and so that tests
+  // can compare PatchMatch's memory estimate with what was really asked for). Drivers may
+  // defer the real allocation to the first use, so a later Launch/Finish can still run out.
   cl::Buffer Allocate(size_t bytes, const std::string& what, cl_mem_flags flags = CL_MEM_READ_WRITE);
   void Release(size_t bytes);  // bookkeeping when a buffer from Allocate is dropped
   uint64_t bytes_allocated() const { return bytes_allocated_; }
   uint64_t peak_bytes_allocated() const { return peak_bytes_allocated_; }
+  uint64_t allocations() const { return allocations_; }  // successful Allocate calls so far
 
   // Enqueues `kernel` over `global` (rounded up to a multiple of `local` by the caller) and
   // turns a failure into Error("launch of kernel '<name>' (global AxB, local CxD) failed: ...").
@@ -96,6 +106,9 @@ class ClContext {
   void StoreCachedBinary(const std::string& path, const std::string& key, const cl::Program& program);
   std::string DeviceLabel() const;  // "<name> (<id>)"
   std::string MemoryText() const;   // "<used> MiB in use of <global> MiB (max single ...)"
+  // Writes a failed build's full log next to the kernel cache (or in the temp folder); returns
+  // its path, "" when it could not be written.
+  std::string SaveBuildLog(const std::string& key, const std::string& log) const;
 
   DeviceInfo info_;
   cl::Platform platform_;
@@ -113,6 +126,10 @@ class ClContext {
   int programs_loaded_from_cache_ = 0;
   uint64_t bytes_allocated_ = 0;
   uint64_t peak_bytes_allocated_ = 0;
+  uint64_t allocations_ = 0;
+  std::string extra_options_;          // $SDMVS_EXTRA_CL_OPTIONS
+  std::string debug_memory_text_;      // $SDMVS_DEBUG_DEVICE_MEMORY as given
+  uint64_t debug_memory_limit_ = 0;    // its value in bytes; 0 = off
 };
 
 }  // namespace sdmvs::ocl

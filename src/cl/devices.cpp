@@ -99,8 +99,19 @@ std::string FoundList(const std::vector<DeviceInfo>& devices) {
   return text;
 }
 
-const char kNoPlatform[] =
-    "no OpenCL platform found: install an OpenCL driver (e.g. apt-get install pocl-opencl-icd)";
+// The ICD loader's search path decides which drivers are seen; name it when it was moved.
+std::string NoPlatformMessage() {
+  std::string message =
+      "no OpenCL platform found: install an OpenCL driver (e.g. apt-get install pocl-opencl-icd)";
+  for (const char* name : {"OCL_ICD_VENDORS", "OPENCL_VENDOR_PATH"}) {
+    const char* value = std::getenv(name);
+    if (value != nullptr && *value != '\0') {
+      message += "; note " + std::string(name) + "='" + value + "' tells the ICD loader where to look";
+    }
+  }
+  if (std::getenv("OCL_ICD_VENDORS") == nullptr) message += " (drivers are listed in /etc/OpenCL/vendors)";
+  return message;
+}
 
 }  // namespace
 
@@ -136,7 +147,7 @@ std::vector<DeviceInfo> ListDevices() {
 
 DeviceInfo SelectDevice(const std::string& spec) {
   const std::vector<DeviceInfo> devices = ListDevices();
-  if (devices.empty()) throw Error(kNoPlatform);
+  if (devices.empty()) throw Error(NoPlatformMessage());
   const std::string choice = Lower(spec);
   const std::string advice =
       FoundList(devices) + ". Use auto, cpu, gpu or <platform>:<device> (see `sdmvs devices`)";
@@ -189,7 +200,7 @@ namespace ocl {
 
 cl::Device FindClDevice(const DeviceInfo& info, cl::Platform* platform_out) {
   const std::vector<cl::Platform> platforms = Platforms();
-  if (platforms.empty()) throw Error(kNoPlatform);
+  if (platforms.empty()) throw Error(NoPlatformMessage());
   if (info.platform_index >= 0 && info.platform_index < static_cast<int>(platforms.size())) {
     const cl::Platform& platform = platforms[info.platform_index];
     const std::vector<cl::Device> devices = DevicesOf(platform);

@@ -21,7 +21,14 @@ std::string WhyUnreadable(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return "no such file";
   if (std::filesystem::is_directory(path, ec)) return "it is a folder";
+  if (!std::filesystem::is_regular_file(path, ec)) return "not a regular file";
+  if (!std::ifstream(path, std::ios::binary)) return "cannot open it (permissions?)";
   return "not an image format OpenCV can decode, or the file is corrupt";
+}
+
+bool Openable(const std::string& path) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec) && static_cast<bool>(std::ifstream(path, std::ios::binary));
 }
 
 uint32_t BigEndian32(const unsigned char* p) {
@@ -78,13 +85,69 @@ bool JpegSize(std::ifstream& in, int* width, int* height) {
   return false;
 }
 
+// The last bytes of a file (at most `count`), and the file's size.
+std::string Tail(std::ifstream& in, size_t count, uint64_t* size) {
+  in.clear();
+  in.seekg(0, std::ios::end);
+  const std::streamoff end = in.tellg();
+  *size = end > 0 ? static_cast<uint64_t>(end) : 0;
+  const size_t n = static_cast<size_t>(std::min<uint64_t>(*size, count));
+  std::string tail(n, '\0');
+  in.seekg(static_cast<std::streamoff>(*size - n));
+  in.read(&tail[0], static_cast<std::streamsize>(n));
+  tail.resize(static_cast<size_t>(std::max<std::streamsize>(in.gcount(), 0)));
+  return tail;
+}
+
+constexpr size_t kTailBytes = 4096;  // trailing bytes searched for the end marker
+
+// "" when a PNG or JPEG file ends the way a complete one does, else why not. A cut-off file
+// otherwise decodes "successfully" with its lower part grey (JPEG) or fails only after the
+// depth stage has started; the end marker tells up front. Other formats: "".
+std::string TruncationProblem(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  unsigned char magic[8] = {0};
+  in.read(reinterpret_cast<char*>(magic), 8);
+  if (in.gcount() < 2) return "";
+  uint64_t size = 0;
+  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  if (in.gcount() == 8 && std::equal(kPng, kPng + 8, magic)) {
+    // The IEND chunk comes last: its type is 8 bytes before the end (4 more hold its CRC).
+    const std::string tail = Tail(in, kTailBytes, &size);
+    if (tail.find("IEND") == std::string::npos) {
+      return "the PNG file is truncated (" + std::to_string(size) + " bytes, no IEND chunk at its end)";
+    }
+    return "";
+  }
+  if (magic[0] == 0xFF && magic[1] == 0xD8) {
+    // Entropy-coded data never holds FF D9, so a complete file has its end-of-image marker
+    // near the end (an EXIF thumbnail's own marker sits near the start).
+    const std::string tail = Tail(in, kTailBytes, &size);
+    const bool whole_file = tail.size() == size;
+    const size_t eoi = tail.rfind("\xFF\xD9");
+    const size_t sos = whole_file ? tail.find("\xFF\xDA") : 0;
+    if (eoi == std::string::npos || (whole_file && (sos == std::string::npos || eoi < sos))) {
+      return "the JPEG file is truncated (" + std::to_string(size) +
+             " bytes, no end-of-image marker after its image data)";
+    }
+  }
+  return "";
+}
+
 }  // namespace
 
 void ReadImageSize(const std::string& path, int* width, int* height) {
   {
     std::ifstream in(path, std::ios::binary);
-    if (in && (PngSize(in, width, height) || JpegSize(in, width, height))) return;
+    if (in && (PngSize(in, width, height) || JpegSize(in, width, height))) {
+      const std::string truncated = TruncationProblem(path);
+      if (!truncated.empty()) CannotRead(path, truncated);
+      return;
+    }
   }
+  // Not imread on a path it cannot open: OpenCV would log a warning to stderr besides our Error.
+  if (!Openable(path)) CannotRead(path, WhyUnreadable(path));
   const cv::Mat mat = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (mat.empty()) CannotRead(path, WhyUnreadable(path));
   *width = mat.cols;
@@ -92,6 +155,9 @@ void ReadImageSize(const std::string& path, int* width, int* height) {
 }
 
 Image LoadImage(const std::string& path) {
+  if (!Openable(path)) CannotRead(path, WhyUnreadable(path));
+  const std::string truncated = TruncationProblem(path);
+  if (!truncated.empty()) CannotRead(path, truncated);
   const cv::Mat mat = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (mat.empty()) CannotRead(path, WhyUnreadable(path));
   double scale = 1.0;  // to 0..255

@@ -128,4 +128,11 @@ bool IsValidDenseMap(const std::string& path) {
   return InspectFile(path, &header).empty();
 }
 
+bool IsValidDenseMap(const std::string& path, int width, int height, int channels) {
+  DenseHeader header;
+  return InspectFile(path, &header).empty() && header.width == static_cast<uint64_t>(width) &&
+         header.height == static_cast<uint64_t>(height) &&
+         header.channels == static_cast<uint64_t>(channels);
+}
+
 }  // namespace sdmvs

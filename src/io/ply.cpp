@@ -398,8 +398,10 @@ void WritePly(const std::string& path, const PointCloud& cloud) {
 
 void WritePlyVisibility(const std::string& path, const PointCloud& cloud) {
   CheckCloud(path, cloud);
-  WriteBytes(path, EncodePly(cloud));
+  // .vis first: a run killed between the two renames leaves a new .vis next to an old (or no)
+  // cloud, which a resume recognises by the point counts, never a new cloud with a stale .vis.
   if (!cloud.visibility.empty()) WriteBytes(path + ".vis", EncodeVisibility(cloud));
+  WriteBytes(path, EncodePly(cloud));
 }
 
 PointCloud ReadPly(const std::string& path) {

@@ -18,6 +18,7 @@
 #include "sdmvs/core/error.h"
 #include "sdmvs/core/image.h"
 #include "sdmvs/io/dense_map_io.h"
+#include "sdmvs/util/atomic_file.h"
 
 namespace sdmvs {
 namespace {
@@ -300,6 +301,24 @@ FusionView LoadFusionView(const Workspace& workspace, int index, const FusionOpt
 
 }  // namespace
 
+uint64_t EstimateFusionHostBytes(const Workspace& workspace, const FusionOptions& options) {
+  uint64_t maps = 0, pixels = 0, decode = 0;
+  for (const View& view : workspace.model.views) {
+    const uint64_t n = static_cast<uint64_t>(view.camera.width) * view.camera.height;
+    pixels += n;
+    // depth (1 float), normal (3 floats), RGB (3 bytes) and the consumed mark (1 byte).
+    maps += n * (4 + 12 + 3 + 1);
+    // A loader thread decodes one image at a time: gray float, RGB and OpenCV's float copy.
+    decode = std::max(decode, n * (4 + 3 + 16));
+  }
+  // Each point consumes its reference pixel and >= min_consistent source pixels, so there are
+  // at most pixels / (min_consistent + 1) points. Per point: position, normal, colour and the
+  // visibility list (vector + heap block) with growth slack 2x, then the PLY and .vis bytes.
+  const uint64_t max_points = pixels / (options.min_consistent + 1);
+  const uint64_t per_point = 2 * (12 + 12 + 3 + 24) + 32 + 27 + 8 + 4 * (options.min_consistent + 1);
+  return maps + 4 * decode + max_points * per_point;
+}
+
 FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options, bool overwrite) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
@@ -308,18 +327,22 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   if (!overwrite && std::filesystem::exists(report.path)) {
     try {
       report.num_points = ReadPly(report.path).points.size();
-      if (report.num_points == 0 || std::filesystem::exists(report.path + ".vis")) {
+      const std::string vis = report.path + ".vis";
+      if (report.num_points == 0 ||
+          (std::filesystem::exists(vis) && ReadPlyVisibility(vis).size() == report.num_points)) {
         std::cout << "fusion: " << report.path
                   << " exists, skipped (use --overwrite to redo it)\n";
         return report;
       }
-      std::cout << "fusion: " << report.path << ".vis is missing, fusing again\n";
+      std::cout << "fusion: " << vis << " is missing or does not match, fusing again\n";
     } catch (const Error& e) {
       std::cout << "fusion: " << report.path << " is unreadable, fusing again (" << e.what()
                 << ")\n";
     }
   }
 
+  // Before reading every map: the output folder must take the cloud.
+  CheckFolderWritable(workspace.output_root);
   const int num_views = static_cast<int>(workspace.model.views.size());
   Require(static_cast<int>(workspace.problems.size()) == num_views,
           "fusion: the workspace has " + std::to_string(workspace.problems.size()) +

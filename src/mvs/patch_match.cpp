@@ -3,6 +3,7 @@
 // then update) and the median filter, and reads the maps back (DESIGN §3, §3.1, §3.10).
 #include "sdmvs/mvs/patch_match.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <numeric>
@@ -123,16 +124,92 @@ PatchMatch::~PatchMatch() = default;
 const DeviceInfo& PatchMatch::device() const { return impl_->context.info(); }
 uint64_t PatchMatch::peak_device_bytes() const { return impl_->peak_bytes; }
 
+PatchMatchPassShape PatchMatchPassShape::For(int width, int height,
+                                             const std::vector<std::array<int, 2>>& sources,
+                                             int pass, const PatchMatchOptions& options) {
+  PatchMatchPassShape shape;
+  shape.width = width;
+  shape.height = height;
+  shape.sources = sources;
+  shape.geometric = pass > 0;
+  shape.use_init = pass > 0;
+  shape.em_step = pass > 0 && options.em == "on";
+  shape.laplacians = options.weight_pc > 0 || shape.em_step;
+  return shape;
+}
+
+PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
+                                         const PatchMatchOptions& options) {
+  const uint64_t n = static_cast<uint64_t>(shape.width) * shape.height;
+  const uint64_t num_sources = shape.sources.size();
+  const int levels = options.cost_scales;
+  uint64_t image_floats = PyramidFloats(shape.width, shape.height, levels);
+  uint64_t depth_floats = 0;
+  for (const auto& size : shape.sources) {
+    image_floats += PyramidFloats(size[0], size[1], levels);
+    if (shape.geometric) depth_floats += static_cast<uint64_t>(size[0]) * size[1];
+  }
+  const int boundary_levels = BoundaryLevels(options);
+  const uint64_t label_count =
+      boundary_levels > 0
+          ? PyramidFloats(shape.width, shape.height, std::max(boundary_levels, options.prop_scales))
+          : 1;
+  PatchMatchBuffers b;
+  b.images = image_floats * sizeof(float);
+  b.params = num_sources * kSourceParamStride * sizeof(float);
+  b.info = (1 + num_sources) * kViewInfoStride * sizeof(int);
+  b.depths = std::max<uint64_t>(depth_floats, 1) * sizeof(float);
+  b.laplacians = (shape.laplacians ? image_floats : 1) * sizeof(float);
+  b.planes = n * sizeof(cl_float4);
+  b.costs = n * sizeof(float);
+  b.selected = n * sizeof(cl_uint);
+  b.evals = n * sizeof(cl_uint);
+  b.winners = 8 * n * sizeof(cl_int);
+  b.labels = label_count * sizeof(cl_ushort);
+  b.boundaries = label_count * sizeof(cl_uchar4);
+  b.init_depth = (shape.use_init ? n : 1) * sizeof(float);
+  b.init_normal = (shape.use_init ? 3 * n : 3) * sizeof(float);
+  b.out_depth = n * sizeof(float);
+  b.out_normal = 3 * n * sizeof(float);
+  b.out_cost = n * sizeof(float);
+  b.terms = shape.em_step ? 3 * n * sizeof(float) : 0;
+  return b;
+}
+
+uint64_t PatchMatchBuffers::Total() const {
+  return images + params + info + depths + laplacians + planes + costs + selected + evals +
+         winners + labels + boundaries + init_depth + init_normal + out_depth + out_normal +
+         out_cost + terms;
+}
+
+uint64_t PatchMatchBuffers::Largest() const {
+  return std::max({images, params, info, depths, laplacians, planes, costs, selected, evals,
+                   winners, labels, boundaries, init_depth, init_normal, out_depth, out_normal,
+                   out_cost, terms});
+}
+
+std::string PatchMatchBuffers::Describe() const {
+  const auto mib = [](uint64_t bytes) {
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.1f", static_cast<double>(bytes) / (1024.0 * 1024.0));
+    return std::string(text);
+  };
+  std::string text = "image pyramids " + mib(images);
+  if (laplacians > sizeof(float)) text += ", Laplacians " + mib(laplacians);
+  text += ", hypotheses and costs " + mib(planes + costs + selected + evals + winners);
+  if (depths > sizeof(float)) text += ", source depth maps " + mib(depths);
+  if (init_depth > sizeof(float)) text += ", previous pass " + mib(init_depth + init_normal);
+  if (labels > sizeof(cl_ushort)) text += ", labels and boundaries " + mib(labels + boundaries);
+  text += ", outputs " + mib(out_depth + out_normal + out_cost);
+  if (terms > 0) text += ", EM terms " + mib(terms);
+  return text + " MiB";
+}
+
 uint64_t PatchMatch::EstimateDeviceBytes(int width, int height, int num_sources,
                                          const PatchMatchOptions& options) {
-  const uint64_t n = static_cast<uint64_t>(width) * height;
-  const double pyramid = options.cost_scales == 1 ? 1.0 : options.cost_scales == 2 ? 1.25 : 1.3125;
-  const uint64_t images = static_cast<uint64_t>(n * (1 + num_sources) * pyramid) * sizeof(float);
-  const uint64_t hypotheses = n * (4 + 1 + 1 + 1 + 8) * sizeof(float);  // plane, cost, views, count, winners
-  const uint64_t masks = BoundaryLevels(options) > 0 ? n * 2 + static_cast<uint64_t>(n * 1.3125) * 4 : 0;
-  const uint64_t source_depths = n * num_sources * sizeof(float);
-  const uint64_t init_and_outputs = n * (4 + 5) * sizeof(float);
-  return images + hypotheses + masks + source_depths + init_and_outputs;
+  const std::vector<std::array<int, 2>> sources(num_sources, {width, height});
+  return PatchMatchBuffers::For(PatchMatchPassShape::For(width, height, sources, 1, options), options)
+      .Total();
 }
 
 PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
@@ -251,11 +328,35 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   cl::Program& domain_program = ctx.Program(kDomainFiles, DomainProgramOptions(opt, ctx.info().type));
   cl::Kernel domain_kernel = ctx.Kernel(domain_program, "DomainArgmin");
 
+  // Allocation sizes come from PatchMatchBuffers, the function the depth stage's memory
+  // estimate uses; the host arrays must agree with it.
+  PatchMatchPassShape shape;
+  shape.width = W;
+  shape.height = H;
+  for (const PatchMatchView& pv : in.sources) shape.sources.push_back({pv.camera.width, pv.camera.height});
+  shape.geometric = in.geometric;
+  shape.use_init = use_init;
+  shape.laplacians = need_laplacians;
+  shape.em_step = m_step;
+  const PatchMatchBuffers plan = PatchMatchBuffers::For(shape, opt);
+  const auto agrees = [&](uint64_t planned, size_t actual, const char* what) {
+    Require(planned == actual, view + ": internal error: the memory plan has " +
+                                   std::to_string(planned) + " bytes for " + what + ", the host " +
+                                   std::to_string(actual));
+  };
+  agrees(plan.images, images.size() * sizeof(float), "image pyramids");
+  agrees(plan.params, params.size() * sizeof(float), "camera parameters");
+  agrees(plan.info, info.size() * sizeof(int), "the view table");
+  agrees(plan.depths, depths.size() * sizeof(float), "source depth maps");
+  agrees(plan.labels, labels.size() * sizeof(cl_ushort), "instance labels");
+  agrees(plan.init_depth, init_depth.size() * sizeof(float), "initial depths");
+  agrees(plan.init_normal, init_normal.size() * sizeof(float), "initial normals");
+
   const uint64_t bytes_before = ctx.bytes_allocated();
   std::vector<std::pair<cl::Buffer, size_t>> owned;
-  auto make = [&](size_t bytes, const std::string& what) {
-    cl::Buffer b = ctx.Allocate(bytes, what + " of " + view);
-    owned.emplace_back(b, bytes);
+  auto make = [&](uint64_t bytes, const std::string& what) {
+    cl::Buffer b = ctx.Allocate(static_cast<size_t>(bytes), what + " of " + view);
+    owned.emplace_back(b, static_cast<size_t>(bytes));
     return b;
   };
   struct ReleaseGuard {
@@ -265,25 +366,23 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
       for (auto& b : owned) ctx.Release(b.second);
     }
   } guard{ctx, owned};
-  cl::Buffer d_images = make(images.size() * sizeof(float), "image pyramids");
-  cl::Buffer d_params = make(params.size() * sizeof(float), "camera parameters");
-  cl::Buffer d_info = make(info.size() * sizeof(int), "view table");
-  cl::Buffer d_depths = make(depths.size() * sizeof(float), "source depth maps");
-  cl::Buffer d_laplacians = make((need_laplacians ? laplacians.size() : 1) * sizeof(float), "Laplacian images");
-  cl::Buffer d_planes = make(N * sizeof(cl_float4), "plane hypotheses");
-  cl::Buffer d_costs = make(N * sizeof(float), "costs");
-  cl::Buffer d_selected = make(N * sizeof(cl_uint), "selected views");
-  cl::Buffer d_evals = make(N * sizeof(cl_uint), "evaluation counters");
-  cl::Buffer d_winners = make(8 * N * sizeof(cl_int), "domain winners");
-  cl::Buffer d_labels = make(labels.size() * sizeof(cl_ushort), "instance labels");
-  cl::Buffer d_boundaries = make(boundary_count * sizeof(cl_uchar4), "boundary distances");
-  cl::Buffer d_init_depth = make(init_depth.size() * sizeof(float), "initial depths");
-  cl::Buffer d_init_normal = make(init_normal.size() * sizeof(float), "initial normals");
-  cl::Buffer d_out_depth = make(N * sizeof(float), "output depths");
-  cl::Buffer d_out_normal = make(3 * N * sizeof(float), "output normals");
-  cl::Buffer d_out_cost = make(N * sizeof(float), "output costs");
-  const uint64_t this_pass_bytes = ctx.bytes_allocated() - bytes_before;
-  impl_->peak_bytes = std::max(impl_->peak_bytes, ctx.peak_bytes_allocated());
+  cl::Buffer d_images = make(plan.images, "image pyramids");
+  cl::Buffer d_params = make(plan.params, "camera parameters");
+  cl::Buffer d_info = make(plan.info, "view table");
+  cl::Buffer d_depths = make(plan.depths, "source depth maps");
+  cl::Buffer d_laplacians = make(plan.laplacians, "Laplacian images");
+  cl::Buffer d_planes = make(plan.planes, "plane hypotheses");
+  cl::Buffer d_costs = make(plan.costs, "costs");
+  cl::Buffer d_selected = make(plan.selected, "selected views");
+  cl::Buffer d_evals = make(plan.evals, "evaluation counters");
+  cl::Buffer d_winners = make(plan.winners, "domain winners");
+  cl::Buffer d_labels = make(plan.labels, "instance labels");
+  cl::Buffer d_boundaries = make(plan.boundaries, "boundary distances");
+  cl::Buffer d_init_depth = make(plan.init_depth, "initial depths");
+  cl::Buffer d_init_normal = make(plan.init_normal, "initial normals");
+  cl::Buffer d_out_depth = make(plan.out_depth, "output depths");
+  cl::Buffer d_out_normal = make(plan.out_normal, "output normals");
+  cl::Buffer d_out_cost = make(plan.out_cost, "output costs");
 
   cl::CommandQueue& q = ctx.queue();
   try {
@@ -353,7 +452,7 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   if (m_step) {
     // M-step on the previous pass's hypotheses (now loaded into d_planes by the init kernel).
     cl::Kernel terms_kernel = ctx.Kernel(program, "ExportCostTerms");
-    cl::Buffer d_terms = make(3 * N * sizeof(float), "cost terms");
+    cl::Buffer d_terms = make(plan.terms, "cost terms");
     set_problem_args(terms_kernel);
     terms_kernel.setArg(kFirst + 0, d_planes);
     terms_kernel.setArg(kFirst + 1, d_selected);
@@ -452,7 +551,9 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
     ctx.Fail(e, "reading back the maps of " + view);
   }
   out.evaluations = std::accumulate(evals.begin(), evals.end(), 0.0);
-  out.device_bytes = this_pass_bytes;
+  // Everything this pass holds is still allocated here (released by the guard on return).
+  out.device_bytes = ctx.bytes_allocated() - bytes_before;
+  impl_->peak_bytes = std::max(impl_->peak_bytes, ctx.peak_bytes_allocated());
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }

@@ -4,8 +4,8 @@
 
 namespace sdmvs {
 
-Pyramid BuildPyramid(const float* gray, int width, int height, int num_levels) {
-  Pyramid p;
+std::vector<PyramidLevel> PyramidLevels(int width, int height, int num_levels) {
+  std::vector<PyramidLevel> levels;
   size_t total = 0;
   for (int l = 0; l < num_levels; ++l) {
     PyramidLevel level;
@@ -13,9 +13,20 @@ Pyramid BuildPyramid(const float* gray, int width, int height, int num_levels) {
     level.height = std::max(1, height >> l);
     level.offset = total;
     total += static_cast<size_t>(level.width) * level.height;
-    p.levels.push_back(level);
+    levels.push_back(level);
   }
-  p.data.resize(total);
+  return levels;
+}
+
+size_t PyramidFloats(int width, int height, int num_levels) {
+  const std::vector<PyramidLevel> levels = PyramidLevels(width, height, num_levels);
+  return levels.empty() ? 0 : levels.back().offset + static_cast<size_t>(levels.back().width) * levels.back().height;
+}
+
+Pyramid BuildPyramid(const float* gray, int width, int height, int num_levels) {
+  Pyramid p;
+  p.levels = PyramidLevels(width, height, num_levels);
+  p.data.resize(PyramidFloats(width, height, num_levels));
   std::copy(gray, gray + static_cast<size_t>(width) * height, p.data.begin());
   for (int l = 1; l < num_levels; ++l) {
     const PyramidLevel& src = p.levels[l - 1];

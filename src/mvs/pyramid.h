@@ -20,6 +20,12 @@ struct Pyramid {
   std::vector<float> data;  // all levels back to back
 };
 
+// Sizes and offsets of levels 0..num_levels-1 of a width x height image, without the data;
+// BuildPyramid lays its levels out exactly so, and PatchMatch's memory estimate uses it.
+std::vector<PyramidLevel> PyramidLevels(int width, int height, int num_levels);
+// Floats of all those levels together.
+size_t PyramidFloats(int width, int height, int num_levels);
+
 // Levels 0..num_levels-1 of `gray` (width x height, row-major). A level whose side would be 0
 // is clamped to 1 pixel.
 Pyramid BuildPyramid(const float* gray, int width, int height, int num_levels);

@@ -20,6 +20,7 @@
 
 #include "mvs/reference/boundary_reference.h"
 #include "sdmvs/core/error.h"
+#include "sdmvs/core/image.h"
 
 namespace sdmvs {
 namespace fs = std::filesystem;
@@ -401,6 +402,33 @@ std::string ResolveSegmentationMethod(const std::string& workspace_root,
     if (FindInstanceMask(workspace_root, view.name).empty()) return "graph";
   }
   return "sam";
+}
+
+void CheckInstanceMask(const std::string& workspace_root, const View& view, bool required) {
+  const std::string path = FindInstanceMask(workspace_root, view.name);
+  if (path.empty()) {
+    if (!required) return;
+    const std::vector<std::string> candidates = InstanceMaskCandidates(workspace_root, view.name);
+    std::string message = "--segmentation sam: no mask for image '" + view.name + "': expected '" +
+                          candidates.front() + "'";
+    if (candidates.size() > 1) message += " (or '" + candidates[1] + "')";
+    throw Error(message);
+  }
+  int width = 0, height = 0;
+  try {
+    ReadImageSize(path, &width, &height);
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    const size_t colon = what.find("': ");
+    throw Error("cannot read mask '" + path + "': " +
+                (colon == std::string::npos ? what : what.substr(colon + 3)));
+  }
+  const int image_w = view.camera.width, image_h = view.camera.height;
+  if (width == image_w && height == image_h) return;
+  Require(SameAspect(width, height, image_w, image_h),
+          "mask '" + path + "' is " + SizeText(width, height) + " but image '" + view.name +
+              "' is " + SizeText(image_w, image_h) +
+              ": a mask needs the image's size or at least its aspect ratio");
 }
 
 LabelMap InstanceMaskForView(const std::string& workspace_root, const View& view,

@@ -14,11 +14,13 @@ struct Image {
   std::vector<uint8_t> rgb;   // width * height * 3, interleaved R, G, B
 };
 
-// Reads `path`; throws Error("cannot read image '<path>': ...") when missing or corrupt.
+// Reads `path`; throws Error("cannot read image '<path>': ...") when missing or corrupt, and
+// when a PNG or JPEG file lacks its end marker (truncated: decoders would fill the rest grey).
 Image LoadImage(const std::string& path);
 
 // Width and height of the image file at `path`, from the header for PNG and JPEG (no
-// decoding), else by decoding it; throws Error("cannot read image '<path>': ...").
+// decoding; a truncated PNG or JPEG is an Error too), else by decoding it; throws
+// Error("cannot read image '<path>': ...").
 void ReadImageSize(const std::string& path, int* width, int* height);
 
 // Area-resamples to new_width x new_height (both > 0).

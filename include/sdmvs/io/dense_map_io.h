@@ -10,5 +10,7 @@ DenseMap ReadDenseMap(const std::string& path);                 // throws Error 
 void WriteDenseMap(const std::string& path, const DenseMap& map);  // atomic (tmp + rename)
 // True when `path` exists and its header and size are consistent (used for resume).
 bool IsValidDenseMap(const std::string& path);
+// Same, and the map must be width x height x channels (resume: a map of another size is stale).
+bool IsValidDenseMap(const std::string& path, int width, int height, int channels);
 
 }  // namespace sdmvs

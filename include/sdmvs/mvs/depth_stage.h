@@ -2,9 +2,11 @@
 // OpenCL device (photometric pass, then geometric passes that read the other views' latest
 // maps), written as COLMAP depth/normal/cost maps under <output>/stereo/.
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
+#include "sdmvs/cl/devices.h"
 #include "sdmvs/io/workspace.h"
 #include "sdmvs/mvs/patch_match_options.h"
 #include "sdmvs/seg/instance_masks.h"
@@ -13,13 +15,62 @@ namespace sdmvs {
 
 struct DepthStageOptions {
   std::string device = "auto";  // auto | cpu | gpu | <platform>:<device>
+  // Bytes of device memory one view pass may use: a count with an optional K/M/G/T suffix
+  // (powers of 1024, e.g. "2G"), or "auto" = the device's global memory. The stage refuses to
+  // start when its estimate (EstimateDepthStageMemory) exceeds it.
+  std::string max_device_memory = "auto";
   bool overwrite = false;       // recompute views whose outputs already exist and are valid
   int view_begin = 0;           // first view index of this shard (--views i:j)
   int view_end = -1;            // one past the last view index; -1 = all
   bool write_previews = true;   // stereo/previews/<name>.depth.png
   bool quiet = false;           // no per-view lines
   SegmentationOptions segmentation;  // instance masks, when the PatchMatch options use them
+
+  void Check() const;  // throws Error naming the option (--max_device_memory, --views, --device)
+  void Print() const;  // "  name = value" for the fields of VisitDepthStageOptions
+  // The byte limit for `device`: max_device_memory, or its global memory for "auto".
+  uint64_t DeviceMemoryLimit(const DeviceInfo& device) const;
 };
+
+// Calls visit(name, field, help) for the fields that are plain --<name> flags and [general]
+// INI keys (the others have their own spellings: --views, --overwrite, --segmentation, ...).
+template <typename Options, typename Visitor>
+void VisitDepthStageOptions(Options& o, Visitor&& visit) {
+  visit("device", o.device, "auto | cpu | gpu | <platform>:<device>");
+  visit("max_device_memory", o.max_device_memory,
+        "device memory one view pass may use: bytes, or with a K/M/G suffix (2G); auto = the "
+        "device's global memory. The run stops before any work when its estimate exceeds it");
+  visit("write_previews", o.write_previews, "write stereo/previews/<name>.depth.png (true | false)");
+}
+
+// Memory the depth stage (and the fusion after it) will need, estimated before any work from
+// the cameras, the source lists and the options. Device buffers are freed after every view
+// pass, so the device figure is the largest single pass.
+struct DepthStageMemory {
+  uint64_t device_bytes = 0;      // the largest view pass
+  uint64_t largest_buffer = 0;    // the largest single buffer of any pass
+  std::string view;               // image name of the largest pass ("" when nothing to do)
+  int pass = 0;                   // its pass: 0 photometric, 1.. geometric
+  std::string breakdown;          // PatchMatchBuffers::Describe() of that pass
+  uint64_t host_bytes = 0;        // host: images and previous-pass maps the stage keeps
+  int passes = 0;                 // view passes the estimate covers
+
+  std::string Describe() const;   // one line, e.g. "device up to 12.3 MiB per view pass (...)"
+};
+
+// Covers the view passes of [view_begin, view_end) that are still to do (all with
+// overwrite). Throws nothing for big numbers; see CheckDepthStageMemory.
+DepthStageMemory EstimateDepthStageMemory(const Workspace& workspace,
+                                          const PatchMatchOptions& options,
+                                          const DepthStageOptions& stage);
+
+// Throws Error when `memory` exceeds stage.DeviceMemoryLimit(device) or one buffer exceeds the
+// device's largest allocation. The one-line message names the view, the sizes, the knobs
+// (--max_image_size, --max_src_images, --max_device_memory) and the largest --max_image_size
+// and --max_src_images that would fit. RunDepthStage calls it before allocating anything.
+void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& workspace,
+                           const PatchMatchOptions& options, const DepthStageOptions& stage,
+                           const DeviceInfo& device);
 
 // The weights one pass of one view ran with (after its M-step when EM is on).
 struct PassWeights {
@@ -36,7 +87,8 @@ struct DepthStageReport {
   double seconds = 0;                 // wall time of the whole stage
   std::vector<double> view_seconds;   // per computed view and pass, in order
   double evaluations = 0;             // hypothesis x source cost evaluations (all passes)
-  uint64_t peak_device_bytes = 0;
+  uint64_t peak_device_bytes = 0;    // counted by the allocator over all passes
+  DepthStageMemory memory;            // the estimate checked before the first pass
   std::vector<PassWeights> weights;   // per computed view pass, in order
 };
 

@@ -47,7 +47,12 @@ struct FusionReport {
   std::string path;
 };
 
-// Reads the workspace's maps, fuses, writes <output>/fused.ply and fused.ply.vis (atomic).
+// Host bytes RunFusion needs at most: it holds every view's depth, normal and colour maps and
+// the growing cloud in memory (the cloud bounded by pixels / (min_consistent + 1) points).
+uint64_t EstimateFusionHostBytes(const Workspace& workspace, const FusionOptions& options);
+
+// Reads the workspace's maps, fuses, writes <output>/fused.ply and fused.ply.vis (atomic; the
+// .vis first, so a fused.ply whose .vis has the same point count is complete: resume skips it).
 FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options, bool overwrite);
 
 }  // namespace sdmvs

@@ -50,9 +50,54 @@ struct PatchMatchOutput {
   DenseMap cost;       // 1 channel, aggregated cost
   double evaluations = 0;  // hypothesis x source cost evaluations
   double seconds = 0;
-  uint64_t device_bytes = 0;  // bytes this pass allocated on the device
+  uint64_t device_bytes = 0;  // bytes this pass allocated on the device (counted by the allocator)
   std::array<float, 3> weights = {0, 0, 0};  // (w_ms, w_rp, w_pc) this pass ran with
   std::string em_log;         // the M-step's log line, "" when it did not run
+};
+
+// What decides the device memory of one PatchMatch pass.
+struct PatchMatchPassShape {
+  int width = 0;                           // reference, pixels
+  int height = 0;
+  std::vector<std::array<int, 2>> sources;  // (width, height) of each source, pixels
+  bool geometric = false;                  // the sources' depth maps are uploaded
+  bool use_init = false;                   // the reference's previous-pass maps are uploaded
+  bool laplacians = false;                 // Laplacian images (w_pc > 0 or an EM M-step)
+  bool em_step = false;                    // the M-step's cost-term buffer
+
+  // The pass `pass` (0 photometric) of a reference with these sources under `options`.
+  static PatchMatchPassShape For(int width, int height, const std::vector<std::array<int, 2>>& sources,
+                                 int pass, const PatchMatchOptions& options);
+};
+
+// Bytes of every device buffer one pass allocates. PatchMatch::Run takes its allocation sizes
+// from here (and checks them against its host arrays), so the memory estimate that the depth
+// stage makes before any work can never drift from what is really allocated.
+struct PatchMatchBuffers {
+  uint64_t images = 0;       // image pyramids of reference and sources, every level
+  uint64_t params = 0;       // per-source camera parameters
+  uint64_t info = 0;         // view table
+  uint64_t depths = 0;       // sources' depth maps (geometric passes)
+  uint64_t laplacians = 0;   // Laplacian images (C_pc, EM)
+  uint64_t planes = 0;       // plane hypotheses
+  uint64_t costs = 0;
+  uint64_t selected = 0;     // selected-view bit masks
+  uint64_t evals = 0;        // evaluation counters
+  uint64_t winners = 0;      // propagation-domain winners
+  uint64_t labels = 0;       // instance labels, every level the kernels read
+  uint64_t boundaries = 0;   // boundary distances, same levels
+  uint64_t init_depth = 0;   // previous pass of the reference
+  uint64_t init_normal = 0;
+  uint64_t out_depth = 0;
+  uint64_t out_normal = 0;
+  uint64_t out_cost = 0;
+  uint64_t terms = 0;        // EM M-step cost terms (0 = not allocated)
+
+  static PatchMatchBuffers For(const PatchMatchPassShape& shape, const PatchMatchOptions& options);
+  uint64_t Total() const;
+  uint64_t Largest() const;  // the largest single buffer (vs CL_DEVICE_MAX_MEM_ALLOC_SIZE)
+  // "images 1.2 MiB, hypotheses 0.3 MiB, ..." grouped the way a user thinks of them.
+  std::string Describe() const;
 };
 
 class PatchMatch {
@@ -64,9 +109,8 @@ class PatchMatch {
 
   PatchMatchOutput Run(const PatchMatchInput& input);
 
-  // Device bytes one pass needs for a reference of width x height with num_sources sources
-  // of the same size (image pyramids, hypotheses, costs, winners, labels and boundary
-  // distances, source depths, outputs).
+  // Device bytes one geometric pass (the largest kind) needs for a reference of width x height
+  // with num_sources sources of the same size: PatchMatchBuffers::For(...).Total().
   static uint64_t EstimateDeviceBytes(int width, int height, int num_sources,
                                       const PatchMatchOptions& options);
   const DeviceInfo& device() const;

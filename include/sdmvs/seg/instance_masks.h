@@ -121,6 +121,12 @@ LabelMap InstanceMaskForView(const std::string& workspace_root, const View& view
                              const Image& image_at_working_resolution,
                              const SegmentationOptions& options);
 
+// Reads only the header of `view`'s mask and throws the Error that InstanceMaskForView would
+// throw for a missing mask (when `required`, i.e. --segmentation sam), a mask of the wrong
+// aspect ratio or an unreadable or truncated file, so that a run can stop before any work.
+// view.camera is the working size.
+void CheckInstanceMask(const std::string& workspace_root, const View& view, bool required);
+
 // Nearest-neighbour resampling to new_width x new_height (both > 0, larger or smaller):
 // output pixel x reads source pixel floor((x + 0.5) * width / new_width), likewise for y.
 LabelMap ResampleLabels(const LabelMap& map, int new_width, int new_height);

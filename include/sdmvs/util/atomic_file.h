@@ -12,4 +12,9 @@ namespace sdmvs {
 // file is removed in every failure case.
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 
+// Creates `folder` (and its parents) and writes and removes a small file in it, so that a
+// read-only or missing output location is reported before hours of work, not after. The probe
+// is named "<folder>/.sdmvs-probe.tmp.<pid>" (a temporary name). Throws Error naming `folder`.
+void CheckFolderWritable(const std::string& folder);
+
 }  // namespace sdmvs

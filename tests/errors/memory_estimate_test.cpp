@@ -1,0 +1,187 @@
+// The memory estimate made before any work: it must cover what the allocator really hands out
+// (counted by ClContext::Allocate), and a limit below it must stop the run before any
+// allocation with advice that works.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <regex>
+
+#include "child_process.h"
+#include "sdmvs/io/workspace.h"
+#include "sdmvs/mvs/depth_stage.h"
+#include "sdmvs/mvs/fusion.h"
+#include "sdmvs/mvs/patch_match.h"
+#include "sdmvs/synth/synthetic_scene.h"
+#include "test_support.h"
+
+namespace fs = std::filesystem;
+
+namespace sdmvs {
+namespace {
+
+std::string MakeScene(const std::string& dir, int views, int width, int height) {
+  SynthOptions synth;
+  synth.num_views = views;
+  synth.width = width;
+  synth.height = height;
+  synth.supersample = 1;
+  synth.gt_surface_points = 100;
+  synth.num_sparse_points = 300;
+  const std::string root = dir + "/scene";
+  WriteSyntheticScene(RenderSyntheticScene(synth), root);
+  return root;
+}
+
+TEST(MemoryEstimate, PyramidAndBufferSizesByHand) {
+  // 64x48, 2 sources of 64x48 and 32x24, 3 levels, a geometric pass with deformed patches.
+  PatchMatchOptions options;
+  options.cost_scales = 3;
+  options.cost_patch = "deformed";
+  options.weight_pc = 0.2f;
+  const PatchMatchPassShape shape = PatchMatchPassShape::For(64, 48, {{64, 48}, {32, 24}}, 1, options);
+  EXPECT_TRUE(shape.geometric && shape.use_init && shape.laplacians && !shape.em_step);
+  const PatchMatchBuffers b = PatchMatchBuffers::For(shape, options);
+  const uint64_t ref_levels = 64 * 48 + 32 * 24 + 16 * 12, small_levels = 32 * 24 + 16 * 12 + 8 * 6;
+  EXPECT_EQ(b.images, (2 * ref_levels + small_levels) * 4);
+  EXPECT_EQ(b.laplacians, b.images);
+  EXPECT_EQ(b.depths, (64 * 48 + 32 * 24) * 4u);
+  EXPECT_EQ(b.labels, ref_levels * 2);
+  EXPECT_EQ(b.boundaries, ref_levels * 4);
+  EXPECT_EQ(b.winners, 8u * 64 * 48 * 4);
+  EXPECT_EQ(b.terms, 0u);
+  EXPECT_EQ(b.Largest(), b.winners);
+  const uint64_t n = 64 * 48;
+  EXPECT_EQ(b.Total(), b.images + b.laplacians + b.depths + b.labels + b.boundaries +
+                           n * (16 + 4 + 4 + 4 + 32 + 4 + 12 + 4 + 12 + 4) + 2 * 16 * 4 + 3 * 12 * 4);
+}
+
+// Estimate (from cameras and options only) against the bytes the allocator counted while the
+// depth stage ran, for option sets that change which buffers exist and how big they are.
+TEST(MemoryEstimate, CoversWhatTheAllocatorHandsOut) {
+  const std::vector<DeviceInfo> devices = test::TestDevices();
+  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  const std::string dir = test::TempDir();
+  const std::string root = MakeScene(dir, 3, 64, 48);
+  struct Variant {
+    const char* name;
+    std::function<void(PatchMatchOptions*)> set;
+  };
+  const std::vector<Variant> variants = {
+      {"baseline", [](PatchMatchOptions*) {}},
+      {"deformed, 3 scales, C_pc",
+       [](PatchMatchOptions* o) {
+         o->cost_patch = "deformed";
+         o->propagation = "deformed";
+         o->cost_scales = 3;
+         o->prop_scales = 3;
+         o->weight_pc = 0.2f;
+       }},
+      {"EM on, 2 cost scales",
+       [](PatchMatchOptions* o) {
+         o->em = "on";
+         o->cost_scales = 2;
+       }},
+  };
+  for (const Variant& variant : variants) {
+    SCOPED_TRACE(variant.name);
+    PatchMatchOptions options;
+    options.num_iterations = 1;
+    options.num_geom_passes = 1;
+    options.num_geom_iterations = 1;
+    variant.set(&options);
+    WorkspaceOptions workspace_options;
+    workspace_options.output_path = dir + "/out_" + std::to_string(&variant - variants.data());
+    const Workspace ws = LoadWorkspace(root, workspace_options);
+    DepthStageOptions stage;
+    stage.device = devices[0].Id();
+    stage.quiet = true;
+    stage.write_previews = false;
+    stage.segmentation.method = "sam";  // the scene's masks
+    const DepthStageMemory estimate = EstimateDepthStageMemory(ws, options, stage);
+    EXPECT_EQ(estimate.passes, 3 * (1 + options.num_geom_passes));
+    const DepthStageReport report = RunDepthStage(ws, options, stage);
+    ASSERT_GT(report.peak_device_bytes, 0u);
+    EXPECT_EQ(report.memory.device_bytes, estimate.device_bytes);
+    EXPECT_GE(estimate.device_bytes, report.peak_device_bytes);
+    const double ratio = static_cast<double>(estimate.device_bytes) / report.peak_device_bytes;
+    EXPECT_LE(ratio, 1.05) << "an estimate far above the allocations would refuse runs that fit";
+    std::printf("memory estimate %-34s estimated %9llu bytes, allocated (peak) %9llu, ratio %.4f\n",
+                variant.name, static_cast<unsigned long long>(estimate.device_bytes),
+                static_cast<unsigned long long>(report.peak_device_bytes), ratio);
+    // Resumed: nothing left to do, nothing to estimate.
+    EXPECT_EQ(EstimateDepthStageMemory(ws, options, stage).passes, 0);
+  }
+}
+
+TEST(MemoryEstimate, FusionHostBytesBoundTheCloud) {
+  // 2 views of 10x10 with min_consistent 1: at most 100 points of <= 200 bytes, plus maps.
+  Workspace ws;
+  for (int i = 0; i < 2; ++i) {
+    View v;
+    v.camera.width = 10;
+    v.camera.height = 10;
+    ws.model.views.push_back(v);
+  }
+  FusionOptions options;
+  options.min_consistent = 1;
+  const uint64_t bytes = EstimateFusionHostBytes(ws, options);
+  EXPECT_GE(bytes, 200u * 20 + 100u * 100);
+  EXPECT_LE(bytes, 200u * 20 + 4u * 100 * 23 + 100u * 250);
+}
+
+// A limit below the estimate stops `sdmvs depth` before any allocation; both suggested values
+// then really run under that limit.
+TEST(MemoryEstimate, SmallLimitFailsEarlyWithAdviceThatWorks) {
+  const std::vector<DeviceInfo> devices = test::TestDevices();
+  if (devices.empty() || !fs::exists(test::BinaryPath("sdmvs"))) GTEST_SKIP() << "no device or binary";
+  const std::string dir = test::TempDir();
+  const std::string root = MakeScene(dir, 3, 96, 72);
+  PatchMatchOptions options;
+  options.num_geom_passes = 0;
+  DepthStageOptions stage;
+  WorkspaceOptions wo;
+  wo.output_path = dir + "/probe";
+  const uint64_t two_sources = EstimateDepthStageMemory(LoadWorkspace(root, wo), options, stage).device_bytes;
+  wo.max_src_images = 1;
+  const uint64_t one_source = EstimateDepthStageMemory(LoadWorkspace(root, wo), options, stage).device_bytes;
+  ASSERT_LT(one_source, two_sources);
+  const std::string limit = std::to_string((one_source + two_sources) / 2);
+
+  const std::vector<std::string> base = {test::BinaryPath("sdmvs"), "depth", root, "--max_device_memory", limit,
+                                         "--PatchMatch.num_iterations", "1", "--PatchMatch.num_geom_passes", "0"};
+  test::ChildOptions in_dir;
+  in_dir.cwd = dir;
+  auto run = [&](const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> argv = base;
+    argv.push_back("--output_path");
+    argv.push_back(out);
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return test::RunChild(argv, in_dir, dir + "/" + out);
+  };
+  const test::ChildResult refused = run("refused", {});
+  EXPECT_EQ(refused.exit_code, 1) << refused.err;
+  EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << refused.err;
+  EXPECT_NE(refused.err.find("--max_device_memory " + limit + " allows"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.out.find("memory: device up to "), std::string::npos) << "banner: " << refused.out;
+  EXPECT_TRUE(test::FilesUnder(dir + "/refused").empty()) << "refused before writing anything";
+  std::smatch size, sources;
+  ASSERT_TRUE(std::regex_search(refused.err, size, std::regex("--max_image_size ([0-9]+) fits"))) << refused.err;
+  ASSERT_TRUE(std::regex_search(refused.err, sources, std::regex("--max_src_images ([0-9]+) fits"))) << refused.err;
+  EXPECT_EQ(sources[1].str(), "1");
+  EXPECT_LT(std::stoi(size[1].str()), 96);
+
+  const test::ChildResult smaller = run("smaller", {"--max_image_size", size[1].str()});
+  EXPECT_EQ(smaller.exit_code, 0) << smaller.err;
+  const test::ChildResult fewer = run("fewer", {"--max_src_images", sources[1].str()});
+  EXPECT_EQ(fewer.exit_code, 0) << fewer.err;
+  // The advice is close to the largest size that fits: it errs by a pixel or two per side (the
+  // estimate rounds sizes up), so 8 pixels more must not fit.
+  const int more = std::stoi(size[1].str()) + 8;
+  if (more < 96) {
+    const test::ChildResult larger = run("larger", {"--max_image_size", std::to_string(more)});
+    EXPECT_EQ(larger.exit_code, 1) << "the advice is far below the largest fitting size: " << larger.err;
+  }
+}
+
+}  // namespace
+}  // namespace sdmvs
