@@ -131,6 +131,7 @@ struct Settings {
   bool quiet = false;
   bool check_devices = false;
   std::string help_topic;
+  DeviceInfo device;  // run / depth: the device the banner names
 };
 
 // Which flags a subcommand takes.
@@ -350,9 +351,10 @@ bool CoversAllViews(const DepthStageOptions& stage, size_t num_views) {
          (stage.view_end < 0 || stage.view_end >= static_cast<int>(num_views));
 }
 
-void PrintBanner(const Settings& s, bool depth, bool fusion, std::string* device_line) {
+void PrintBanner(Settings& s, bool depth, bool fusion, std::string* device_line) {
   if (depth) {
-    *device_line = SelectDevice(s.stage.device).Describe();
+    s.device = SelectDevice(s.stage.device);
+    *device_line = s.device.Describe();
   }
   if (s.quiet) return;
   std::cout << "sdmvs " << SDMVS_VERSION << "\n";
@@ -434,9 +436,10 @@ void PrintMemoryEstimate(const Settings& s, const Workspace& workspace, bool dep
     const DepthStageMemory memory = EstimateDepthStageMemory(workspace, s.patch_match, s.stage);
     std::cout << "memory: " << memory.Describe();
     if (memory.passes > 0) {
-      std::cout << "; limit " << (s.stage.max_device_memory == "auto"
-                                      ? std::string("the device's global memory")
-                                      : "--max_device_memory " + s.stage.max_device_memory);
+      std::cout << "; device limit " << FormatBytes(s.stage.DeviceMemoryLimit(s.device))
+                << (s.stage.max_device_memory == "auto"
+                        ? std::string(" (its global memory; see --max_device_memory)")
+                        : " (--max_device_memory " + s.stage.max_device_memory + ")");
     }
     std::cout << "\n";
   }

@@ -23,6 +23,7 @@ std::string WhyUnreadable(const std::string& path) {
   if (std::filesystem::is_directory(path, ec)) return "it is a folder";
   if (!std::filesystem::is_regular_file(path, ec)) return "not a regular file";
   if (!std::ifstream(path, std::ios::binary)) return "cannot open it (permissions?)";
+  if (std::filesystem::file_size(path, ec) == 0 && !ec) return "the file is empty";
   return "not an image format OpenCV can decode, or the file is corrupt";
 }
 

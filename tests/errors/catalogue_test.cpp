@@ -154,7 +154,7 @@ TEST_F(ErrorCatalogue, MissingUnreadableAndTruncatedImages) {
 
   ws = MakeColmap(dir_, "empty", false);
   test::WriteFileText(ws + "/images/v1.png", "");
-  ExpectRunError(ws, {{"cannot read image '" + ws + "/images/v1.png'"}});
+  ExpectRunError(ws, {{"cannot read image '" + ws + "/images/v1.png': the file is empty"}});
 
   // Truncated PNG and JPEG: the header (and so the size check) is intact; the end is missing.
   for (const std::string extension : {".png", ".jpg"}) {

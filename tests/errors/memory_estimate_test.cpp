@@ -113,6 +113,59 @@ TEST(MemoryEstimate, CoversWhatTheAllocatorHandsOut) {
   }
 }
 
+// The checks against a device's global memory and its largest single allocation, on a made-up
+// device (no OpenCL needed).
+TEST(MemoryEstimate, CheckNamesTheKnobsAndWhatFits) {
+  const std::string dir = test::TempDir();
+  const std::string root = MakeScene(dir, 3, 96, 72);
+  WorkspaceOptions wo;
+  wo.output_path = dir + "/out";
+  const Workspace ws = LoadWorkspace(root, wo);
+  PatchMatchOptions options;
+  DepthStageOptions stage;
+  const DepthStageMemory memory = EstimateDepthStageMemory(ws, options, stage);
+  EXPECT_EQ(memory.passes, 3 * 3);
+  EXPECT_EQ(memory.pass, 1) << "a geometric pass uploads more than the photometric one";
+  DeviceInfo device;
+  device.name = "Made-up Device";
+  device.global_memory = memory.device_bytes;
+  device.max_allocation = memory.largest_buffer;
+  EXPECT_NO_THROW(CheckDepthStageMemory(memory, ws, options, stage, device)) << "exactly fits";
+  const auto message = [&] {
+    try {
+      CheckDepthStageMemory(memory, ws, options, stage, device);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  device.global_memory = memory.device_bytes - 1;
+  std::string m = message();
+  EXPECT_NE(m.find("but Made-up Device has "), std::string::npos) << m;
+  EXPECT_NE(m.find("(its global memory)"), std::string::npos) << m;
+  // One byte short: a slightly smaller image fits (95 would; the advice rounds sizes up by a
+  // pixel, so it may say 94).
+  std::smatch size;
+  ASSERT_TRUE(std::regex_search(m, size, std::regex("--max_image_size ([0-9]+) fits"))) << m;
+  EXPECT_GE(std::stoi(size[1].str()), 93) << m;
+  EXPECT_LE(std::stoi(size[1].str()), 95) << m;
+  EXPECT_NE(m.find("--max_src_images 1 fits"), std::string::npos) << m;
+  device.global_memory = memory.device_bytes;
+  device.max_allocation = memory.largest_buffer - 1;
+  m = message();
+  EXPECT_NE(m.find("allows at most"), std::string::npos) << m;
+  EXPECT_NE(m.find("CL_DEVICE_MAX_MEM_ALLOC_SIZE"), std::string::npos) << m;
+  EXPECT_NE(m.find("--max_image_size"), std::string::npos) << m;
+  EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  // --max_device_memory below the device's memory wins.
+  device.max_allocation = memory.largest_buffer;
+  stage.max_device_memory = "1K";
+  m = message();
+  EXPECT_NE(m.find("--max_device_memory 1K allows 0.0 MiB"), std::string::npos) << m;
+  EXPECT_NE(m.find("no --max_image_size alone fits"), std::string::npos) << m;
+  EXPECT_NE(m.find("no --max_src_images alone fits"), std::string::npos) << m;
+}
+
 TEST(MemoryEstimate, FusionHostBytesBoundTheCloud) {
   // 2 views of 10x10 with min_consistent 1: at most 100 points of <= 200 bytes, plus maps.
   Workspace ws;
