@@ -22,6 +22,18 @@ find_package(CGAL REQUIRED)
 include(CGAL_Eigen3_support)
 find_package(nanoflann REQUIRED)
 
+# MPI (Open MPI from libopenmpi-dev): `sdmvs run` under mpirun / srun spreads the views over
+# ranks. On by default when MPI is found; the MPI code lives in src/dist/mpi_*.cpp only, and
+# without it src/dist/mpi_unavailable.cpp makes --mpi a clear error.
+enable_language(C)  # FindMPI's C component probes with the C compiler
+find_package(MPI COMPONENTS C QUIET)
+option(SDMVS_WITH_MPI "Build the MPI scale-out (needs libopenmpi-dev)" ${MPI_C_FOUND})
+if(SDMVS_WITH_MPI AND NOT MPI_C_FOUND)
+  message(FATAL_ERROR "SDMVS_WITH_MPI=ON but no MPI was found: install libopenmpi-dev or "
+                      "configure with -DSDMVS_WITH_MPI=OFF")
+endif()
+message(STATUS "sdmvs: MPI scale-out ${SDMVS_WITH_MPI}")
+
 # --- kernels: every kernels/*.cl is embedded into the library as a string -------------------
 file(GLOB SDMVS_KERNEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
 set(SDMVS_EMBEDDED_KERNELS ${CMAKE_BINARY_DIR}/generated/embedded_kernels.cpp)
@@ -41,6 +53,11 @@ set(SDMVS_DEV_EXCLUDE "" CACHE STRING "src/ subfolders to leave out (development
 foreach(dir ${SDMVS_DEV_EXCLUDE})
   list(FILTER SDMVS_SOURCES EXCLUDE REGEX "/src/${dir}/")
 endforeach()
+if(SDMVS_WITH_MPI)
+  list(FILTER SDMVS_SOURCES EXCLUDE REGEX "/src/dist/mpi_unavailable\\.cpp$")
+else()
+  list(FILTER SDMVS_SOURCES EXCLUDE REGEX "/src/dist/mpi_cluster\\.cpp$")
+endif()
 add_library(sdmvs STATIC ${SDMVS_SOURCES} ${SDMVS_EMBEDDED_KERNELS})
 target_include_directories(sdmvs PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_compile_definitions(sdmvs PUBLIC SDMVS_VERSION="${PROJECT_VERSION}"
@@ -48,6 +65,11 @@ target_compile_definitions(sdmvs PUBLIC SDMVS_VERSION="${PROJECT_VERSION}"
 target_link_libraries(sdmvs PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
   Threads::Threads PRIVATE OpenCL::OpenCL CGAL::CGAL CGAL::Eigen3_support nanoflann::nanoflann)
 target_compile_options(sdmvs PRIVATE -Wall -Wextra)
+if(SDMVS_WITH_MPI)
+  # The C API only: OMPI_SKIP_MPICXX keeps Open MPI's deprecated C++ bindings out.
+  target_link_libraries(sdmvs PRIVATE MPI::MPI_C)
+  target_compile_definitions(sdmvs PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+endif()
 
 # --- applications ----------------------------------------------------------------------------
 if(EXISTS ${CMAKE_SOURCE_DIR}/apps/sdmvs.cpp)

@@ -19,11 +19,13 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <type_traits>
 #include <vector>
 
 #include "sdmvs/cl/devices.h"
 #include "sdmvs/core/error.h"
+#include "sdmvs/dist/cluster.h"
 #include "sdmvs/eval/cloud_eval.h"
 #include "sdmvs/eval/depth_eval.h"
 #include "sdmvs/geometry/point_cleanup.h"
@@ -127,6 +129,8 @@ struct Settings {
   std::string views;        // --views i:j
   std::string config_path;  // --config
   bool quiet = false;
+  bool mpi = false;         // --mpi: spread the work over the ranks of an MPI job
+  ClusterOptions cluster;   // --mpi_timeout
   bool check_devices = false;
   std::string help_topic;
 };
@@ -166,8 +170,18 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
                   "INI file with [general], [PatchMatch], [Fusion] sections; flags given on "
                   "the command line win")
       ->group(general);
+  if (flags.depth || flags.fusion) {
+    app->add_flag("--mpi", s.mpi,
+                  "spread the views over the ranks of an MPI job (automatic under mpirun / srun)")
+        ->group(general);
+    AddValue(app, "--mpi_timeout", s.cluster.timeout_seconds,
+             "seconds a busy rank may stay silent before the MPI job is ended", general);
+  }
   if (flags.depth) {
-    AddValue(app, "--device", s.stage.device, "auto | cpu | gpu | <platform>:<device>", general);
+    AddValue(app, "--device", s.stage.device,
+             "auto | cpu | gpu | gpu:<n> | <platform>:<device>, or a comma-separated list: rank r "
+             "of a node takes entry r mod count (e.g. gpu:0,gpu:1)",
+             general);
     app->add_option("--views", s.views,
                     "i:j computes only views i..j-1 (sharding across machines); default all")
         ->group(general);
@@ -348,13 +362,18 @@ bool CoversAllViews(const DepthStageOptions& stage, size_t num_views) {
          (stage.view_end < 0 || stage.view_end >= static_cast<int>(num_views));
 }
 
-void PrintBanner(const Settings& s, bool depth, bool fusion, std::string* device_line) {
+void PrintBanner(const Settings& s, bool depth, bool fusion, const Cluster& cluster,
+                 std::string* device_line) {
   if (depth) {
-    *device_line = SelectDevice(s.stage.device).Describe();
+    *device_line = SelectDevice(DeviceSpecForRank(s.stage.device, cluster.local_rank())).Describe();
   }
   if (s.quiet) return;
   std::cout << "sdmvs " << SDMVS_VERSION << "\n";
   if (depth) std::cout << "device: " << *device_line << "\n";
+  if (cluster.size() > 1) {
+    std::cout << "MPI: " << cluster.size() << " ranks (rank 0 on " << cluster.host()
+              << "; the report lists every rank's device)\n";
+  }
   // The options as INI sections, so that the banner can be pasted into a --config file.
   std::cout << "[general]\n";
   if (depth) std::cout << "  device = " << s.stage.device << "\n";
@@ -420,8 +439,15 @@ Workspace LoadAndDescribe(const Settings& s) {
 
 void PrintDepthReport(const DepthStageReport& report) {
   std::cout << "depth: " << report.views_computed << " view passes computed, "
-            << report.views_skipped << " skipped (outputs exist) in " << Seconds(report.seconds)
-            << "\n";
+            << report.views_skipped << " skipped (outputs exist) in " << Seconds(report.seconds);
+  if (report.ranks > 1) std::cout << " on " << report.ranks << " ranks";
+  std::cout << "\n";
+}
+
+// Fusion through the cluster whenever MPI runs (also with one rank), else the one-pass path.
+FusionReport Fuse(const Workspace& workspace, const Settings& s, Cluster& cluster, bool mpi) {
+  return mpi ? RunFusion(workspace, s.fusion, s.stage.overwrite, cluster)
+             : RunFusion(workspace, s.fusion, s.stage.overwrite);
 }
 
 void PrintFusionReport(const FusionReport& report) {
@@ -430,22 +456,22 @@ void PrintFusionReport(const FusionReport& report) {
   std::cout << ")\n";
 }
 
-int RunDepth(Settings& s) {
+int RunDepth(Settings& s, Cluster& cluster) {
   std::string device;
-  PrintBanner(s, true, false, &device);
+  PrintBanner(s, true, false, cluster, &device);
   const Workspace workspace = LoadAndDescribe(s);
   CheckViewRange(s.stage, workspace.model.views.size());
-  const DepthStageReport report = RunDepthStage(workspace, s.patch_match, s.stage);
-  PrintDepthReport(report);
+  const DepthStageReport report = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
+  if (cluster.IsRoot()) PrintDepthReport(report);
   return 0;
 }
 
-int RunFuse(Settings& s) {
+int RunFuse(Settings& s, Cluster& cluster, bool mpi) {
   std::string device;
-  PrintBanner(s, false, true, &device);
+  PrintBanner(s, false, true, cluster, &device);
   const Workspace workspace = LoadAndDescribe(s);
-  const FusionReport report = RunFusion(workspace, s.fusion, s.stage.overwrite);
-  PrintFusionReport(report);
+  const FusionReport report = Fuse(workspace, s, cluster, mpi);
+  if (cluster.IsRoot()) PrintFusionReport(report);
   return 0;
 }
 
@@ -557,16 +583,34 @@ int RunExport(ExportSettings& e) {
   return 0;
 }
 
-int RunAll(Settings& s, const std::vector<std::string>& argv) {
+int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace& workspace,
+              const DepthStageReport& depth, const FusionReport* fused, double load_seconds,
+              Clock::time_point start);
+
+int RunAll(Settings& s, const std::vector<std::string>& argv, Cluster& cluster, bool mpi) {
   const auto start = Clock::now();
   std::string device;
-  PrintBanner(s, true, true, &device);
+  PrintBanner(s, true, true, cluster, &device);
   const auto load_start = Clock::now();
   const Workspace workspace = LoadAndDescribe(s);
   const double load_seconds = SecondsSince(load_start);
   CheckViewRange(s.stage, workspace.model.views.size());
 
-  const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage);
+  const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
+  if (CoversAllViews(s.stage, workspace.model.views.size())) {
+    const FusionReport fusion = Fuse(workspace, s, cluster, mpi);
+    // Cleanup, meshing and the report are rank 0's; the other ranks are done.
+    if (!cluster.IsRoot()) return 0;
+    return FinishRun(s, argv, workspace, depth, &fusion, load_seconds, start);
+  }
+  if (!cluster.IsRoot()) return 0;
+  return FinishRun(s, argv, workspace, depth, nullptr, load_seconds, start);
+}
+
+// Rank 0's end of `run`: the depth and fusion summaries, cleanup, meshing and the report.
+int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace& workspace,
+              const DepthStageReport& depth, const FusionReport* fused, double load_seconds,
+              Clock::time_point start) {
   PrintDepthReport(depth);
 
   nlohmann::json report;
@@ -575,7 +619,8 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
   report["workspace"] = workspace.root;
   report["format"] = workspace.format;
   report["views"] = workspace.model.views.size();
-  report["device"] = depth.device.empty() ? device : depth.device;
+  report["device"] = depth.device;
+  report["ranks"] = depth.rank_devices;
   report["options"]["general"] = ToJson(s.workspace_options, [](auto& o, auto&& v) {
     VisitWorkspaceOptions(o, v);
   });
@@ -597,14 +642,23 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
                      {"view_seconds", depth.view_seconds},
                      {"evaluations", depth.evaluations},
                      {"peak_device_bytes", depth.peak_device_bytes}};
+  report["depth"]["computed"] = nlohmann::json::array();
+  for (const ViewPassRecord& r : depth.computed) {
+    report["depth"]["computed"].push_back(
+        {{"view", r.view}, {"pass", r.pass}, {"rank", r.rank}, {"seconds", r.seconds}});
+  }
+  report["depth"]["skipped"] = nlohmann::json::array();
+  for (const ViewPassRecord& r : depth.skipped) {
+    report["depth"]["skipped"].push_back({{"view", r.view}, {"pass", r.pass}});
+  }
   report["depth"]["weights"] = nlohmann::json::array();
   for (const PassWeights& w : depth.weights) {
     report["depth"]["weights"].push_back({{"view", w.view}, {"pass", w.pass}, {"w_ms", w.w_ms},
                                           {"w_rp", w.w_rp}, {"w_pc", w.w_pc}, {"em", w.em_log}});
   }
 
-  if (CoversAllViews(s.stage, workspace.model.views.size())) {
-    const FusionReport fusion = RunFusion(workspace, s.fusion, s.stage.overwrite);
+  if (fused != nullptr) {
+    const FusionReport& fusion = *fused;
     PrintFusionReport(fusion);
     report["seconds"]["fusion"] = fusion.seconds;
     report["points"] = fusion.num_points;
@@ -673,6 +727,59 @@ int RunDevices(const Settings& s) {
     return 1;
   }
   return 0;
+}
+
+// Subcommands that do not spread over ranks refuse a multi-rank launch instead of every rank
+// doing the same work into the same files.
+void RequireOneProcess(const std::string& subcommand) {
+  const int ranks = LaunchedRanks();
+  if (ranks > 1) {
+    throw UsageError("sdmvs " + subcommand + " runs in one process, but it was launched as " +
+                     std::to_string(ranks) + " ranks: start it without mpirun / srun (only run, "
+                     "depth and fuse spread over ranks)");
+  }
+}
+
+// Runs `stage` on a cluster: MPI when --mpi is given or a launcher started this process, else
+// this process alone. In an MPI job an error every rank agreed on (JobError) is printed by rank
+// 0 and MPI shuts down cleanly; any other error was seen by this rank alone, possibly while the
+// others wait for it, so it is printed and the whole job is aborted.
+int RunOnCluster(Settings& s, const std::function<int(Cluster&, bool)>& stage) {
+  const bool mpi = s.mpi || LaunchedRanks() > 1 || (LaunchedRanks() == 1 && MpiBuilt());
+  if (!mpi) {
+    std::unique_ptr<Cluster> single = MakeSingleProcessCluster();
+    return stage(*single, false);
+  }
+  if (!MpiBuilt()) {
+    std::string how = "--mpi";
+    if (LaunchedRanks() > 1) how = std::to_string(LaunchedRanks()) + " ranks (mpirun / srun)";
+    throw UsageError(how + ": this sdmvs was built without MPI (SDMVS_WITH_MPI=OFF); install "
+                     "libopenmpi-dev and rebuild, or run one process (--views i:j shards "
+                     "without MPI)");
+  }
+  std::unique_ptr<Cluster> cluster = StartMpiCluster(s.cluster);
+  if (!cluster->IsRoot()) {
+    s.quiet = true;  // rank 0 prints for the job
+    s.stage.quiet = true;
+  }
+  try {
+    return stage(*cluster, true);
+  } catch (const JobError& e) {
+    std::cout << std::flush;
+    if (cluster->IsRoot()) std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cout << std::flush;
+    if (cluster->size() == 1) throw;
+    // When every rank fails alike (a missing workspace, say), rank 0 aborts first and its line
+    // is the only one; a rank that fails alone speaks after this short wait.
+    if (!cluster->IsRoot()) std::this_thread::sleep_for(std::chrono::seconds(2));
+    std::cerr << "error: rank " << cluster->rank() << " (" << cluster->host() << "): " << e.what()
+              << "\n"
+              << std::flush;
+    cluster->Abort(1);
+  }
+  return 1;  // not reached: Abort ends the process
 }
 
 int Main(int argc, char** argv) {
@@ -774,7 +881,7 @@ int Main(int argc, char** argv) {
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
     std::string where = "sdmvs";
     for (CLI::App* sub : app.get_subcommands()) where += " " + sub->get_name();
-    std::cerr << "error: " << e.what() << " (see '" << where << " --help')\n";
+    if (LaunchedRank() == 0) std::cerr << "error: " << e.what() << " (see '" << where << " --help')\n";
     return 2;
   }
 
@@ -799,8 +906,14 @@ int Main(int argc, char** argv) {
     return 0;
   }
   if (*devices) return RunDevices(s);
-  if (*eval) return RunEval(eval_settings);
-  if (*export_depth) return RunExport(export_settings);
+  if (*eval) {
+    RequireOneProcess("eval");
+    return RunEval(eval_settings);
+  }
+  if (*export_depth) {
+    RequireOneProcess("export-depth");
+    return RunExport(export_settings);
+  }
 
   CLI::App* active = *run ? run : (*depth ? depth : (*clean ? clean : (*mesh ? mesh : fuse)));
   ConfigOrigins origins;
@@ -825,11 +938,21 @@ int Main(int argc, char** argv) {
     RethrowWithOrigin(e, origins);
   }
 
-  if (active == run) return RunAll(s, std::vector<std::string>(argv, argv + argc));
-  if (active == depth) return RunDepth(s);
-  if (active == clean) return RunClean(s);
-  if (active == mesh) return RunMesh(s);
-  return RunFuse(s);
+  if (active == clean || active == mesh) {
+    RequireOneProcess(active->get_name());
+    return active == clean ? RunClean(s) : RunMesh(s);
+  }
+  try {
+    s.cluster.Check();
+  } catch (const Error& e) {
+    RethrowWithOrigin(e, origins);
+  }
+  const std::vector<std::string> args(argv, argv + argc);
+  return RunOnCluster(s, [&](Cluster& cluster, bool mpi) {
+    if (active == run) return RunAll(s, args, cluster, mpi);
+    if (active == depth) return RunDepth(s, cluster);
+    return RunFuse(s, cluster, mpi);
+  });
 }
 
 }  // namespace
@@ -840,7 +963,8 @@ int main(int argc, char** argv) {
     return sdmvs::Main(argc, argv);
   } catch (const sdmvs::UsageError& e) {
     std::cout << std::flush;
-    std::cerr << "error: " << e.what() << "\n";
+    // Every rank of a launch parses the same command line: one line is enough.
+    if (sdmvs::LaunchedRank() == 0) std::cerr << "error: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
     std::cout << std::flush;

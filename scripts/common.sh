@@ -7,7 +7,8 @@ SDMVS_BUILD="${SDMVS_BUILD:-$SDMVS_ROOT/build}"
 SDMVS_PACKAGES=(
   build-essential cmake libgtest-dev opencl-headers opencl-clhpp-headers ocl-icd-opencl-dev
   pocl-opencl-icd clinfo libeigen3-dev libopencv-dev libcgal-dev libtbb-dev libgmp-dev
-  libmpfr-dev libboost-dev libcli11-dev nlohmann-json3-dev libnanoflann-dev
+  libmpfr-dev libboost-dev libcli11-dev nlohmann-json3-dev libnanoflann-dev libopenmpi-dev
+  openmpi-bin
 )
 
 # Installs the packages that are not installed yet (dpkg -s), so a rerun costs nothing.

@@ -156,6 +156,20 @@ DeviceInfo SelectDevice(const std::string& spec) {
     throw Error("--device " + spec + ": no " + (choice == "gpu" ? "GPU" : "CPU") +
                 " OpenCL device; " + advice);
   }
+  // "gpu:1", "cpu:0": the n-th device of that type over all platforms (the spelling a
+  // --device list for one rank per GPU uses).
+  for (const std::string type : {"gpu", "cpu"}) {
+    const std::string prefix = type + ":";
+    if (choice.size() <= prefix.size() || choice.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string number = choice.substr(prefix.size());
+    if (number.size() > 6 || number.find_first_not_of("0123456789") != std::string::npos) break;
+    int n = std::stoi(number);
+    for (const DeviceInfo& device : devices) {
+      if (device.type == type && n-- == 0) return device;
+    }
+    throw Error("--device " + spec + ": there is no " + type + " number " + number +
+                " (counting from 0); " + advice);
+  }
   int platform = -1, index = -1;
   if (ParseIndices(choice, &platform, &index)) {
     for (const DeviceInfo& device : devices) {

@@ -1,20 +1,28 @@
 // The depth stage: pass by pass (photometric, then geometric passes), view by view, with
 // resume. Pass p of a view reads only pass p-1 outputs of its sources, so the result does not
-// depend on the order views are processed in (nor on sharding with --views).
+// depend on the order views are processed in, nor on sharding with --views, nor on which rank
+// of an MPI job computes which view: the Cluster hands the views of a pass out and returns when
+// all of them are written.
 #include "sdmvs/mvs/depth_stage.h"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <mutex>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <nlohmann/json.hpp>
+
 #include "sdmvs/core/error.h"
 #include "sdmvs/core/image.h"
+#include "sdmvs/dist/cluster.h"
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/mvs/patch_match.h"
 #include "sdmvs/mvs/reliable_pixels.h"
@@ -136,17 +144,158 @@ void WriteDepthPreview(const Workspace& ws, int view, const PatchMatchOutput& ou
   });
 }
 
+// A view pass is done when every file it writes is valid. The intermediate map is written
+// last (after the user-facing maps), so it doubles as the pass's commit record.
 bool PassDone(const Workspace& ws, int view, int pass, int last_pass) {
+  auto kind_done = [&](const std::string& kind) {
+    return IsValidDenseMap(ws.DepthMapPath(view, kind)) &&
+           IsValidDenseMap(ws.NormalMapPath(view, kind)) &&
+           IsValidDenseMap(ws.CostMapPath(view, kind));
+  };
   if (!IsValidDenseMap(IntermediatePath(ws, view, pass))) return false;
-  if (pass == 0 && !IsValidDenseMap(ws.DepthMapPath(view, "photometric"))) return false;
-  if (pass == last_pass && pass > 0 && !IsValidDenseMap(ws.DepthMapPath(view, "geometric"))) return false;
+  if (pass == 0 && !kind_done("photometric")) return false;
+  if (pass == last_pass && pass > 0 && !kind_done("geometric")) return false;
   return true;
 }
+
+std::string PassName(int pass) {
+  return pass == 0 ? "photometric" : "geometric " + std::to_string(pass);
+}
+
+// What a rank sends rank 0 about one computed view pass.
+struct ViewPassResult {
+  int view = 0;
+  int pass = 0;
+  int rank = 0;
+  double seconds = 0;
+  double evaluations = 0;
+  uint64_t peak_device_bytes = 0;  // of the rank's PatchMatch so far
+  std::array<float, 3> weights = {0, 0, 0};
+  std::string em_log;
+
+  std::string Encode() const {
+    const nlohmann::json json = {{"view", view}, {"pass", pass}, {"seconds", seconds},
+                                 {"evaluations", evaluations}, {"peak", peak_device_bytes},
+                                 {"weights", weights}, {"em", em_log}};
+    return json.dump();
+  }
+  static ViewPassResult Decode(const std::string& text, int rank) {
+    const nlohmann::json json = nlohmann::json::parse(text);
+    ViewPassResult r;
+    r.view = json.at("view").get<int>();
+    r.pass = json.at("pass").get<int>();
+    r.rank = rank;
+    r.seconds = json.at("seconds").get<double>();
+    r.evaluations = json.at("evaluations").get<double>();
+    r.peak_device_bytes = json.at("peak").get<uint64_t>();
+    r.weights = json.at("weights").get<std::array<float, 3>>();
+    r.em_log = json.at("em").get<std::string>();
+    return r;
+  }
+};
+
+// Everything one rank keeps between the view passes it computes.
+class ViewPassRunner {
+ public:
+  ViewPassRunner(const Workspace& ws, const PatchMatchOptions& options,
+                 const DepthStageOptions& stage, const DeviceInfo& device)
+      : ws_(ws), options_(options), stage_(stage), device_(device), images_(ws) {
+    segmentation_ = stage.segmentation;
+    if (options.UsesInstanceMasks()) {
+      segmentation_.Check();
+      segmentation_.method = ResolveSegmentationMethod(ws.root, ws.model.views, segmentation_);
+    }
+  }
+
+  // A new pass: the previous pass's maps are read afresh (they were all written by now).
+  void StartPass(int pass) { previous_ = std::make_unique<PassMapCache>(ws_, pass - 1); }
+
+  ViewPassResult Run(int view, int pass) {
+    const int last_pass = options_.num_geom_passes;
+    const View& v = ws_.model.views[view];
+    // Created on first use: a fully resumed run (or an idle rank) needs no device.
+    if (!patch_match_) patch_match_ = std::make_unique<PatchMatch>(device_, options_);
+    const Problem& problem = ws_.problems[view];
+    PatchMatchInput in;
+    in.view_id = static_cast<uint32_t>(view);
+    in.pass = pass;
+    in.geometric = pass > 0;
+    in.depth_min = problem.depth_min;
+    in.depth_max = problem.depth_max;
+    in.ref.camera = v.camera;
+    in.ref.gray = images_.Get(view).gray.data();
+    if (options_.UsesInstanceMasks()) {
+      auto it = labels_.find(view);
+      if (it == labels_.end()) {
+        it = labels_.emplace(view, InstanceMaskForView(ws_.root, v, images_.Get(view), segmentation_)).first;
+      }
+      in.labels = &it->second;
+    }
+    if (pass > 0) in.init = &previous_->Get(view);
+    if (options_.em == "on" && pass > 0) {
+      auto it = em_pixels_.find(view);
+      if (it == em_pixels_.end()) {
+        std::vector<const Image*> src_images;
+        std::vector<Camera> src_cams;
+        for (int s : problem.srcs) {
+          src_images.push_back(&images_.Get(s));
+          src_cams.push_back(ws_.model.views[s].camera);
+        }
+        EmOptions em;
+        em.eta = options_.em_eta;
+        it = em_pixels_.emplace(view, ReliablePixels(images_.Get(view), v.camera, src_images, src_cams, em)).first;
+      }
+      in.em_pixels = &it->second;
+    }
+    for (int s : problem.srcs) {
+      PatchMatchView src;
+      src.camera = ws_.model.views[s].camera;
+      src.gray = images_.Get(s).gray.data();
+      if (pass > 0) src.depth = &previous_->Get(s);
+      in.sources.push_back(src);
+    }
+    const PatchMatchOutput out = patch_match_->Run(in);
+    if (pass == 0) WriteUserMaps(ws_, view, "photometric", out, problem, options_.max_output_cost);
+    if (pass == last_pass) {
+      if (pass > 0) WriteUserMaps(ws_, view, "geometric", out, problem, options_.max_output_cost);
+      if (stage_.write_previews) WriteDepthPreview(ws_, view, out, problem, options_.max_output_cost);
+    }
+    WriteDenseMap(IntermediatePath(ws_, view, pass), PackPassMaps(out));  // the commit record
+
+    ViewPassResult result;
+    result.view = view;
+    result.pass = pass;
+    result.seconds = out.seconds;
+    result.evaluations = out.evaluations;
+    result.peak_device_bytes = patch_match_->peak_device_bytes();
+    result.weights = out.weights;
+    result.em_log = out.em_log;
+    return result;
+  }
+
+ private:
+  const Workspace& ws_;
+  const PatchMatchOptions& options_;
+  const DepthStageOptions& stage_;
+  DeviceInfo device_;
+  std::unique_ptr<PatchMatch> patch_match_;
+  ImageCache images_;
+  SegmentationOptions segmentation_;
+  std::map<int, LabelMap> labels_;                        // reference views' instance masks
+  std::map<int, std::vector<Eigen::Vector2i>> em_pixels_;  // reliable pixels per view (EM)
+  std::unique_ptr<PassMapCache> previous_;
+};
 
 }  // namespace
 
 DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& options,
                                const DepthStageOptions& stage) {
+  const std::unique_ptr<Cluster> single = MakeSingleProcessCluster();
+  return RunDepthStage(ws, options, stage, *single);
+}
+
+DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& options,
+                               const DepthStageOptions& stage, Cluster& cluster) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
   const int num_views = static_cast<int>(ws.model.views.size());
@@ -156,95 +305,69 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
                            std::to_string(stage.view_end) + " selects no view (the workspace has " +
                            std::to_string(num_views) + ")");
   const int last_pass = options.num_geom_passes;
+  const bool root = cluster.IsRoot();
 
   DepthStageReport report;
-  const DeviceInfo device = SelectDevice(stage.device);
+  report.ranks = cluster.size();
+  const DeviceInfo device = SelectDevice(DeviceSpecForRank(stage.device, cluster.local_rank()));
   report.device = device.Describe();
-  std::unique_ptr<PatchMatch> patch_match;  // created on first use: resume needs no device
-  ImageCache images(ws);
-  SegmentationOptions segmentation = stage.segmentation;
-  if (options.UsesInstanceMasks()) {
-    segmentation.Check();
-    segmentation.method = ResolveSegmentationMethod(ws.root, ws.model.views, segmentation);
-  }
-  std::map<int, LabelMap> labels;  // reference views' instance masks, made once
-  std::map<int, std::vector<Eigen::Vector2i>> em_pixels;  // reliable pixels per view (EM)
-  Progress progress((end - begin) * (last_pass + 1), "depth", stage.quiet);
+  const std::vector<std::string> devices = cluster.Gather(cluster.host() + ": " + report.device);
+  if (root) report.rank_devices = devices;
+  ViewPassRunner runner(ws, options, stage, device);
+  Progress progress((end - begin) * (last_pass + 1), "depth", stage.quiet || !root);
+  std::vector<ViewPassResult> results;  // rank 0: every computed view pass, completion order
 
   for (int pass = 0; pass <= last_pass; ++pass) {
-    PassMapCache previous(ws, pass - 1);
-    const std::string pass_name = pass == 0 ? "photometric" : "geometric " + std::to_string(pass);
-    for (int view = begin; view < end; ++view) {
-      const View& v = ws.model.views[view];
-      if (!stage.overwrite && PassDone(ws, view, pass, last_pass)) {
-        ++report.views_skipped;
-        progress.Done(v.name + " (" + pass_name + ")", 0.0, "skipped: outputs exist");
-        continue;
-      }
-      if (!patch_match) patch_match = std::make_unique<PatchMatch>(device, options);
-      const Problem& problem = ws.problems[view];
-      PatchMatchInput in;
-      in.view_id = static_cast<uint32_t>(view);
-      in.pass = pass;
-      in.geometric = pass > 0;
-      in.depth_min = problem.depth_min;
-      in.depth_max = problem.depth_max;
-      in.ref.camera = v.camera;
-      in.ref.gray = images.Get(view).gray.data();
-      if (options.UsesInstanceMasks()) {
-        auto it = labels.find(view);
-        if (it == labels.end()) {
-          it = labels.emplace(view, InstanceMaskForView(ws.root, v, images.Get(view), segmentation)).first;
+    runner.StartPass(pass);
+    // Rank 0 plans: the view passes whose outputs are all valid are skipped.
+    std::vector<ClusterTask> tasks;
+    if (root) {
+      for (int view = begin; view < end; ++view) {
+        const std::string label = ws.model.views[view].name + " (" + PassName(pass) + ")";
+        if (!stage.overwrite && PassDone(ws, view, pass, last_pass)) {
+          report.skipped.push_back({ws.model.views[view].name, pass, 0, 0.0});
+          progress.Done(label, 0.0, "skipped: outputs exist");
+          continue;
         }
-        in.labels = &it->second;
+        tasks.push_back({view, label});
       }
-      if (pass > 0) in.init = &previous.Get(view);
-      if (options.em == "on" && pass > 0) {
-        auto it = em_pixels.find(view);
-        if (it == em_pixels.end()) {
-          std::vector<const Image*> src_images;
-          std::vector<Camera> src_cams;
-          for (int s : problem.srcs) {
-            src_images.push_back(&images.Get(s));
-            src_cams.push_back(ws.model.views[s].camera);
-          }
-          EmOptions em;
-          em.eta = options.em_eta;
-          it = em_pixels.emplace(view, ReliablePixels(images.Get(view), v.camera, src_images, src_cams, em)).first;
-        }
-        in.em_pixels = &it->second;
-      }
-      for (int s : problem.srcs) {
-        PatchMatchView src;
-        src.camera = ws.model.views[s].camera;
-        src.gray = images.Get(s).gray.data();
-        if (pass > 0) src.depth = &previous.Get(s);
-        in.sources.push_back(src);
-      }
-      const PatchMatchOutput out = patch_match->Run(in);
-      WriteDenseMap(IntermediatePath(ws, view, pass), PackPassMaps(out));
-      if (pass == 0) WriteUserMaps(ws, view, "photometric", out, problem, options.max_output_cost);
-      if (pass == last_pass) {
-        if (pass > 0) WriteUserMaps(ws, view, "geometric", out, problem, options.max_output_cost);
-        if (stage.write_previews) WriteDepthPreview(ws, view, out, problem, options.max_output_cost);
-      }
-      PassWeights record;
-      record.view = v.name;
-      record.pass = pass;
-      record.w_ms = out.weights[0];
-      record.w_rp = out.weights[1];
-      record.w_pc = out.weights[2];
-      record.em_log = out.em_log;
-      report.weights.push_back(record);
-      if (!out.em_log.empty() && !stage.quiet) std::printf("  EM %s pass %d: %s\n", v.name.c_str(), pass, out.em_log.c_str());
-      ++report.views_computed;
-      report.view_seconds.push_back(out.seconds);
-      report.evaluations += out.evaluations;
-      progress.Done(v.name + " (" + pass_name + ")", out.seconds);
     }
+    cluster.RunTasks(
+        tasks, [&](int view) { return runner.Run(view, pass).Encode(); },
+        [&](int, int rank, const std::string& record) {
+          const ViewPassResult r = ViewPassResult::Decode(record, rank);
+          const std::string& name = ws.model.views[r.view].name;
+          if (!r.em_log.empty() && !stage.quiet) {
+            std::printf("  EM %s pass %d: %s\n", name.c_str(), r.pass, r.em_log.c_str());
+          }
+          const std::string where = cluster.size() > 1 ? "rank " + std::to_string(rank) : "";
+          progress.Done(name + " (" + PassName(r.pass) + ")", r.seconds, where);
+          results.push_back(r);
+        });
   }
   progress.Finish();
-  if (patch_match) report.peak_device_bytes = patch_match->peak_device_bytes();
+
+  // The report in (pass, view) order, whichever rank finished first.
+  std::sort(results.begin(), results.end(), [](const ViewPassResult& a, const ViewPassResult& b) {
+    return std::make_pair(a.pass, a.view) < std::make_pair(b.pass, b.view);
+  });
+  for (const ViewPassResult& r : results) {
+    const std::string& name = ws.model.views[r.view].name;
+    ++report.views_computed;
+    report.view_seconds.push_back(r.seconds);
+    report.evaluations += r.evaluations;
+    report.peak_device_bytes = std::max(report.peak_device_bytes, r.peak_device_bytes);
+    PassWeights record;
+    record.view = name;
+    record.pass = r.pass;
+    record.w_ms = r.weights[0];
+    record.w_rp = r.weights[1];
+    record.w_pc = r.weights[2];
+    record.em_log = r.em_log;
+    report.weights.push_back(record);
+    report.computed.push_back({name, r.pass, r.rank, r.seconds});
+  }
+  report.views_skipped = static_cast<int>(report.skipped.size());
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }

@@ -11,39 +11,20 @@
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <list>
 #include <mutex>
 #include <sstream>
 #include <thread>
 
 #include "sdmvs/core/error.h"
 #include "sdmvs/core/image.h"
+#include "mvs/fusion_rule.h"
+#include "sdmvs/dist/cluster.h"
 #include "sdmvs/io/dense_map_io.h"
+#include "sdmvs/mvs/fusion_candidates.h"
 
 namespace sdmvs {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-// Per-view constants of the projection, precomputed once so the inner loop is plain algebra.
-struct ProjectionCache {
-  Eigen::Matrix3d K;
-  Eigen::Matrix3d K_inv;
-  Eigen::Matrix3d R;
-  Eigen::Matrix3d R_t;  // camera -> world rotation
-  Eigen::Vector3d t;
-  int width = 0;
-  int height = 0;
-
-  explicit ProjectionCache(const Camera& camera, int map_width, int map_height)
-      : K(camera.K), K_inv(camera.K.inverse()), R(camera.R), R_t(camera.R.transpose()),
-        t(camera.t), width(map_width), height(map_height) {}
-
-  // World point of pixel (x, y) (its centre) at camera-z depth.
-  Eigen::Vector3d PixelToWorld(int x, int y, double depth) const {
-    const Eigen::Vector3d ray = K_inv * Eigen::Vector3d(x + 0.5, y + 0.5, 1.0);
-    return R_t * (ray * (depth / ray.z()) - t);
-  }
-};
 
 std::string FormatDouble(double value) {
   std::ostringstream out;
@@ -133,6 +114,7 @@ PointCloud FuseDepthMaps(const std::vector<FusionView>& views, const std::vector
     }
   }
 
+  using namespace fusion_rule;
   std::vector<ProjectionCache> cameras;
   cameras.reserve(views.size());
   for (const FusionView& view : views) {
@@ -142,17 +124,14 @@ PointCloud FuseDepthMaps(const std::vector<FusionView>& views, const std::vector
   for (size_t i = 0; i < views.size(); ++i) {
     consumed[i].assign(static_cast<size_t>(views[i].depth.width) * views[i].depth.height, 0);
   }
-
-  const double cos_max_normal_error = std::cos(options.max_normal_error * kPi / 180.0);
-  const double max_reproj_sq = options.max_reproj_error * options.max_reproj_error;
+  const Thresholds limits(options);
 
   struct Match {
-    int view;
     size_t pixel;
-    Eigen::Vector3d point;
-    Eigen::Vector3d normal;
+    Agreement agreement;
   };
   std::vector<Match> matches;
+  std::vector<Agreement> agreements;
 
   PointCloud cloud;
   for (size_t ref = 0; ref < views.size(); ++ref) {
@@ -161,97 +140,39 @@ PointCloud FuseDepthMaps(const std::vector<FusionView>& views, const std::vector
     const ProjectionCache& rc = cameras[ref];
     const int width = rv.depth.width;
     const int height = rv.depth.height;
-    const float* ref_depth = rv.depth.Plane(0);
     for (int y = 0; y < height; ++y) {
       for (int x = 0; x < width; ++x) {
         const size_t ref_pixel = static_cast<size_t>(y) * width + x;
-        const double depth = ref_depth[ref_pixel];
-        if (!(depth > 0) || !std::isfinite(depth) || consumed[ref][ref_pixel]) continue;
-        const Eigen::Vector3d X = rc.PixelToWorld(x, y, depth);
-        const Eigen::Vector3d n_c(rv.normal.At(x, y, 0), rv.normal.At(x, y, 1),
-                                  rv.normal.At(x, y, 2));
-        const double n_norm = n_c.norm();
-        if (!(n_norm > 0) || !std::isfinite(n_norm)) continue;
-        const Eigen::Vector3d n_w = rc.R_t * (n_c / n_norm);
-        const Eigen::Vector2d ref_centre(x + 0.5, y + 0.5);
+        if (consumed[ref][ref_pixel]) continue;
+        RefPixel rp;
+        if (!MakeRefPixel(rv, rc, x, y, &rp)) continue;
 
         matches.clear();
         for (int s : problems[ref].srcs) {
           if (static_cast<size_t>(s) == ref) continue;
           const FusionView& sv = views[s];
           if (sv.depth.Empty()) continue;
-          const ProjectionCache& sc = cameras[s];
-          const Eigen::Vector3d xs_cam = sc.R * X + sc.t;
-          if (!(xs_cam.z() > 0)) continue;
-          const Eigen::Vector3d xs_img = sc.K * xs_cam;
-          const double u = xs_img.x() / xs_img.z();
-          const double v = xs_img.y() / xs_img.z();
-          if (!(u >= 0 && v >= 0 && u < sc.width && v < sc.height)) continue;
-          const int sx = static_cast<int>(std::floor(u));
-          const int sy = static_cast<int>(std::floor(v));
-          const size_t src_pixel = static_cast<size_t>(sy) * sc.width + sx;
+          size_t src_pixel = 0;
+          if (!ProjectToSource(cameras[s], rp.X, &src_pixel)) continue;
           if (consumed[s][src_pixel]) continue;
-          const double src_depth = sv.depth.Plane(0)[src_pixel];
-          if (!(src_depth > 0) || !std::isfinite(src_depth)) continue;
-
-          // Back to the reference: where the source thinks the surface is.
-          const Eigen::Vector3d Xs = sc.PixelToWorld(sx, sy, src_depth);
-          const Eigen::Vector3d xr_cam = rc.R * Xs + rc.t;
-          if (!(xr_cam.z() > 0)) continue;
-          const Eigen::Vector3d xr_img = rc.K * xr_cam;
-          const Eigen::Vector2d xr(xr_img.x() / xr_img.z(), xr_img.y() / xr_img.z());
-          if (!((xr - ref_centre).squaredNorm() < max_reproj_sq)) continue;
-          if (!(std::abs(xr_cam.z() - depth) / depth < options.max_depth_diff)) continue;
-
-          const Eigen::Vector3d ns_c(sv.normal.At(sx, sy, 0), sv.normal.At(sx, sy, 1),
-                                     sv.normal.At(sx, sy, 2));
-          const double ns_norm = ns_c.norm();
-          if (!(ns_norm > 0) || !std::isfinite(ns_norm)) continue;
-          const Eigen::Vector3d ns_w = sc.R_t * (ns_c / ns_norm);
-          if (!(n_w.dot(ns_w) > cos_max_normal_error)) continue;
-          matches.push_back({s, src_pixel, Xs, ns_w});
+          Match m{src_pixel, {static_cast<uint32_t>(s), {}, {}, nullptr}};
+          if (!SourceAgrees(rp, rc, sv, cameras[s], src_pixel, limits, &m.agreement.point,
+                            &m.agreement.normal)) {
+            continue;
+          }
+          if (!sv.rgb.empty()) m.agreement.rgb = &sv.rgb[3 * src_pixel];
+          matches.push_back(m);
         }
         if (static_cast<int>(matches.size()) < options.min_consistent) continue;
 
-        Eigen::Vector3d point_sum = X;
-        Eigen::Vector3d normal_sum = n_w;
-        Eigen::Vector3d color_sum = Eigen::Vector3d::Zero();
-        const bool with_color = !rv.rgb.empty();
-        if (with_color) {
-          color_sum += Eigen::Vector3d(rv.rgb[3 * ref_pixel], rv.rgb[3 * ref_pixel + 1],
-                                       rv.rgb[3 * ref_pixel + 2]);
-        }
-        int color_count = with_color ? 1 : 0;
-        std::vector<uint32_t> visible{static_cast<uint32_t>(ref)};
+        agreements.clear();
         for (const Match& m : matches) {
-          point_sum += m.point;
-          normal_sum += m.normal;
-          const std::vector<uint8_t>& rgb = views[m.view].rgb;
-          if (!rgb.empty()) {
-            color_sum +=
-                Eigen::Vector3d(rgb[3 * m.pixel], rgb[3 * m.pixel + 1], rgb[3 * m.pixel + 2]);
-            ++color_count;
-          }
-          visible.push_back(static_cast<uint32_t>(m.view));
-          consumed[m.view][m.pixel] = 1;
+          agreements.push_back(m.agreement);
+          consumed[m.agreement.view][m.pixel] = 1;
         }
         consumed[ref][ref_pixel] = 1;
-
-        const double count = static_cast<double>(matches.size() + 1);
-        cloud.points.push_back((point_sum / count).cast<float>());
-        const double normal_length = normal_sum.norm();
-        const Eigen::Vector3d normal =
-            normal_length > 0 ? Eigen::Vector3d(normal_sum / normal_length) : n_w;
-        cloud.normals.push_back(normal.cast<float>());
-        std::array<uint8_t, 3> color{128, 128, 128};
-        if (color_count > 0) {
-          for (int c = 0; c < 3; ++c) {
-            color[c] = static_cast<uint8_t>(
-                std::clamp(std::lround(color_sum[c] / color_count), 0L, 255L));
-          }
-        }
-        cloud.colors.push_back(color);
-        cloud.visibility.push_back(std::move(visible));
+        AppendFusedPoint(rp, static_cast<uint32_t>(ref),
+                         rv.rgb.empty() ? nullptr : &rv.rgb[3 * ref_pixel], agreements, &cloud);
       }
     }
   }
@@ -298,6 +219,72 @@ FusionView LoadFusionView(const Workspace& workspace, int index, const FusionOpt
   return view;
 }
 
+// Resume: true (and the point count in *report) when fused.ply and its .vis are there.
+bool FusedCloudExists(const FusionReport& report, size_t* num_points) {
+  if (!std::filesystem::exists(report.path)) return false;
+  try {
+    *num_points = ReadPly(report.path).points.size();
+    if (*num_points == 0 || std::filesystem::exists(report.path + ".vis")) {
+      std::cout << "fusion: " << report.path << " exists, skipped (use --overwrite to redo it)\n";
+      return true;
+    }
+    std::cout << "fusion: " << report.path << ".vis is missing, fusing again\n";
+  } catch (const Error& e) {
+    std::cout << "fusion: " << report.path << " is unreadable, fusing again (" << e.what()
+              << ")\n";
+  }
+  return false;
+}
+
+// fused.ply and fused.ply.vis together; a stale .vis would not match an empty cloud.
+void WriteFusedCloud(const Workspace& workspace, PointCloud* cloud, FusionReport* report) {
+  if (workspace.has_roi) {
+    CropToBox(cloud, workspace.roi_min.cast<float>(), workspace.roi_max.cast<float>());
+  }
+  WritePlyVisibility(report->path, *cloud);
+  if (cloud->points.empty()) std::filesystem::remove(report->path + ".vis");
+  report->num_points = cloud->points.size();
+}
+
+void CheckProblems(const Workspace& workspace) {
+  Require(workspace.problems.size() == workspace.model.views.size(),
+          "fusion: the workspace has " + std::to_string(workspace.problems.size()) +
+              " problems for " + std::to_string(workspace.model.views.size()) + " views");
+}
+
+std::string CandidatesPath(const Workspace& workspace, int view) {
+  return (std::filesystem::path(workspace.output_root) / "stereo" / "fusion" /
+          (workspace.model.views[view].name + ".candidates.bin"))
+      .string();
+}
+
+// A rank's most recently used fusion views (a reference and its sources), so that neighbouring
+// reference views share their loads without every map of the job in memory.
+class FusionViewCache {
+ public:
+  FusionViewCache(const Workspace& workspace, const FusionOptions& options, size_t capacity)
+      : workspace_(workspace), options_(options), capacity_(std::max<size_t>(1, capacity)) {}
+
+  const FusionView* Get(int view) {
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (it->first == view) {
+        entries_.splice(entries_.begin(), entries_, it);  // most recent first
+        return &entries_.front().second;
+      }
+    }
+    entries_.emplace_front(view, LoadFusionView(workspace_, view, options_));
+    // Keep what this task still needs: eviction happens only beyond the capacity.
+    while (entries_.size() > capacity_) entries_.pop_back();
+    return &entries_.front().second;
+  }
+
+ private:
+  const Workspace& workspace_;
+  const FusionOptions& options_;
+  size_t capacity_;
+  std::list<std::pair<int, FusionView>> entries_;
+};
+
 }  // namespace
 
 FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options, bool overwrite) {
@@ -305,25 +292,10 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   const auto start = std::chrono::steady_clock::now();
   FusionReport report;
   report.path = workspace.FusedPath();
-  if (!overwrite && std::filesystem::exists(report.path)) {
-    try {
-      report.num_points = ReadPly(report.path).points.size();
-      if (report.num_points == 0 || std::filesystem::exists(report.path + ".vis")) {
-        std::cout << "fusion: " << report.path
-                  << " exists, skipped (use --overwrite to redo it)\n";
-        return report;
-      }
-      std::cout << "fusion: " << report.path << ".vis is missing, fusing again\n";
-    } catch (const Error& e) {
-      std::cout << "fusion: " << report.path << " is unreadable, fusing again (" << e.what()
-                << ")\n";
-    }
-  }
+  if (!overwrite && FusedCloudExists(report, &report.num_points)) return report;
 
+  CheckProblems(workspace);
   const int num_views = static_cast<int>(workspace.model.views.size());
-  Require(static_cast<int>(workspace.problems.size()) == num_views,
-          "fusion: the workspace has " + std::to_string(workspace.problems.size()) +
-              " problems for " + std::to_string(num_views) + " views");
   std::vector<FusionView> views(num_views);
 
   // Reading and decoding is independent per view; a few threads hide the disk and decoder.
@@ -350,11 +322,70 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   if (first_error) std::rethrow_exception(first_error);
 
   PointCloud cloud = FuseDepthMaps(views, workspace.problems, options);
-  if (workspace.has_roi) CropToBox(&cloud, workspace.roi_min.cast<float>(), workspace.roi_max.cast<float>());
-  // fused.ply and fused.ply.vis together; a stale .vis would not match an empty cloud.
-  WritePlyVisibility(report.path, cloud);
-  if (cloud.points.empty()) std::filesystem::remove(report.path + ".vis");
-  report.num_points = cloud.points.size();
+  WriteFusedCloud(workspace, &cloud, &report);
+  report.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options, bool overwrite,
+                       Cluster& cluster) {
+  options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  FusionReport report;
+  report.path = workspace.FusedPath();
+  bool skip = false;
+  RunOnRoot(cluster, [&] {
+    skip = !overwrite && FusedCloudExists(report, &report.num_points);
+    CheckProblems(workspace);
+  });
+  if (cluster.Broadcast(skip ? "skip" : "") == "skip") return report;
+
+  // Phase 1, one task per reference view on any rank: its candidates go to the shared
+  // workspace, its map size to rank 0.
+  const int num_views = static_cast<int>(workspace.model.views.size());
+  size_t max_sources = 0;
+  for (const Problem& problem : workspace.problems) max_sources = std::max(max_sources, problem.srcs.size());
+  FusionViewCache cache(workspace, options, 2 * (max_sources + 1));
+  std::vector<size_t> map_pixels(num_views, 0);
+  std::vector<ClusterTask> tasks;
+  if (cluster.IsRoot()) {
+    for (int view = 0; view < num_views; ++view) {
+      tasks.push_back({view, "fusion of " + workspace.model.views[view].name});
+    }
+  }
+  cluster.RunTasks(
+      tasks,
+      [&](int ref) {
+        std::vector<const FusionView*> views(num_views, nullptr);
+        views[ref] = cache.Get(ref);
+        for (int s : workspace.problems[ref].srcs) {
+          if (s >= 0 && s < num_views && s != ref) views[s] = cache.Get(s);
+        }
+        views[ref] = cache.Get(ref);  // a source's load may have evicted it; capacity >= srcs + 1
+        const FusionCandidates candidates =
+            FindFusionCandidates(views, workspace.problems, options, ref);
+        WriteFusionCandidates(CandidatesPath(workspace, ref), candidates);
+        return std::to_string(static_cast<size_t>(candidates.width) * candidates.height);
+      },
+      [&](int ref, int, const std::string& record) { map_pixels[ref] = std::stoull(record); });
+
+  // Phase 2 on rank 0, in view order: the consumed marks make it sequential, and cheap.
+  RunOnRoot(cluster, [&] {
+    FusionMerger merger(map_pixels, options);
+    for (int ref = 0; ref < num_views; ++ref) {
+      const std::string path = CandidatesPath(workspace, ref);
+      merger.Add(ReadFusionCandidates(path));
+    }
+    PointCloud cloud = merger.Take();
+    WriteFusedCloud(workspace, &cloud, &report);
+    std::error_code ignored;
+    for (int ref = 0; ref < num_views; ++ref) {
+      std::filesystem::remove(CandidatesPath(workspace, ref), ignored);
+    }
+    std::filesystem::remove(std::filesystem::path(CandidatesPath(workspace, 0)).parent_path(),
+                            ignored);  // only when empty
+  });
   report.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;

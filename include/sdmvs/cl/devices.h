@@ -30,7 +30,8 @@ struct DeviceInfo {
 // Every device of every platform; empty when no OpenCL platform is installed.
 std::vector<DeviceInfo> ListDevices();
 
-// `spec` is auto | cpu | gpu | <platform>:<device>. auto prefers a GPU, then any device.
+// `spec` is auto | cpu | gpu | gpu:<n> | cpu:<n> | <platform>:<device>. auto prefers a GPU,
+// then any device; gpu:<n> is the n-th GPU over all platforms, counting from 0.
 // Throws Error("--device <spec>: ...") listing the devices present when nothing matches, and
 // Error("no OpenCL platform found: install pocl-opencl-icd ...") when there is none.
 DeviceInfo SelectDevice(const std::string& spec);

@@ -50,4 +50,12 @@ struct FusionReport {
 // Reads the workspace's maps, fuses, writes <output>/fused.ply and fused.ply.vis (atomic).
 FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options, bool overwrite);
 
+class Cluster;
+// The same across the ranks of `cluster` (sdmvs/dist/cluster.h), byte-identical: the
+// candidates of each reference view (fusion_candidates.h) are found on any rank and handed over
+// through <output>/stereo/fusion/; rank 0 merges them in view order and writes the cloud. Every
+// rank must call it with the same arguments; the report is rank 0's.
+FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options, bool overwrite,
+                       Cluster& cluster);
+
 }  // namespace sdmvs
