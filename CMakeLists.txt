@@ -66,9 +66,14 @@ target_link_libraries(sdmvs PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::n
   Threads::Threads PRIVATE OpenCL::OpenCL CGAL::CGAL CGAL::Eigen3_support nanoflann::nanoflann)
 target_compile_options(sdmvs PRIVATE -Wall -Wextra)
 if(SDMVS_WITH_MPI)
-  # The C API only: OMPI_SKIP_MPICXX keeps Open MPI's deprecated C++ bindings out.
-  target_link_libraries(sdmvs PRIVATE MPI::MPI_C)
-  target_compile_definitions(sdmvs PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  # MPI's headers and flags only where MPI is used, so that every other object compiles (and
+  # hits ccache) exactly as in a build without MPI. The C API only: OMPI_SKIP_MPICXX keeps
+  # Open MPI's deprecated C++ bindings out.
+  target_link_libraries(sdmvs PRIVATE $<LINK_ONLY:MPI::MPI_C>)
+  get_target_property(SDMVS_MPI_INCLUDES MPI::MPI_C INTERFACE_INCLUDE_DIRECTORIES)
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/dist/mpi_cluster.cpp PROPERTIES
+    INCLUDE_DIRECTORIES "${SDMVS_MPI_INCLUDES}"
+    COMPILE_DEFINITIONS "OMPI_SKIP_MPICXX=1;MPICH_SKIP_MPICXX=1")
 endif()
 
 # --- applications ----------------------------------------------------------------------------

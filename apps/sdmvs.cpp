@@ -456,20 +456,28 @@ void PrintFusionReport(const FusionReport& report) {
   std::cout << ")\n";
 }
 
+// The banner, the workspace and the --views check, on every rank: they fail alike everywhere
+// (a missing file, a bad option), and then the job ends with one message.
+Workspace Prepare(const Settings& s, Cluster& cluster, bool depth, bool fusion) {
+  Workspace workspace;
+  RunOnEveryRank(cluster, [&] {
+    std::string device;
+    PrintBanner(s, depth, fusion, cluster, &device);
+    workspace = LoadAndDescribe(s);
+    if (depth) CheckViewRange(s.stage, workspace.model.views.size());
+  });
+  return workspace;
+}
+
 int RunDepth(Settings& s, Cluster& cluster) {
-  std::string device;
-  PrintBanner(s, true, false, cluster, &device);
-  const Workspace workspace = LoadAndDescribe(s);
-  CheckViewRange(s.stage, workspace.model.views.size());
+  const Workspace workspace = Prepare(s, cluster, true, false);
   const DepthStageReport report = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
   if (cluster.IsRoot()) PrintDepthReport(report);
   return 0;
 }
 
 int RunFuse(Settings& s, Cluster& cluster, bool mpi) {
-  std::string device;
-  PrintBanner(s, false, true, cluster, &device);
-  const Workspace workspace = LoadAndDescribe(s);
+  const Workspace workspace = Prepare(s, cluster, false, true);
   const FusionReport report = Fuse(workspace, s, cluster, mpi);
   if (cluster.IsRoot()) PrintFusionReport(report);
   return 0;
@@ -589,12 +597,8 @@ int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace
 
 int RunAll(Settings& s, const std::vector<std::string>& argv, Cluster& cluster, bool mpi) {
   const auto start = Clock::now();
-  std::string device;
-  PrintBanner(s, true, true, cluster, &device);
-  const auto load_start = Clock::now();
-  const Workspace workspace = LoadAndDescribe(s);
-  const double load_seconds = SecondsSince(load_start);
-  CheckViewRange(s.stage, workspace.model.views.size());
+  const Workspace workspace = Prepare(s, cluster, true, true);
+  const double load_seconds = SecondsSince(start);
 
   const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
   if (CoversAllViews(s.stage, workspace.model.views.size())) {
@@ -766,7 +770,7 @@ int RunOnCluster(Settings& s, const std::function<int(Cluster&, bool)>& stage) {
     return stage(*cluster, true);
   } catch (const JobError& e) {
     std::cout << std::flush;
-    if (cluster->IsRoot()) std::cerr << "error: " << e.what() << "\n";
+    if (cluster->IsRoot()) std::cerr << std::string("error: ") + e.what() + "\n" << std::flush;
     return 1;
   } catch (const std::exception& e) {
     std::cout << std::flush;
@@ -774,9 +778,10 @@ int RunOnCluster(Settings& s, const std::function<int(Cluster&, bool)>& stage) {
     // When every rank fails alike (a missing workspace, say), rank 0 aborts first and its line
     // is the only one; a rank that fails alone speaks after this short wait.
     if (!cluster->IsRoot()) std::this_thread::sleep_for(std::chrono::seconds(2));
-    std::cerr << "error: rank " << cluster->rank() << " (" << cluster->host() << "): " << e.what()
-              << "\n"
-              << std::flush;
+    // One write: mpirun forwards stderr in pieces, and a split line gets interleaved.
+    const std::string line = "error: rank " + std::to_string(cluster->rank()) + " (" +
+                             cluster->host() + "): " + e.what() + "\n";
+    std::cerr << line << std::flush;
     cluster->Abort(1);
   }
   return 1;  // not reached: Abort ends the process

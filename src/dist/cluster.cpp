@@ -69,6 +69,27 @@ void RunOnRoot(Cluster& cluster, const std::function<void()>& work) {
   if (!error.empty()) throw JobError(error);
 }
 
+void RunOnEveryRank(Cluster& cluster, const std::function<void()>& work) {
+  if (cluster.size() == 1) {
+    work();
+    return;
+  }
+  std::string error;
+  try {
+    work();
+  } catch (const std::exception& e) {
+    error = e.what();
+    if (error.empty()) error = "unknown error";
+  }
+  std::string first;
+  const std::vector<std::string> errors = cluster.Gather(error);
+  for (size_t r = 0; r < errors.size() && first.empty(); ++r) {
+    if (!errors[r].empty()) first = (r == 0 ? "" : "rank " + std::to_string(r) + ": ") + errors[r];
+  }
+  first = cluster.Broadcast(first);
+  if (!first.empty()) throw JobError(first);
+}
+
 std::unique_ptr<Cluster> MakeSingleProcessCluster() {
   return std::make_unique<SingleProcessCluster>();
 }

@@ -309,16 +309,19 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
 
   DepthStageReport report;
   report.ranks = cluster.size();
-  const DeviceInfo device = SelectDevice(DeviceSpecForRank(stage.device, cluster.local_rank()));
-  report.device = device.Describe();
+  std::unique_ptr<ViewPassRunner> runner;
+  RunOnEveryRank(cluster, [&] {
+    const DeviceInfo device = SelectDevice(DeviceSpecForRank(stage.device, cluster.local_rank()));
+    report.device = device.Describe();
+    runner = std::make_unique<ViewPassRunner>(ws, options, stage, device);
+  });
   const std::vector<std::string> devices = cluster.Gather(cluster.host() + ": " + report.device);
   if (root) report.rank_devices = devices;
-  ViewPassRunner runner(ws, options, stage, device);
   Progress progress((end - begin) * (last_pass + 1), "depth", stage.quiet || !root);
   std::vector<ViewPassResult> results;  // rank 0: every computed view pass, completion order
 
   for (int pass = 0; pass <= last_pass; ++pass) {
-    runner.StartPass(pass);
+    runner->StartPass(pass);
     // Rank 0 plans: the view passes whose outputs are all valid are skipped.
     std::vector<ClusterTask> tasks;
     if (root) {
@@ -333,7 +336,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
       }
     }
     cluster.RunTasks(
-        tasks, [&](int view) { return runner.Run(view, pass).Encode(); },
+        tasks, [&](int view) { return runner->Run(view, pass).Encode(); },
         [&](int, int rank, const std::string& record) {
           const ViewPassResult r = ViewPassResult::Decode(record, rank);
           const std::string& name = ws.model.views[r.view].name;

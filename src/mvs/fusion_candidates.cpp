@@ -3,57 +3,40 @@
 #include "sdmvs/mvs/fusion_candidates.h"
 
 #include <cstring>
-#include <fstream>
-#include <istream>
 #include <ostream>
 
 #include "mvs/fusion_rule.h"
 #include "sdmvs/core/error.h"
 #include "sdmvs/util/atomic_file.h"
+#include "util/binary_io.h"
 
 namespace sdmvs {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'D', 'F', 'C', 'A', 'N', 'D', '1'};
+// Bytes per entry on disk: pixel (u32, depth, point, normal, rgb, has_rgb, count) and source.
+constexpr size_t kPixelBytes = 4 + 8 + 48 + 3 + 1 + 4;
+constexpr size_t kSourceBytes = 4 + 4 + 48 + 3 + 1;
 
-template <typename T>
-void Put(std::ostream& out, const T& value) {
-  out.write(reinterpret_cast<const char*>(&value), sizeof(T));
+void AppendVector(std::string* out, const Eigen::Vector3d& v) {
+  for (int i = 0; i < 3; ++i) binary::Append(out, v[i]);
 }
 
-void PutVector(std::ostream& out, const Eigen::Vector3d& v) {
-  out.write(reinterpret_cast<const char*>(v.data()), 3 * sizeof(double));
+void AppendColour(std::string* out, const std::array<uint8_t, 3>& rgb, bool has_rgb) {
+  for (uint8_t c : rgb) binary::Append(out, c);
+  binary::Append(out, static_cast<uint8_t>(has_rgb));
 }
 
-class Reader {
- public:
-  Reader(std::istream& in, const std::string& path) : in_(in), path_(path) {}
-  template <typename T>
-  T Get() {
-    T value;
-    Read(&value, sizeof(T));
-    return value;
-  }
-  Eigen::Vector3d GetVector() {
-    Eigen::Vector3d v;
-    Read(v.data(), 3 * sizeof(double));
-    return v;
-  }
-  void Read(void* data, size_t bytes) {
-    in_.read(static_cast<char*>(data), static_cast<std::streamsize>(bytes));
-    if (!in_) {
-      throw Error("fusion candidates '" + path_ + "': truncated at byte " +
-                  std::to_string(offset_));
-    }
-    offset_ += bytes;
-  }
-  size_t offset() const { return offset_; }
+Eigen::Vector3d ReadVector(binary::Reader& r, const char* what) {
+  Eigen::Vector3d v;
+  for (int i = 0; i < 3; ++i) v[i] = r.Read<double>(what);
+  return v;
+}
 
- private:
-  std::istream& in_;
-  const std::string& path_;
-  size_t offset_ = 0;
-};
+bool ReadColour(binary::Reader& r, std::array<uint8_t, 3>* rgb) {
+  for (uint8_t& c : *rgb) c = r.Read<uint8_t>("colour");
+  return r.Read<uint8_t>("colour flag") != 0;
+}
 
 }  // namespace
 
@@ -137,84 +120,79 @@ FusionCandidates FindFusionCandidates(const std::vector<const FusionView*>& view
 }
 
 void WriteFusionCandidates(const std::string& path, const FusionCandidates& c) {
+  std::string bytes(kMagic, sizeof(kMagic));
+  bytes.reserve(sizeof(kMagic) + 28 + c.pixels.size() * kPixelBytes +
+                c.sources.size() * kSourceBytes);
+  binary::Append(&bytes, c.ref);
+  binary::Append(&bytes, static_cast<int32_t>(c.width));
+  binary::Append(&bytes, static_cast<int32_t>(c.height));
+  binary::Append(&bytes, static_cast<uint64_t>(c.pixels.size()));
+  binary::Append(&bytes, static_cast<uint64_t>(c.sources.size()));
+  for (const FusionCandidates::Pixel& p : c.pixels) {
+    binary::Append(&bytes, p.pixel);
+    binary::Append(&bytes, p.depth);
+    AppendVector(&bytes, p.point);
+    AppendVector(&bytes, p.normal);
+    AppendColour(&bytes, p.rgb, p.has_rgb);
+    binary::Append(&bytes, p.num_sources);
+  }
+  for (const FusionCandidates::Source& s : c.sources) {
+    binary::Append(&bytes, s.view);
+    binary::Append(&bytes, s.pixel);
+    AppendVector(&bytes, s.point);
+    AppendVector(&bytes, s.normal);
+    AppendColour(&bytes, s.rgb, s.has_rgb);
+  }
   WriteFileAtomically(path, [&](std::ostream& out) {
-    out.write(kMagic, sizeof(kMagic));
-    Put(out, c.ref);
-    Put(out, static_cast<int32_t>(c.width));
-    Put(out, static_cast<int32_t>(c.height));
-    Put(out, static_cast<uint64_t>(c.pixels.size()));
-    Put(out, static_cast<uint64_t>(c.sources.size()));
-    for (const FusionCandidates::Pixel& p : c.pixels) {
-      Put(out, p.pixel);
-      Put(out, p.depth);
-      PutVector(out, p.point);
-      PutVector(out, p.normal);
-      out.write(reinterpret_cast<const char*>(p.rgb.data()), 3);
-      Put(out, static_cast<uint8_t>(p.has_rgb));
-      Put(out, p.num_sources);
-    }
-    for (const FusionCandidates::Source& s : c.sources) {
-      Put(out, s.view);
-      Put(out, s.pixel);
-      PutVector(out, s.point);
-      PutVector(out, s.normal);
-      out.write(reinterpret_cast<const char*>(s.rgb.data()), 3);
-      Put(out, static_cast<uint8_t>(s.has_rgb));
-    }
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   });
 }
 
 FusionCandidates ReadFusionCandidates(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("fusion candidates '" + path + "': cannot open");
-  Reader r(in, path);
-  char magic[sizeof(kMagic)];
-  r.Read(magic, sizeof(magic));
-  if (std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) {
-    throw Error("fusion candidates '" + path + "': not a candidates file (bad magic at byte 0)");
+  const std::string bytes = binary::ReadWholeFile(path);
+  binary::Reader r(bytes, path);
+  r.Need(sizeof(kMagic), "magic");
+  if (bytes.compare(0, sizeof(kMagic), kMagic, sizeof(kMagic)) != 0) {
+    r.Fail("not a fusion candidates file (expected magic SDFCAND1)");
   }
+  r.Read<uint64_t>("magic");
   FusionCandidates c;
-  c.ref = r.Get<uint32_t>();
-  c.width = r.Get<int32_t>();
-  c.height = r.Get<int32_t>();
-  const uint64_t num_pixels = r.Get<uint64_t>();
-  const uint64_t num_sources = r.Get<uint64_t>();
-  const uint64_t map_pixels = static_cast<uint64_t>(std::max(0, c.width)) * std::max(0, c.height);
-  if (c.width < 0 || c.height < 0 || num_pixels > map_pixels || num_sources > num_pixels * 64) {
-    throw Error("fusion candidates '" + path + "': implausible header (" +
-                std::to_string(c.width) + "x" + std::to_string(c.height) + ", " +
-                std::to_string(num_pixels) + " pixels, " + std::to_string(num_sources) +
-                " sources)");
-  }
+  c.ref = r.Read<uint32_t>("reference view");
+  c.width = r.Read<int32_t>("width");
+  c.height = r.Read<int32_t>("height");
+  const uint64_t num_pixels = r.Read<uint64_t>("pixel count");
+  const uint64_t num_sources = r.Read<uint64_t>("source count");
+  if (c.width < 0 || c.height < 0) r.Fail("negative map size");
+  const uint64_t map_pixels = static_cast<uint64_t>(c.width) * static_cast<uint64_t>(c.height);
+  if (num_pixels > map_pixels) r.Fail("more candidate pixels than the map has");
+  r.NeedItems(num_pixels, kPixelBytes, "pixels");
   c.pixels.resize(num_pixels);
   uint64_t listed = 0;
   for (FusionCandidates::Pixel& p : c.pixels) {
-    p.pixel = r.Get<uint32_t>();
-    p.depth = r.Get<double>();
-    p.point = r.GetVector();
-    p.normal = r.GetVector();
-    r.Read(p.rgb.data(), 3);
-    p.has_rgb = r.Get<uint8_t>() != 0;
-    p.num_sources = r.Get<uint32_t>();
-    if (p.pixel >= map_pixels) {
-      throw Error("fusion candidates '" + path + "': pixel " + std::to_string(p.pixel) +
-                  " outside the map at byte " + std::to_string(r.offset()));
-    }
+    const size_t at = r.Offset();
+    p.pixel = r.Read<uint32_t>("pixel");
+    if (p.pixel >= map_pixels) r.FailAt(at, "pixel " + std::to_string(p.pixel) + " outside the map");
+    p.depth = r.Read<double>("depth");
+    p.point = ReadVector(r, "point");
+    p.normal = ReadVector(r, "normal");
+    p.has_rgb = ReadColour(r, &p.rgb);
+    p.num_sources = r.Read<uint32_t>("source count of a pixel");
     listed += p.num_sources;
   }
   if (listed != num_sources) {
-    throw Error("fusion candidates '" + path + "': the pixels list " + std::to_string(listed) +
-                " sources, the header " + std::to_string(num_sources));
+    r.Fail("the pixels list " + std::to_string(listed) + " sources, the header " +
+           std::to_string(num_sources));
   }
+  r.NeedItems(num_sources, kSourceBytes, "sources");
   c.sources.resize(num_sources);
   for (FusionCandidates::Source& s : c.sources) {
-    s.view = r.Get<uint32_t>();
-    s.pixel = r.Get<uint32_t>();
-    s.point = r.GetVector();
-    s.normal = r.GetVector();
-    r.Read(s.rgb.data(), 3);
-    s.has_rgb = r.Get<uint8_t>() != 0;
+    s.view = r.Read<uint32_t>("source view");
+    s.pixel = r.Read<uint32_t>("source pixel");
+    s.point = ReadVector(r, "source point");
+    s.normal = ReadVector(r, "source normal");
+    s.has_rgb = ReadColour(r, &s.rgb);
   }
+  if (!r.AtEnd()) r.Fail("unexpected bytes after the last source");
   return c;
 }
 

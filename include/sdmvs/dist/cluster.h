@@ -75,6 +75,12 @@ class Cluster {
 // exception in a single process, a JobError with its message on every rank of an MPI job.
 void RunOnRoot(Cluster& cluster, const std::function<void()>& work);
 
+// Runs `work` on every rank. If it throws on any rank, every rank throws: the original
+// exception in a single process, else a JobError with the lowest failing rank's message. For
+// steps every rank does alike (loading the workspace, choosing the device): a failure then ends
+// the job with one message and a clean MPI shutdown instead of an abort.
+void RunOnEveryRank(Cluster& cluster, const std::function<void()>& work);
+
 // Every task on this process, in the given order.
 std::unique_ptr<Cluster> MakeSingleProcessCluster();
 
