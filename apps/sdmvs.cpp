@@ -444,10 +444,11 @@ void PrintDepthReport(const DepthStageReport& report) {
   std::cout << "\n";
 }
 
-// Fusion through the cluster whenever MPI runs (also with one rank), else the one-pass path.
-FusionReport Fuse(const Workspace& workspace, const Settings& s, Cluster& cluster, bool mpi) {
-  return mpi ? RunFusion(workspace, s.fusion, s.stage.overwrite, cluster)
-             : RunFusion(workspace, s.fusion, s.stage.overwrite);
+// Fusion across the ranks when there are several (same bytes), else the one-pass path, which
+// is faster in one process (no candidate files).
+FusionReport Fuse(const Workspace& workspace, const Settings& s, Cluster& cluster) {
+  return cluster.size() > 1 ? RunFusion(workspace, s.fusion, s.stage.overwrite, cluster)
+                            : RunFusion(workspace, s.fusion, s.stage.overwrite);
 }
 
 void PrintFusionReport(const FusionReport& report) {
@@ -476,9 +477,9 @@ int RunDepth(Settings& s, Cluster& cluster) {
   return 0;
 }
 
-int RunFuse(Settings& s, Cluster& cluster, bool mpi) {
+int RunFuse(Settings& s, Cluster& cluster) {
   const Workspace workspace = Prepare(s, cluster, false, true);
-  const FusionReport report = Fuse(workspace, s, cluster, mpi);
+  const FusionReport report = Fuse(workspace, s, cluster);
   if (cluster.IsRoot()) PrintFusionReport(report);
   return 0;
 }
@@ -595,14 +596,14 @@ int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace
               const DepthStageReport& depth, const FusionReport* fused, double load_seconds,
               Clock::time_point start);
 
-int RunAll(Settings& s, const std::vector<std::string>& argv, Cluster& cluster, bool mpi) {
+int RunAll(Settings& s, const std::vector<std::string>& argv, Cluster& cluster) {
   const auto start = Clock::now();
   const Workspace workspace = Prepare(s, cluster, true, true);
   const double load_seconds = SecondsSince(start);
 
   const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
   if (CoversAllViews(s.stage, workspace.model.views.size())) {
-    const FusionReport fusion = Fuse(workspace, s, cluster, mpi);
+    const FusionReport fusion = Fuse(workspace, s, cluster);
     // Cleanup, meshing and the report are rank 0's; the other ranks are done.
     if (!cluster.IsRoot()) return 0;
     return FinishRun(s, argv, workspace, depth, &fusion, load_seconds, start);
@@ -649,7 +650,8 @@ int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace
   report["depth"]["computed"] = nlohmann::json::array();
   for (const ViewPassRecord& r : depth.computed) {
     report["depth"]["computed"].push_back(
-        {{"view", r.view}, {"pass", r.pass}, {"rank", r.rank}, {"seconds", r.seconds}});
+        {{"view", r.view}, {"pass", r.pass}, {"rank", r.rank}, {"seconds", r.seconds},
+         {"evaluations", r.evaluations}});
   }
   report["depth"]["skipped"] = nlohmann::json::array();
   for (const ViewPassRecord& r : depth.skipped) {
@@ -748,11 +750,11 @@ void RequireOneProcess(const std::string& subcommand) {
 // this process alone. In an MPI job an error every rank agreed on (JobError) is printed by rank
 // 0 and MPI shuts down cleanly; any other error was seen by this rank alone, possibly while the
 // others wait for it, so it is printed and the whole job is aborted.
-int RunOnCluster(Settings& s, const std::function<int(Cluster&, bool)>& stage) {
+int RunOnCluster(Settings& s, const std::function<int(Cluster&)>& stage) {
   const bool mpi = s.mpi || LaunchedRanks() > 1 || (LaunchedRanks() == 1 && MpiBuilt());
   if (!mpi) {
     std::unique_ptr<Cluster> single = MakeSingleProcessCluster();
-    return stage(*single, false);
+    return stage(*single);
   }
   if (!MpiBuilt()) {
     std::string how = "--mpi";
@@ -767,7 +769,7 @@ int RunOnCluster(Settings& s, const std::function<int(Cluster&, bool)>& stage) {
     s.stage.quiet = true;
   }
   try {
-    return stage(*cluster, true);
+    return stage(*cluster);
   } catch (const JobError& e) {
     std::cout << std::flush;
     if (cluster->IsRoot()) std::cerr << std::string("error: ") + e.what() + "\n" << std::flush;
@@ -953,10 +955,10 @@ int Main(int argc, char** argv) {
     RethrowWithOrigin(e, origins);
   }
   const std::vector<std::string> args(argv, argv + argc);
-  return RunOnCluster(s, [&](Cluster& cluster, bool mpi) {
-    if (active == run) return RunAll(s, args, cluster, mpi);
+  return RunOnCluster(s, [&](Cluster& cluster) {
+    if (active == run) return RunAll(s, args, cluster);
     if (active == depth) return RunDepth(s, cluster);
-    return RunFuse(s, cluster, mpi);
+    return RunFuse(s, cluster);
   });
 }
 

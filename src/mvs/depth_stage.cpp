@@ -11,6 +11,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <list>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -41,52 +43,68 @@ std::string IntermediatePath(const Workspace& ws, int view, int pass) {
       .string();
 }
 
-// Images at the working resolution, loaded once per view.
-class ImageCache {
+// The `capacity` most recently used values, by view index, loaded on demand. One view's input
+// needs its reference and its sources at once (1 + max sources entries, the least capacity);
+// beyond the capacity the least recently used entry goes. That bounds a rank's host memory
+// however many views it computes (an unbounded cache would end up holding every image and map
+// of a 1000-view job); a reload gives the same bytes.
+template <typename Value>
+class RecentViews {
  public:
-  explicit ImageCache(const Workspace& ws) : ws_(ws) {}
-  const Image& Get(int view) {
-    auto it = images_.find(view);
-    if (it != images_.end()) return it->second;
-    const View& v = ws_.model.views[view];
-    Image image = LoadImage(v.path);
-    if (image.width != v.camera.width || image.height != v.camera.height) {
-      image = ResizeImage(image, v.camera.width, v.camera.height);
+  RecentViews(size_t capacity, std::function<Value(int)> load)
+      : capacity_(std::max<size_t>(1, capacity)), load_(std::move(load)) {}
+
+  const Value& Get(int view) {
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (it->first == view) {
+        entries_.splice(entries_.begin(), entries_, it);
+        return entries_.front().second;
+      }
     }
-    return images_.emplace(view, std::move(image)).first->second;
+    entries_.emplace_front(view, load_(view));
+    if (entries_.size() > capacity_) entries_.pop_back();
+    return entries_.front().second;
   }
 
  private:
-  const Workspace& ws_;
-  std::map<int, Image> images_;
+  size_t capacity_;
+  std::function<Value(int)> load_;
+  std::list<std::pair<int, Value>> entries_;  // most recent first
 };
 
-// The previous pass's 5-channel maps (depth, normal, cost), read once per pass.
-class PassMapCache {
- public:
-  PassMapCache(const Workspace& ws, int pass) : ws_(ws), pass_(pass) {}
-  const DenseMap& Get(int view) {
-    auto it = maps_.find(view);
-    if (it != maps_.end()) return it->second;
-    const std::string path = IntermediatePath(ws_, view, pass_);
-    if (!fs::exists(path)) {
-      throw Error("view '" + ws_.model.views[view].name + "' has no pass-" +
-                  std::to_string(pass_) + " maps (" + path +
-                  "); when sharding with --views, run every shard's earlier passes first");
-    }
-    DenseMap map = ReadDenseMap(path);
-    const Camera& c = ws_.model.views[view].camera;
-    Require(map.width == c.width && map.height == c.height && map.channels == 5,
-            "'" + path + "' does not match view '" + ws_.model.views[view].name +
-                "' (stale output from another --max_image_size? use --overwrite)");
-    return maps_.emplace(view, std::move(map)).first->second;
+// Entries a cache keeps: two views' worth of reference + sources, so that neighbouring views
+// (which share sources) reuse loads.
+size_t CacheCapacity(const Workspace& ws) {
+  size_t max_sources = 0;
+  for (const Problem& problem : ws.problems) max_sources = std::max(max_sources, problem.srcs.size());
+  return 2 * (max_sources + 1);
+}
+
+// Images at the working resolution.
+Image LoadViewImage(const Workspace& ws, int view) {
+  const View& v = ws.model.views[view];
+  Image image = LoadImage(v.path);
+  if (image.width != v.camera.width || image.height != v.camera.height) {
+    image = ResizeImage(image, v.camera.width, v.camera.height);
   }
+  return image;
+}
 
- private:
-  const Workspace& ws_;
-  int pass_;
-  std::map<int, DenseMap> maps_;
-};
+// A view's maps of pass `pass` (5 channels: depth, normal, cost).
+DenseMap LoadPassMaps(const Workspace& ws, int view, int pass) {
+  const std::string path = IntermediatePath(ws, view, pass);
+  if (!fs::exists(path)) {
+    throw Error("view '" + ws.model.views[view].name + "' has no pass-" + std::to_string(pass) +
+                " maps (" + path +
+                "); when sharding with --views, run every shard's earlier passes first");
+  }
+  DenseMap map = ReadDenseMap(path);
+  const Camera& c = ws.model.views[view].camera;
+  Require(map.width == c.width && map.height == c.height && map.channels == 5,
+          "'" + path + "' does not match view '" + ws.model.views[view].name +
+              "' (stale output from another --max_image_size? use --overwrite)");
+  return map;
+}
 
 DenseMap PackPassMaps(const PatchMatchOutput& out) {
   const int W = out.depth.width, H = out.depth.height;
@@ -199,7 +217,11 @@ class ViewPassRunner {
  public:
   ViewPassRunner(const Workspace& ws, const PatchMatchOptions& options,
                  const DepthStageOptions& stage, const DeviceInfo& device)
-      : ws_(ws), options_(options), stage_(stage), device_(device), images_(ws) {
+      : ws_(ws), options_(options), stage_(stage), device_(device),
+        images_(CacheCapacity(ws), [&ws](int view) { return LoadViewImage(ws, view); }),
+        labels_(CacheCapacity(ws), [this](int view) {
+          return InstanceMaskForView(ws_.root, ws_.model.views[view], images_.Get(view), segmentation_);
+        }) {
     segmentation_ = stage.segmentation;
     if (options.UsesInstanceMasks()) {
       segmentation_.Check();
@@ -208,7 +230,11 @@ class ViewPassRunner {
   }
 
   // A new pass: the previous pass's maps are read afresh (they were all written by now).
-  void StartPass(int pass) { previous_ = std::make_unique<PassMapCache>(ws_, pass - 1); }
+  void StartPass(int pass) {
+    const Workspace& ws = ws_;
+    previous_ = std::make_unique<RecentViews<DenseMap>>(
+        CacheCapacity(ws), [&ws, pass](int view) { return LoadPassMaps(ws, view, pass - 1); });
+  }
 
   ViewPassResult Run(int view, int pass) {
     const int last_pass = options_.num_geom_passes;
@@ -225,11 +251,7 @@ class ViewPassRunner {
     in.ref.camera = v.camera;
     in.ref.gray = images_.Get(view).gray.data();
     if (options_.UsesInstanceMasks()) {
-      auto it = labels_.find(view);
-      if (it == labels_.end()) {
-        it = labels_.emplace(view, InstanceMaskForView(ws_.root, v, images_.Get(view), segmentation_)).first;
-      }
-      in.labels = &it->second;
+      in.labels = &labels_.Get(view);
     }
     if (pass > 0) in.init = &previous_->Get(view);
     if (options_.em == "on" && pass > 0) {
@@ -279,11 +301,11 @@ class ViewPassRunner {
   const DepthStageOptions& stage_;
   DeviceInfo device_;
   std::unique_ptr<PatchMatch> patch_match_;
-  ImageCache images_;
+  RecentViews<Image> images_;
   SegmentationOptions segmentation_;
-  std::map<int, LabelMap> labels_;                        // reference views' instance masks
+  RecentViews<LabelMap> labels_;                          // reference views' instance masks
   std::map<int, std::vector<Eigen::Vector2i>> em_pixels_;  // reliable pixels per view (EM)
-  std::unique_ptr<PassMapCache> previous_;
+  std::unique_ptr<RecentViews<DenseMap>> previous_;  // the previous pass's maps
 };
 
 }  // namespace
@@ -328,7 +350,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
       for (int view = begin; view < end; ++view) {
         const std::string label = ws.model.views[view].name + " (" + PassName(pass) + ")";
         if (!stage.overwrite && PassDone(ws, view, pass, last_pass)) {
-          report.skipped.push_back({ws.model.views[view].name, pass, 0, 0.0});
+          report.skipped.push_back({ws.model.views[view].name, pass, 0, 0.0, 0.0});
           progress.Done(label, 0.0, "skipped: outputs exist");
           continue;
         }
@@ -368,7 +390,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
     record.w_pc = r.weights[2];
     record.em_log = r.em_log;
     report.weights.push_back(record);
-    report.computed.push_back({name, r.pass, r.rank, r.seconds});
+    report.computed.push_back({name, r.pass, r.rank, r.seconds, r.evaluations});
   }
   report.views_skipped = static_cast<int>(report.skipped.size());
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -347,7 +347,7 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   size_t max_sources = 0;
   for (const Problem& problem : workspace.problems) max_sources = std::max(max_sources, problem.srcs.size());
   FusionViewCache cache(workspace, options, 2 * (max_sources + 1));
-  std::vector<size_t> map_pixels(num_views, 0);
+  std::vector<FusionMapFrame> frames(num_views);
   std::vector<ClusterTask> tasks;
   if (cluster.IsRoot()) {
     for (int view = 0; view < num_views; ++view) {
@@ -366,13 +366,19 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
         const FusionCandidates candidates =
             FindFusionCandidates(views, workspace.problems, options, ref);
         WriteFusionCandidates(CandidatesPath(workspace, ref), candidates);
-        return std::to_string(static_cast<size_t>(candidates.width) * candidates.height);
+        return std::to_string(candidates.width) + " " + std::to_string(candidates.height);
       },
-      [&](int ref, int, const std::string& record) { map_pixels[ref] = std::stoull(record); });
+      [&](int ref, int, const std::string& record) {
+        FusionMapFrame& frame = frames[ref];
+        std::istringstream(record) >> frame.width >> frame.height;
+        if (frame.width > 0) {
+          frame.camera = workspace.model.views[ref].camera.Resized(frame.width, frame.height);
+        }
+      });
 
   // Phase 2 on rank 0, in view order: the consumed marks make it sequential, and cheap.
   RunOnRoot(cluster, [&] {
-    FusionMerger merger(map_pixels, options);
+    FusionMerger merger(frames, options);
     for (int ref = 0; ref < num_views; ++ref) {
       const std::string path = CandidatesPath(workspace, ref);
       merger.Add(ReadFusionCandidates(path));

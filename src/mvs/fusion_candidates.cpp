@@ -3,6 +3,7 @@
 #include "sdmvs/mvs/fusion_candidates.h"
 
 #include <cstring>
+#include <memory>
 #include <ostream>
 
 #include "mvs/fusion_rule.h"
@@ -14,12 +15,13 @@ namespace sdmvs {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'D', 'F', 'C', 'A', 'N', 'D', '1'};
-// Bytes per entry on disk: pixel (u32, depth, point, normal, rgb, has_rgb, count) and source.
-constexpr size_t kPixelBytes = 4 + 8 + 48 + 3 + 1 + 4;
-constexpr size_t kSourceBytes = 4 + 4 + 48 + 3 + 1;
+// Bytes per entry on disk: pixel (u32 pixel, f32 depth, 3 f32 normal, rgb, has_rgb, u32 count)
+// and source (u32 view, u32 pixel, f32 depth, 3 f32 normal, rgb, has_rgb).
+constexpr size_t kPixelBytes = 4 + 4 + 12 + 3 + 1 + 4;
+constexpr size_t kSourceBytes = 4 + 4 + 4 + 12 + 3 + 1;
 
-void AppendVector(std::string* out, const Eigen::Vector3d& v) {
-  for (int i = 0; i < 3; ++i) binary::Append(out, v[i]);
+void AppendNormal(std::string* out, const std::array<float, 3>& n) {
+  for (float value : n) binary::Append(out, value);
 }
 
 void AppendColour(std::string* out, const std::array<uint8_t, 3>& rgb, bool has_rgb) {
@@ -27,10 +29,10 @@ void AppendColour(std::string* out, const std::array<uint8_t, 3>& rgb, bool has_
   binary::Append(out, static_cast<uint8_t>(has_rgb));
 }
 
-Eigen::Vector3d ReadVector(binary::Reader& r, const char* what) {
-  Eigen::Vector3d v;
-  for (int i = 0; i < 3; ++i) v[i] = r.Read<double>(what);
-  return v;
+std::array<float, 3> ReadNormal(binary::Reader& r, const char* what) {
+  std::array<float, 3> n;
+  for (float& value : n) value = r.Read<float>(what);
+  return n;
 }
 
 bool ReadColour(binary::Reader& r, std::array<uint8_t, 3>* rgb) {
@@ -87,13 +89,16 @@ FusionCandidates FindFusionCandidates(const std::vector<const FusionView*>& view
       for (const SourceView& s : sources) {
         size_t src_pixel = 0;
         if (!ProjectToSource(s.camera, rp.X, &src_pixel)) continue;
-        FusionCandidates::Source match;
-        if (!SourceAgrees(rp, rc, *s.view, s.camera, src_pixel, limits, &match.point,
-                          &match.normal)) {
+        Eigen::Vector3d point, normal;
+        if (!SourceAgrees(rp, rc, *s.view, s.camera, src_pixel, limits, &point, &normal)) {
           continue;
         }
+        FusionCandidates::Source match;
         match.view = s.index;
         match.pixel = static_cast<uint32_t>(src_pixel);
+        match.depth = s.view->depth.data[src_pixel];
+        const size_t plane = static_cast<size_t>(s.camera.width) * s.camera.height;
+        for (int c = 0; c < 3; ++c) match.normal[c] = s.view->normal.data[c * plane + src_pixel];
         if (!s.view->rgb.empty()) {
           std::memcpy(match.rgb.data(), &s.view->rgb[3 * src_pixel], 3);
           match.has_rgb = true;
@@ -104,9 +109,8 @@ FusionCandidates FindFusionCandidates(const std::vector<const FusionView*>& view
       FusionCandidates::Pixel pixel;
       const size_t ref_pixel = static_cast<size_t>(y) * rv.depth.width + x;
       pixel.pixel = static_cast<uint32_t>(ref_pixel);
-      pixel.depth = rp.depth;
-      pixel.point = rp.X;
-      pixel.normal = rp.n_w;
+      pixel.depth = rv.depth.data[ref_pixel];
+      for (int c = 0; c < 3; ++c) pixel.normal[c] = rv.normal.At(x, y, c);
       if (!rv.rgb.empty()) {
         std::memcpy(pixel.rgb.data(), &rv.rgb[3 * ref_pixel], 3);
         pixel.has_rgb = true;
@@ -131,16 +135,15 @@ void WriteFusionCandidates(const std::string& path, const FusionCandidates& c) {
   for (const FusionCandidates::Pixel& p : c.pixels) {
     binary::Append(&bytes, p.pixel);
     binary::Append(&bytes, p.depth);
-    AppendVector(&bytes, p.point);
-    AppendVector(&bytes, p.normal);
+    AppendNormal(&bytes, p.normal);
     AppendColour(&bytes, p.rgb, p.has_rgb);
     binary::Append(&bytes, p.num_sources);
   }
   for (const FusionCandidates::Source& s : c.sources) {
     binary::Append(&bytes, s.view);
     binary::Append(&bytes, s.pixel);
-    AppendVector(&bytes, s.point);
-    AppendVector(&bytes, s.normal);
+    binary::Append(&bytes, s.depth);
+    AppendNormal(&bytes, s.normal);
     AppendColour(&bytes, s.rgb, s.has_rgb);
   }
   WriteFileAtomically(path, [&](std::ostream& out) {
@@ -172,9 +175,8 @@ FusionCandidates ReadFusionCandidates(const std::string& path) {
     const size_t at = r.Offset();
     p.pixel = r.Read<uint32_t>("pixel");
     if (p.pixel >= map_pixels) r.FailAt(at, "pixel " + std::to_string(p.pixel) + " outside the map");
-    p.depth = r.Read<double>("depth");
-    p.point = ReadVector(r, "point");
-    p.normal = ReadVector(r, "normal");
+    p.depth = r.Read<float>("depth");
+    p.normal = ReadNormal(r, "normal");
     p.has_rgb = ReadColour(r, &p.rgb);
     p.num_sources = r.Read<uint32_t>("source count of a pixel");
     listed += p.num_sources;
@@ -188,38 +190,52 @@ FusionCandidates ReadFusionCandidates(const std::string& path) {
   for (FusionCandidates::Source& s : c.sources) {
     s.view = r.Read<uint32_t>("source view");
     s.pixel = r.Read<uint32_t>("source pixel");
-    s.point = ReadVector(r, "source point");
-    s.normal = ReadVector(r, "source normal");
+    s.depth = r.Read<float>("source depth");
+    s.normal = ReadNormal(r, "source normal");
     s.has_rgb = ReadColour(r, &s.rgb);
   }
   if (!r.AtEnd()) r.Fail("unexpected bytes after the last source");
   return c;
 }
 
-FusionMerger::FusionMerger(const std::vector<size_t>& map_pixels, const FusionOptions& options)
-    : min_consistent_(options.min_consistent) {
+FusionMerger::FusionMerger(const std::vector<FusionMapFrame>& frames, const FusionOptions& options)
+    : frames_(frames), min_consistent_(options.min_consistent) {
   options.Check();
-  consumed_.resize(map_pixels.size());
-  for (size_t i = 0; i < map_pixels.size(); ++i) consumed_[i].assign(map_pixels[i], 0);
+  consumed_.resize(frames.size());
+  for (size_t i = 0; i < frames.size(); ++i) {
+    consumed_[i].assign(static_cast<size_t>(frames[i].width) * frames[i].height, 0);
+  }
 }
 
 void FusionMerger::Add(const FusionCandidates& c) {
   using namespace fusion_rule;
-  Require(c.ref == static_cast<uint32_t>(next_ref_),
+  Require(c.ref == static_cast<uint32_t>(next_ref_) && c.ref < frames_.size(),
           "fusion merge: candidates of view " + std::to_string(c.ref) + " where view " +
               std::to_string(next_ref_) + " is next");
   ++next_ref_;
+  const FusionMapFrame& frame = frames_[c.ref];
+  Require(c.width == frame.width && c.height == frame.height,
+          "fusion merge: view " + std::to_string(c.ref) + " has " + std::to_string(c.width) +
+              "x" + std::to_string(c.height) + " candidates but " + std::to_string(frame.width) +
+              "x" + std::to_string(frame.height) + " maps");
+  if (c.pixels.empty()) return;
+  // Projections of the reference and of every view it names, made once per reference.
+  std::vector<std::unique_ptr<ProjectionCache>> cameras(frames_.size());
+  auto camera = [&](uint32_t view) -> const ProjectionCache& {
+    if (!cameras[view]) {
+      cameras[view] = std::make_unique<ProjectionCache>(frames_[view].camera, frames_[view].width,
+                                                        frames_[view].height);
+    }
+    return *cameras[view];
+  };
+  const ProjectionCache& rc = camera(c.ref);
   std::vector<uint8_t>& ref_consumed = consumed_[c.ref];
-  Require(ref_consumed.size() == static_cast<size_t>(c.width) * c.height,
-          "fusion merge: view " + std::to_string(c.ref) + " has " +
-              std::to_string(c.width) + "x" + std::to_string(c.height) + " candidates but " +
-              std::to_string(ref_consumed.size()) + " map pixels");
   std::vector<Agreement> agreements;
   std::vector<const FusionCandidates::Source*> kept;
   size_t first = 0;
   for (const FusionCandidates::Pixel& p : c.pixels) {
-    const size_t end = first + p.num_sources;
     const size_t begin = first;
+    const size_t end = first + p.num_sources;
     first = end;
     if (ref_consumed[p.pixel]) continue;
     kept.clear();
@@ -232,16 +248,23 @@ void FusionMerger::Add(const FusionCandidates& c) {
       if (!consumed_[s.view][s.pixel]) kept.push_back(&s);
     }
     if (static_cast<int>(kept.size()) < min_consistent_) continue;
+    RefPixel rp;
+    rp.depth = p.depth;
+    rp.X = PixelPoint(rc, p.pixel, p.depth);
+    Require(PixelNormal(rc, p.normal.data(), &rp.n_w),
+            "fusion merge: view " + std::to_string(c.ref) + " pixel " + std::to_string(p.pixel) +
+                " has no normal");
     agreements.clear();
     for (const FusionCandidates::Source* s : kept) {
-      agreements.push_back({s->view, s->point, s->normal, s->has_rgb ? s->rgb.data() : nullptr});
+      const ProjectionCache& sc = camera(s->view);
+      Agreement a{s->view, PixelPoint(sc, s->pixel, s->depth), {}, s->has_rgb ? s->rgb.data() : nullptr};
+      Require(PixelNormal(sc, s->normal.data(), &a.normal),
+              "fusion merge: view " + std::to_string(s->view) + " pixel " +
+                  std::to_string(s->pixel) + " has no normal");
+      agreements.push_back(a);
       consumed_[s->view][s->pixel] = 1;
     }
     ref_consumed[p.pixel] = 1;
-    RefPixel rp;
-    rp.depth = p.depth;
-    rp.X = p.point;
-    rp.n_w = p.normal;
     AppendFusedPoint(rp, c.ref, p.has_rgb ? p.rgb.data() : nullptr, agreements, &cloud_);
   }
 }

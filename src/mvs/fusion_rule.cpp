@@ -5,22 +5,33 @@
 
 namespace sdmvs::fusion_rule {
 
-bool MakeRefPixel(const FusionView& rv, const ProjectionCache& rc, int x, int y,
-                         RefPixel* out) {
-  const double depth = rv.depth.Plane(0)[static_cast<size_t>(y) * rv.depth.width + x];
-  if (!(depth > 0) || !std::isfinite(depth)) return false;
-  const Eigen::Vector3d n_c(rv.normal.At(x, y, 0), rv.normal.At(x, y, 1), rv.normal.At(x, y, 2));
+Eigen::Vector3d PixelPoint(const ProjectionCache& camera, size_t pixel, double depth) {
+  const int x = static_cast<int>(pixel % static_cast<size_t>(camera.width));
+  const int y = static_cast<int>(pixel / static_cast<size_t>(camera.width));
+  return camera.PixelToWorld(x, y, depth);
+}
+
+bool PixelNormal(const ProjectionCache& camera, const float normal[3], Eigen::Vector3d* n_w) {
+  const Eigen::Vector3d n_c(normal[0], normal[1], normal[2]);
   const double n_norm = n_c.norm();
   if (!(n_norm > 0) || !std::isfinite(n_norm)) return false;
+  *n_w = camera.R_t * (n_c / n_norm);
+  return true;
+}
+
+bool MakeRefPixel(const FusionView& rv, const ProjectionCache& rc, int x, int y, RefPixel* out) {
+  const size_t pixel = static_cast<size_t>(y) * rv.depth.width + x;
+  const double depth = rv.depth.Plane(0)[pixel];
+  if (!(depth > 0) || !std::isfinite(depth)) return false;
+  const float normal[3] = {rv.normal.At(x, y, 0), rv.normal.At(x, y, 1), rv.normal.At(x, y, 2)};
+  if (!PixelNormal(rc, normal, &out->n_w)) return false;
   out->depth = depth;
-  out->X = rc.PixelToWorld(x, y, depth);
-  out->n_w = rc.R_t * (n_c / n_norm);
+  out->X = PixelPoint(rc, pixel, depth);
   out->centre = Eigen::Vector2d(x + 0.5, y + 0.5);
   return true;
 }
 
-bool ProjectToSource(const ProjectionCache& sc, const Eigen::Vector3d& X,
-                            size_t* src_pixel) {
+bool ProjectToSource(const ProjectionCache& sc, const Eigen::Vector3d& X, size_t* src_pixel) {
   const Eigen::Vector3d xs_cam = sc.R * X + sc.t;
   if (!(xs_cam.z() > 0)) return false;
   const Eigen::Vector3d xs_img = sc.K * xs_cam;
@@ -34,14 +45,12 @@ bool ProjectToSource(const ProjectionCache& sc, const Eigen::Vector3d& X,
 }
 
 bool SourceAgrees(const RefPixel& ref, const ProjectionCache& rc, const FusionView& sv,
-                         const ProjectionCache& sc, size_t src_pixel, const Thresholds& limits,
-                         Eigen::Vector3d* point, Eigen::Vector3d* normal) {
+                  const ProjectionCache& sc, size_t src_pixel, const Thresholds& limits,
+                  Eigen::Vector3d* point, Eigen::Vector3d* normal) {
   const double src_depth = sv.depth.Plane(0)[src_pixel];
   if (!(src_depth > 0) || !std::isfinite(src_depth)) return false;
-  const int sx = static_cast<int>(src_pixel % static_cast<size_t>(sc.width));
-  const int sy = static_cast<int>(src_pixel / static_cast<size_t>(sc.width));
   // Back to the reference: where the source thinks the surface is.
-  const Eigen::Vector3d Xs = sc.PixelToWorld(sx, sy, src_depth);
+  const Eigen::Vector3d Xs = PixelPoint(sc, src_pixel, src_depth);
   const Eigen::Vector3d xr_cam = rc.R * Xs + rc.t;
   if (!(xr_cam.z() > 0)) return false;
   const Eigen::Vector3d xr_img = rc.K * xr_cam;
@@ -49,11 +58,11 @@ bool SourceAgrees(const RefPixel& ref, const ProjectionCache& rc, const FusionVi
   if (!((xr - ref.centre).squaredNorm() < limits.max_reproj_sq)) return false;
   if (!(std::abs(xr_cam.z() - ref.depth) / ref.depth < limits.max_depth_diff)) return false;
 
-  const Eigen::Vector3d ns_c(sv.normal.At(sx, sy, 0), sv.normal.At(sx, sy, 1),
-                             sv.normal.At(sx, sy, 2));
-  const double ns_norm = ns_c.norm();
-  if (!(ns_norm > 0) || !std::isfinite(ns_norm)) return false;
-  const Eigen::Vector3d ns_w = sc.R_t * (ns_c / ns_norm);
+  const size_t plane = static_cast<size_t>(sc.width) * sc.height;
+  const float ns_c[3] = {sv.normal.data[src_pixel], sv.normal.data[plane + src_pixel],
+                         sv.normal.data[2 * plane + src_pixel]};
+  Eigen::Vector3d ns_w;
+  if (!PixelNormal(sc, ns_c, &ns_w)) return false;
   if (!(ref.n_w.dot(ns_w) > limits.cos_max_normal_error)) return false;
   *point = Xs;
   *normal = ns_w;
@@ -61,7 +70,7 @@ bool SourceAgrees(const RefPixel& ref, const ProjectionCache& rc, const FusionVi
 }
 
 void AppendFusedPoint(const RefPixel& ref, uint32_t ref_view, const uint8_t* ref_rgb,
-                             const std::vector<Agreement>& agreements, PointCloud* cloud) {
+                      const std::vector<Agreement>& agreements, PointCloud* cloud) {
   Eigen::Vector3d point_sum = ref.X;
   Eigen::Vector3d normal_sum = ref.n_w;
   Eigen::Vector3d color_sum = Eigen::Vector3d::Zero();

@@ -57,6 +57,12 @@ struct RefPixel {
   Eigen::Vector2d centre;  // pixel centre
 };
 
+// World point of map pixel `pixel` (y * width + x) at camera-z `depth`, and the unit world
+// normal of a camera-frame normal (false when it is zero or not finite). Both fusion paths get
+// their points and normals from these two, from the same float map values.
+Eigen::Vector3d PixelPoint(const ProjectionCache& camera, size_t pixel, double depth);
+bool PixelNormal(const ProjectionCache& camera, const float normal[3], Eigen::Vector3d* n_w);
+
 // False when the depth or the normal of (x, y) is missing or not finite.
 bool MakeRefPixel(const FusionView& rv, const ProjectionCache& rc, int x, int y,
                          RefPixel* out);

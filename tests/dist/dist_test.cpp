@@ -348,9 +348,8 @@ TEST(DistUnit, FusionCandidatesSurviveTheirFileAndCorruptionIsNamed) {
   c.height = 2;
   FusionCandidates::Pixel p;
   p.pixel = 5;
-  p.depth = 2.5;
-  p.point = {0.1, -2.0, 1e-9};
-  p.normal = {0, 0.6, -0.8};
+  p.depth = 2.5f;
+  p.normal = {0, 0.6f, -0.8f};
   p.rgb = {1, 2, 255};
   p.has_rgb = true;
   p.num_sources = 2;
@@ -359,8 +358,8 @@ TEST(DistUnit, FusionCandidatesSurviveTheirFileAndCorruptionIsNamed) {
     FusionCandidates::Source s;
     s.view = v;
     s.pixel = 100 + v;
-    s.point = {v * 0.5, 1.0 / 3.0, -7.0};
-    s.normal = {1, 0, 0};
+    s.depth = 1.0f / 3.0f + v;
+    s.normal = {1e-30f, 0, -1};
     s.has_rgb = v == 7;
     s.rgb = {9, 8, static_cast<uint8_t>(v)};
     c.sources.push_back(s);
@@ -373,8 +372,7 @@ TEST(DistUnit, FusionCandidatesSurviveTheirFileAndCorruptionIsNamed) {
   EXPECT_EQ(back.height, 2);
   ASSERT_EQ(back.pixels.size(), 1u);
   EXPECT_EQ(back.pixels[0].pixel, 5u);
-  EXPECT_EQ(back.pixels[0].depth, 2.5);
-  EXPECT_EQ(back.pixels[0].point, p.point);  // bit-exact: the merge must sum the same doubles
+  EXPECT_EQ(back.pixels[0].depth, 2.5f);  // bit-exact: the merge must recompute the same doubles
   EXPECT_EQ(back.pixels[0].normal, p.normal);
   EXPECT_EQ(back.pixels[0].rgb, p.rgb);
   EXPECT_TRUE(back.pixels[0].has_rgb);
@@ -382,7 +380,8 @@ TEST(DistUnit, FusionCandidatesSurviveTheirFileAndCorruptionIsNamed) {
   for (size_t i = 0; i < 2; ++i) {
     EXPECT_EQ(back.sources[i].view, c.sources[i].view);
     EXPECT_EQ(back.sources[i].pixel, c.sources[i].pixel);
-    EXPECT_EQ(back.sources[i].point, c.sources[i].point);
+    EXPECT_EQ(back.sources[i].depth, c.sources[i].depth);
+    EXPECT_EQ(back.sources[i].normal, c.sources[i].normal);
     EXPECT_EQ(back.sources[i].has_rgb, c.sources[i].has_rgb);
     EXPECT_EQ(back.sources[i].rgb, c.sources[i].rgb);
   }

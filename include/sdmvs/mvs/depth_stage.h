@@ -40,6 +40,7 @@ struct ViewPassRecord {
   int pass = 0;        // 0 photometric, 1.. geometric
   int rank = 0;        // rank that computed it (0 in a single process)
   double seconds = 0;  // PatchMatch seconds; 0 when skipped
+  double evaluations = 0;  // hypothesis x source cost evaluations; 0 when skipped
 };
 
 struct DepthStageReport {

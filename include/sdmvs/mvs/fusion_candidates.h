@@ -7,7 +7,8 @@
 //  2. FusionMerger::Add(candidates) for ref = 0, 1, 2, ...: replays FuseDepthMaps' marks (a
 //     consumed reference pixel is skipped, consumed source pixels are dropped) and fuses the
 //     rest with the same arithmetic. It needs one byte per map pixel of all views plus one
-//     view's candidates at a time, not every map in memory.
+//     view's candidates at a time (28 bytes per candidate pixel and per agreeing source), not
+//     every map in memory.
 #pragma once
 #include <Eigen/Core>
 
@@ -22,30 +23,37 @@
 namespace sdmvs {
 
 struct FusionCandidates {
-  // One agreeing source pixel.
+  // One agreeing source pixel. Depth and normal are the map's float values: the merge derives
+  // the world point and normal from them with the same code as FuseDepthMaps (fusion_rule.h).
   struct Source {
     uint32_t view = 0;
-    uint32_t pixel = 0;          // y * width + x in the source's maps
-    Eigen::Vector3d point;       // world point of the source's depth
-    Eigen::Vector3d normal;      // unit world normal of the source
+    uint32_t pixel = 0;              // y * width + x in the source's maps
+    float depth = 0;
+    std::array<float, 3> normal{};   // camera frame, as in the normal map
     std::array<uint8_t, 3> rgb{};
-    bool has_rgb = false;        // the source view has colours
+    bool has_rgb = false;            // the source view has colours
   };
   // One reference pixel with at least min_consistent agreeing sources.
   struct Pixel {
-    uint32_t pixel = 0;          // y * width + x in the reference's maps
-    double depth = 0;
-    Eigen::Vector3d point;       // world point
-    Eigen::Vector3d normal;      // unit world normal
+    uint32_t pixel = 0;              // y * width + x in the reference's maps
+    float depth = 0;
+    std::array<float, 3> normal{};
     std::array<uint8_t, 3> rgb{};
     bool has_rgb = false;
-    uint32_t num_sources = 0;    // its entries in `sources`, following the previous pixel's
+    uint32_t num_sources = 0;        // its entries in `sources`, following the previous pixel's
   };
   uint32_t ref = 0;
   int width = 0;   // of the reference's maps; 0 for a view without maps
   int height = 0;
   std::vector<Pixel> pixels;     // in pixel order
   std::vector<Source> sources;   // per pixel, in the order of the view's source list
+};
+
+// Where a view's maps sit, as the merge needs it: the camera scaled to the maps' size.
+struct FusionMapFrame {
+  Camera camera;
+  int width = 0;   // 0: the view has no maps
+  int height = 0;
 };
 
 // Phase 1 for reference view `ref`. views[i] may be null except for `ref` and its sources
@@ -61,14 +69,15 @@ FusionCandidates ReadFusionCandidates(const std::string& path);  // throws Error
 // Phase 2.
 class FusionMerger {
  public:
-  // map_pixels[i]: width * height of view i's maps (0 for a view without maps).
-  FusionMerger(const std::vector<size_t>& map_pixels, const FusionOptions& options);
+  // frames[i]: view i's maps (width 0 for a view without maps).
+  FusionMerger(const std::vector<FusionMapFrame>& frames, const FusionOptions& options);
   // Candidates of view `ref`; call for every view, in increasing ref order.
   void Add(const FusionCandidates& candidates);
   // The fused cloud (points, normals, colours, visibility), as FuseDepthMaps makes it.
   PointCloud Take();
 
  private:
+  std::vector<FusionMapFrame> frames_;
   std::vector<std::vector<uint8_t>> consumed_;
   int min_consistent_;
   int next_ref_ = 0;
