@@ -22,6 +22,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -76,6 +77,15 @@ uint64_t FolderBytes(const std::string& folder) {
     if (it->is_regular_file()) bytes += it->file_size();
   }
   return bytes;
+}
+
+// CPU seconds (user + system) of every finished child process so far, grandchildren included
+// (mpirun waits for its ranks): what a run got of the shared cores.
+double ChildrenCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_CHILDREN, &usage);
+  return usage.ru_utime.tv_sec + usage.ru_stime.tv_sec +
+         1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
 }
 
 double Seconds(std::chrono::steady_clock::time_point start) {
@@ -151,7 +161,7 @@ int Run(int argc, char** argv) {
   struct Measured {
     int ranks = 0;
     nlohmann::json report;
-    double depth_seconds = 0, fusion_seconds = 0, wall_seconds = 0;
+    double depth_seconds = 0, fusion_seconds = 0, wall_seconds = 0, cpu_seconds = 0;
     std::string load_before, load_after, launcher;
   };
   std::vector<Measured> runs;
@@ -172,11 +182,13 @@ int Run(int argc, char** argv) {
       continue;
     }
     m.load_before = LoadAverage();
+    const double cpu_before = ChildrenCpuSeconds();
     const auto start = std::chrono::steady_clock::now();
     if (std::system(command.c_str()) != 0) {
       throw sdmvs::Error("run failed (see " + out + ".log): " + command);
     }
     m.wall_seconds = Seconds(start);
+    m.cpu_seconds = ChildrenCpuSeconds() - cpu_before;
     m.load_after = LoadAverage();
     m.report = nlohmann::json::parse(ReadText(out + "/sdmvs-report.json"));
     m.depth_seconds = m.report["seconds"]["depth"].get<double>();
@@ -191,7 +203,10 @@ int Run(int argc, char** argv) {
         {"views", num_views}, {"view_passes", view_passes},
         {"width", ws.model.views[0].camera.width}, {"height", ws.model.views[0].camera.height},
         {"depth_seconds", m.depth_seconds}, {"fusion_seconds", m.fusion_seconds},
-        {"wall_seconds", m.wall_seconds}, {"views_per_minute", num_views * 60.0 / m.depth_seconds},
+        {"wall_seconds", m.wall_seconds}, {"cpu_seconds", m.cpu_seconds},
+        // The share of the machine's cores this run got; the rest went to other processes.
+        {"core_share", m.cpu_seconds / (m.wall_seconds * sysconf(_SC_NPROCESSORS_ONLN))},
+        {"views_per_minute", num_views * 60.0 / m.depth_seconds},
         {"view_passes_per_minute", view_passes * 60.0 / m.depth_seconds},
         {"patch_match_busy_fraction", busy / (ranks * m.depth_seconds)}};
     std::cout << line.dump() << std::endl;
@@ -199,8 +214,10 @@ int Run(int argc, char** argv) {
   }
   if (runs.empty()) throw sdmvs::Error("nothing ran");
 
-  // ---- the model, fitted to the first (fewest ranks) run ----
-  const Measured& base = runs.front();
+  // ---- the model, fitted to the run with the fewest ranks (no idle time in its overhead) ----
+  const Measured& base = *std::min_element(runs.begin(), runs.end(), [](const Measured& a, const Measured& b) {
+    return a.ranks < b.ranks;
+  });
   std::vector<double> pass_evals(geom_passes + 1, 0), pass_work(geom_passes + 1, 0);
   double total_evals = 0, total_seconds = 0, total_pixels = 0;
   struct Sample {
@@ -297,12 +314,13 @@ int Run(int argc, char** argv) {
   // ---- table ----
   std::printf("\nmeasured on %s (%ld cores)\n", base.report["device"].get<std::string>().c_str(),
               sysconf(_SC_NPROCESSORS_ONLN));
-  std::printf("%-6s %-26s %10s %10s %12s %14s\n", "ranks", "launcher", "depth s", "fusion s",
-              "views/min", "load before");
+  std::printf("%-6s %-18s %9s %9s %10s %8s %11s %s\n", "ranks", "launcher", "depth s",
+              "fusion s", "views/min", "CPU s", "core share", "load before");
+  const long cores = sysconf(_SC_NPROCESSORS_ONLN);
   for (const Measured& m : runs) {
-    std::printf("%-6d %-26s %10.1f %10.2f %12.2f %14s\n", m.ranks, m.launcher.c_str(),
+    std::printf("%-6d %-18s %9.1f %9.2f %10.2f %8.1f %11.2f %s\n", m.ranks, m.launcher.c_str(),
                 m.depth_seconds, m.fusion_seconds, num_views * 60.0 / m.depth_seconds,
-                m.load_before.c_str());
+                m.cpu_seconds, m.cpu_seconds / (m.wall_seconds * cores), m.load_before.c_str());
   }
   std::printf("\nmodel: %d views of %dx%d, %d sources, %d+%dx%d iterations; %.3g evaluations/s "
               "(%s); fit error <= %.0f %%\n",

@@ -12,6 +12,8 @@
 // with MPI_Iprobe so that it can also watch the heartbeats. At most one thread calls MPI at any
 // time (the compute threads never do), which MPI_THREAD_SERIALIZED allows. A phase ends with a
 // broadcast of its outcome from rank 0, which also is the barrier the geometric passes need.
+// An MPI library without MPI_THREAD_SERIALIZED (rare) gets a rank 0 that only dispatches, and
+// no heartbeats (so no silence timeout).
 //
 // Faults: a rank that dies makes mpirun (and srun --kill-on-bad-exit) end the job with SIGTERM;
 // rank 0 then prints one line saying so. Under a launcher that lets the job run on, rank 0
@@ -30,6 +32,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <mutex>
 #include <thread>
 
@@ -204,7 +207,7 @@ class MpiCluster final : public Cluster {
       try {
         on_result(tasks[pos].id, rank, record);
       } catch (const std::exception& e) {
-        fail(pos, 0, e.what());
+        fail(pos, rank, e.what());
       }
     };
     auto fail_locked = [&](size_t pos, int rank, const std::string& what) {
@@ -213,7 +216,6 @@ class MpiCluster final : public Cluster {
     };
 
     std::thread dispatcher;
-    std::string dispatch_error;
     if (size_ > 1) {
       auto dispatch = [&]() {
         try {
@@ -258,7 +260,7 @@ class MpiCluster final : public Cluster {
       MPI_Status status;
       Check(MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, comm_, &flag, &status), "MPI_Iprobe");
       if (!flag) {
-        CheckSilence(tasks, workers);
+        if (threaded_) CheckSilence(tasks, workers);  // without threads there are no heartbeats
         std::this_thread::sleep_for(pause);
         pause = std::min(pause * 2, std::chrono::microseconds(10000));
         continue;
@@ -370,7 +372,8 @@ class MpiCluster final : public Cluster {
       std::string record, what;
       bool ok = true;
       {
-        Heartbeat heartbeat(this);
+        std::unique_ptr<Heartbeat> heartbeat;
+        if (threaded_) heartbeat = std::make_unique<Heartbeat>(this);
         try {
           record = run(assignment[1]);
         } catch (const std::exception& e) {

@@ -16,7 +16,11 @@ namespace sdmvs {
 void WriteFileAtomically(const std::string& path,
                          const std::function<void(std::ostream&)>& write) {
   Require(!path.empty(), "cannot write a file with an empty name");
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  // Host and pid: ranks of an MPI job on different nodes (often containers with equal pids)
+  // may write the same file (the kernel cache) on a shared file system at the same time.
+  char host[256] = {};
+  if (::gethostname(host, sizeof(host) - 1) != 0) host[0] = '\0';
+  const std::string tmp = path + ".tmp." + host + "." + std::to_string(::getpid());
   auto fail = [&](const std::string& why) {
     std::error_code ignored;
     fs::remove(tmp, ignored);

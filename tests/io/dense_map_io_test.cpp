@@ -45,7 +45,10 @@ TEST(DenseMapIo, WritesExactBytes) {
   const std::string bytes = FileBytes(path);
   EXPECT_EQ(static_cast<unsigned char>(bytes[8]), 0x80);
   EXPECT_EQ(static_cast<unsigned char>(bytes[9]), 0x3F);
-  EXPECT_FALSE(std::filesystem::exists(path + ".tmp." + std::to_string(::getpid())));
+  // No temporary file (<path>.tmp.<host>.<pid>) is left next to it.
+  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(path).parent_path())) {
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
+  }
 }
 
 TEST(DenseMapIo, RoundTripsPlanarMultiChannel) {

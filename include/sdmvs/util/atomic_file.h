@@ -1,4 +1,4 @@
-// Atomic file writes: content goes to "<path>.tmp.<pid>" and is renamed over `path` only
+// Atomic file writes: content goes to "<path>.tmp.<host>.<pid>" and is renamed over `path` only
 // after it was written and flushed completely, so a final name never shows a partial file.
 #pragma once
 #include <functional>
