@@ -888,7 +888,9 @@ int Main(int argc, char** argv) {
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
     std::string where = "sdmvs";
     for (CLI::App* sub : app.get_subcommands()) where += " " + sub->get_name();
-    if (LaunchedRank() == 0) std::cerr << "error: " << e.what() << " (see '" << where << " --help')\n";
+    if (LaunchedRank() == 0) {
+      std::cerr << "error: " << e.what() << " (see '" << where << " --help')\n";
+    }
     return 2;
   }
 

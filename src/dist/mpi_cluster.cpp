@@ -153,7 +153,8 @@ class MpiCluster final : public Cluster {
                       MPI_CHAR, 0, comm_),
           "MPI_Gatherv");
     std::vector<std::string> result;
-    for (size_t r = 0; r < lengths.size(); ++r) result.push_back(all.substr(offsets[r], lengths[r]));
+    for (size_t r = 0; r < lengths.size(); ++r)
+      result.push_back(all.substr(offsets[r], lengths[r]));
     return result;
   }
 
@@ -312,8 +313,8 @@ class MpiCluster final : public Cluster {
       if (!waiting_for_it) continue;
       const double silent = std::chrono::duration<double>(now - w.last_heard).count();
       if (silent <= options_.timeout_seconds) continue;
-      const std::string doing =
-          w.pos >= 0 ? "while computing " + tasks[w.pos].label : std::string("before asking for work");
+      const std::string doing = w.pos >= 0 ? "while computing " + tasks[w.pos].label
+                                           : std::string("before asking for work");
       std::fprintf(stderr,
                    "error: sdmvs rank %d sent nothing for %.0f s %s (--mpi_timeout %.0f): it died "
                    "or hangs; rerun the same command to resume from the view passes already "

@@ -76,7 +76,9 @@ class RecentViews {
 // (which share sources) reuse loads.
 size_t CacheCapacity(const Workspace& ws) {
   size_t max_sources = 0;
-  for (const Problem& problem : ws.problems) max_sources = std::max(max_sources, problem.srcs.size());
+  for (const Problem& problem : ws.problems) {
+    max_sources = std::max(max_sources, problem.srcs.size());
+  }
   return 2 * (max_sources + 1);
 }
 
@@ -220,7 +222,8 @@ class ViewPassRunner {
       : ws_(ws), options_(options), stage_(stage), device_(device),
         images_(CacheCapacity(ws), [&ws](int view) { return LoadViewImage(ws, view); }),
         labels_(CacheCapacity(ws), [this](int view) {
-          return InstanceMaskForView(ws_.root, ws_.model.views[view], images_.Get(view), segmentation_);
+          return InstanceMaskForView(ws_.root, ws_.model.views[view], images_.Get(view),
+                                     segmentation_);
         }) {
     segmentation_ = stage.segmentation;
     if (options.UsesInstanceMasks()) {
@@ -265,7 +268,9 @@ class ViewPassRunner {
         }
         EmOptions em;
         em.eta = options_.em_eta;
-        it = em_pixels_.emplace(view, ReliablePixels(images_.Get(view), v.camera, src_images, src_cams, em)).first;
+        it = em_pixels_
+                 .emplace(view, ReliablePixels(images_.Get(view), v.camera, src_images, src_cams, em))
+                 .first;
       }
       in.em_pixels = &it->second;
     }
@@ -280,7 +285,9 @@ class ViewPassRunner {
     if (pass == 0) WriteUserMaps(ws_, view, "photometric", out, problem, options_.max_output_cost);
     if (pass == last_pass) {
       if (pass > 0) WriteUserMaps(ws_, view, "geometric", out, problem, options_.max_output_cost);
-      if (stage_.write_previews) WriteDepthPreview(ws_, view, out, problem, options_.max_output_cost);
+      if (stage_.write_previews) {
+        WriteDepthPreview(ws_, view, out, problem, options_.max_output_cost);
+      }
     }
     WriteDenseMap(IntermediatePath(ws_, view, pass), PackPassMaps(out));  // the commit record
 

@@ -345,7 +345,9 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   // workspace, its map size to rank 0.
   const int num_views = static_cast<int>(workspace.model.views.size());
   size_t max_sources = 0;
-  for (const Problem& problem : workspace.problems) max_sources = std::max(max_sources, problem.srcs.size());
+  for (const Problem& problem : workspace.problems) {
+    max_sources = std::max(max_sources, problem.srcs.size());
+  }
   FusionViewCache cache(workspace, options, 2 * (max_sources + 1));
   std::vector<FusionMapFrame> frames(num_views);
   std::vector<ClusterTask> tasks;
@@ -357,12 +359,12 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   cluster.RunTasks(
       tasks,
       [&](int ref) {
+        // The cache holds 2 * (1 + max sources) views, so none of this task's is evicted.
         std::vector<const FusionView*> views(num_views, nullptr);
         views[ref] = cache.Get(ref);
         for (int s : workspace.problems[ref].srcs) {
           if (s >= 0 && s < num_views && s != ref) views[s] = cache.Get(s);
         }
-        views[ref] = cache.Get(ref);  // a source's load may have evicted it; capacity >= srcs + 1
         const FusionCandidates candidates =
             FindFusionCandidates(views, workspace.problems, options, ref);
         WriteFusionCandidates(CandidatesPath(workspace, ref), candidates);

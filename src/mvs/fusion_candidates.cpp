@@ -73,9 +73,9 @@ FusionCandidates FindFusionCandidates(const std::vector<const FusionView*>& view
     Require(views[s] != nullptr, "fusion: source view " + std::to_string(s) + " of view " +
                                      std::to_string(ref) + " is not loaded");
     if (views[s]->depth.Empty()) continue;
-    sources.push_back({static_cast<uint32_t>(s), views[s],
-                       ProjectionCache(views[s]->camera, views[s]->depth.width,
-                                       views[s]->depth.height)});
+    sources.push_back(
+        {static_cast<uint32_t>(s), views[s],
+         ProjectionCache(views[s]->camera, views[s]->depth.width, views[s]->depth.height)});
   }
   const ProjectionCache rc(rv.camera, rv.depth.width, rv.depth.height);
   const Thresholds limits(options);
@@ -174,7 +174,8 @@ FusionCandidates ReadFusionCandidates(const std::string& path) {
   for (FusionCandidates::Pixel& p : c.pixels) {
     const size_t at = r.Offset();
     p.pixel = r.Read<uint32_t>("pixel");
-    if (p.pixel >= map_pixels) r.FailAt(at, "pixel " + std::to_string(p.pixel) + " outside the map");
+    if (p.pixel >= map_pixels)
+      r.FailAt(at, "pixel " + std::to_string(p.pixel) + " outside the map");
     p.depth = r.Read<float>("depth");
     p.normal = ReadNormal(r, "normal");
     p.has_rgb = ReadColour(r, &p.rgb);
@@ -215,9 +216,9 @@ void FusionMerger::Add(const FusionCandidates& c) {
   ++next_ref_;
   const FusionMapFrame& frame = frames_[c.ref];
   Require(c.width == frame.width && c.height == frame.height,
-          "fusion merge: view " + std::to_string(c.ref) + " has " + std::to_string(c.width) +
-              "x" + std::to_string(c.height) + " candidates but " + std::to_string(frame.width) +
-              "x" + std::to_string(frame.height) + " maps");
+          "fusion merge: view " + std::to_string(c.ref) + " has " + std::to_string(c.width) + "x" +
+              std::to_string(c.height) + " candidates but " + std::to_string(frame.width) + "x" +
+              std::to_string(frame.height) + " maps");
   if (c.pixels.empty()) return;
   // Projections of the reference and of every view it names, made once per reference.
   std::vector<std::unique_ptr<ProjectionCache>> cameras(frames_.size());
@@ -257,7 +258,8 @@ void FusionMerger::Add(const FusionCandidates& c) {
     agreements.clear();
     for (const FusionCandidates::Source* s : kept) {
       const ProjectionCache& sc = camera(s->view);
-      Agreement a{s->view, PixelPoint(sc, s->pixel, s->depth), {}, s->has_rgb ? s->rgb.data() : nullptr};
+      Agreement a{
+          s->view, PixelPoint(sc, s->pixel, s->depth), {}, s->has_rgb ? s->rgb.data() : nullptr};
       Require(PixelNormal(sc, s->normal.data(), &a.normal),
               "fusion merge: view " + std::to_string(s->view) + " pixel " +
                   std::to_string(s->pixel) + " has no normal");

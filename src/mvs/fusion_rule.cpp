@@ -95,7 +95,8 @@ void AppendFusedPoint(const RefPixel& ref, uint32_t ref_view, const uint8_t* ref
   std::array<uint8_t, 3> color{128, 128, 128};
   if (color_count > 0) {
     for (int c = 0; c < 3; ++c) {
-      color[c] = static_cast<uint8_t>(std::clamp(std::lround(color_sum[c] / color_count), 0L, 255L));
+      color[c] =
+          static_cast<uint8_t>(std::clamp(std::lround(color_sum[c] / color_count), 0L, 255L));
     }
   }
   cloud->colors.push_back(color);

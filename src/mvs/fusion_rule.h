@@ -5,7 +5,6 @@
 // where a compiler could contract differently after inlining (e.g. into FMAs).
 #pragma once
 #include <Eigen/Dense>
-
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -29,8 +28,13 @@ struct ProjectionCache {
   int height = 0;
 
   ProjectionCache(const Camera& camera, int map_width, int map_height)
-      : K(camera.K), K_inv(camera.K.inverse()), R(camera.R), R_t(camera.R.transpose()),
-        t(camera.t), width(map_width), height(map_height) {}
+      : K(camera.K),
+        K_inv(camera.K.inverse()),
+        R(camera.R),
+        R_t(camera.R.transpose()),
+        t(camera.t),
+        width(map_width),
+        height(map_height) {}
 
   // World point of pixel (x, y) (its centre) at camera-z depth.
   Eigen::Vector3d PixelToWorld(int x, int y, double depth) const {
@@ -64,20 +68,18 @@ Eigen::Vector3d PixelPoint(const ProjectionCache& camera, size_t pixel, double d
 bool PixelNormal(const ProjectionCache& camera, const float normal[3], Eigen::Vector3d* n_w);
 
 // False when the depth or the normal of (x, y) is missing or not finite.
-bool MakeRefPixel(const FusionView& rv, const ProjectionCache& rc, int x, int y,
-                         RefPixel* out);
+bool MakeRefPixel(const FusionView& rv, const ProjectionCache& rc, int x, int y, RefPixel* out);
 
 // The pixel of source `sc` that world point X falls in; false when it is behind the camera or
 // outside the map.
-bool ProjectToSource(const ProjectionCache& sc, const Eigen::Vector3d& X,
-                            size_t* src_pixel);
+bool ProjectToSource(const ProjectionCache& sc, const Eigen::Vector3d& X, size_t* src_pixel);
 
 // The three tests (reprojection error, relative depth difference, normal angle) of source
 // pixel `src_pixel` against the reference pixel; on success, the source's world point and
 // unit world normal.
 bool SourceAgrees(const RefPixel& ref, const ProjectionCache& rc, const FusionView& sv,
-                         const ProjectionCache& sc, size_t src_pixel, const Thresholds& limits,
-                         Eigen::Vector3d* point, Eigen::Vector3d* normal);
+                  const ProjectionCache& sc, size_t src_pixel, const Thresholds& limits,
+                  Eigen::Vector3d* point, Eigen::Vector3d* normal);
 
 // One agreeing source pixel as the accumulation needs it.
 struct Agreement {
@@ -89,6 +91,6 @@ struct Agreement {
 
 // The fused point: the mean of the reference and agreeing points, normals and colours.
 void AppendFusedPoint(const RefPixel& ref, uint32_t ref_view, const uint8_t* ref_rgb,
-                             const std::vector<Agreement>& agreements, PointCloud* cloud);
+                      const std::vector<Agreement>& agreements, PointCloud* cloud);
 
 }  // namespace sdmvs::fusion_rule

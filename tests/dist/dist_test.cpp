@@ -12,21 +12,19 @@
 //    one line naming the view and the rank, without an abort.
 // The MPI tests skip when sdmvs was built without MPI or mpirun is absent. As root (CI
 // containers) mpirun needs --allow-run-as-root; --oversubscribe lets 4 ranks share 2 cores.
-#include <gtest/gtest.h>
-
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <nlohmann/json.hpp>
-
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -50,7 +48,7 @@ using Clock = std::chrono::steady_clock;
 
 // Small enough for 2 shared cores (each run ~10 s of CPU), large enough that 4 ranks all get
 // views and that a kill lands while work is left.
-#define SDMVS_TEST_DEPTH_OPTIONS \
+#define SDMVS_TEST_DEPTH_OPTIONS                                               \
   "--seed 7 --PatchMatch.num_iterations 2 --PatchMatch.num_geom_iterations 1 " \
   "--PatchMatch.window_radius 3"
 const char kDepthOptions[] = SDMVS_TEST_DEPTH_OPTIONS;  // all but num_geom_passes
@@ -233,22 +231,23 @@ const Reference& SharedReference() {
     bool fresh = fs::exists(marker) && ReadText(marker.string()) == recipe;
     for (const char* app : {"sdmvs", "sdmvs-synth"}) {
       std::error_code ec;
-      fresh = fresh && fs::last_write_time(test::BinaryPath(app), ec) <= fs::last_write_time(marker, ec);
+      fresh = fresh &&
+              fs::last_write_time(test::BinaryPath(app), ec) <= fs::last_write_time(marker, ec);
     }
     if (!fresh) {
       fs::remove_all(r.scene);
       fs::remove_all(r.plain);
       fs::remove(marker);
       std::string output;
-      const int synth = test::RunCommand(
-          Quote(test::BinaryPath("sdmvs-synth")) + " " + Quote(r.scene) +
-              " --num_views 6 --width 160 --height 120 --seed 5 --quiet",
-          &output);
+      const int synth =
+          test::RunCommand(Quote(test::BinaryPath("sdmvs-synth")) + " " + Quote(r.scene) +
+                               " --num_views 6 --width 160 --height 120 --seed 5 --quiet",
+                           &output);
       if (synth != 0) throw Error("sdmvs-synth failed: " + output);
-      const int run = test::RunCommand(Quote(test::BinaryPath("sdmvs")) + " run " + Quote(r.scene) +
-                                           " --output_path " + Quote(r.plain) + " " + kRunOptions +
-                                           " --quiet",
-                                       &output);
+      const int run =
+          test::RunCommand(Quote(test::BinaryPath("sdmvs")) + " run " + Quote(r.scene) +
+                               " --output_path " + Quote(r.plain) + " " + kRunOptions + " --quiet",
+                           &output);
       if (run != 0) throw Error("plain sdmvs run failed: " + output);
       std::ofstream(marker) << recipe;
     }
@@ -317,8 +316,14 @@ TEST(DistUnit, DeviceListGivesEachNodeLocalRankItsEntry) {
 }
 
 TEST(DistUnit, LauncherIsDetectedFromTheEnvironment) {
-  const char* names[] = {"OMPI_COMM_WORLD_SIZE", "OMPI_COMM_WORLD_RANK", "PMI_SIZE", "PMI_RANK",
-                         "PMIX_RANK", "PMIX_SIZE", "SLURM_STEP_NUM_TASKS", "SLURM_PROCID"};
+  const char* names[] = {"OMPI_COMM_WORLD_SIZE",
+                         "OMPI_COMM_WORLD_RANK",
+                         "PMI_SIZE",
+                         "PMI_RANK",
+                         "PMIX_RANK",
+                         "PMIX_SIZE",
+                         "SLURM_STEP_NUM_TASKS",
+                         "SLURM_PROCID"};
   std::vector<std::pair<std::string, std::string>> saved;
   for (const char* name : names) {
     if (const char* value = std::getenv(name)) saved.emplace_back(name, value);
@@ -438,9 +443,9 @@ TEST_F(Dist, ViewShardsRunInRoundsGiveTheSameBytes) {
       ASSERT_EQ(r.code, 0) << r.err;
     }
   }
-  const Result fuse = Shell(Sdmvs() + " fuse " + Quote(ref.scene) + " --output_path " + Quote(out) +
-                                " --quiet",
-                            dir_, "fuse");
+  const Result fuse =
+      Shell(Sdmvs() + " fuse " + Quote(ref.scene) + " --output_path " + Quote(out) + " --quiet",
+            dir_, "fuse");
   ASSERT_EQ(fuse.code, 0) << fuse.err;
   EXPECT_EQ(CompareOutputs(ref.plain, out), "");
 }
@@ -515,8 +520,9 @@ TEST_F(DistMpi, KilledRankEndsTheJobAndARerunResumesWithTheSameBytes) {
 TEST_F(DistMpi, SilentRankIsNamedAfterTheTimeout) {
   const std::string out = dir_ + "/stopped";
   const std::string tag = "stop-" + std::to_string(getpid());
-  Background job("env SDMVS_TEST_JOB=" + tag + " " + Mpirun(3) + RunCommandFor(out, "--mpi_timeout 3"),
-                 dir_, "job");
+  Background job(
+      "env SDMVS_TEST_JOB=" + tag + " " + Mpirun(3) + RunCommandFor(out, "--mpi_timeout 3"), dir_,
+      "job");
   ASSERT_TRUE(job.started());
   const Clock::time_point deadline = Clock::now() + std::chrono::seconds(120);
   while (CompletePasses(out).empty() && job.Running() && Clock::now() < deadline) {
@@ -551,7 +557,8 @@ TEST_F(DistMpi, FailingViewEndsTheJobWithOneLineNamingViewAndRank) {
   EXPECT_NE(line.find("cannot write '" + out + "/stereo/depth_maps/view_00.png.photometric.bin'"),
             std::string::npos)
       << line;
-  EXPECT_EQ(r.err.find("error:", at + 1), std::string::npos) << "more than one error line:\n" << r.err;
+  EXPECT_EQ(r.err.find("error:", at + 1), std::string::npos) << "more than one error line:\n"
+                                                             << r.err;
   EXPECT_EQ(r.err.find("MPI_ABORT"), std::string::npos) << "the job was aborted:\n" << r.err;
 }
 

@@ -11,7 +11,6 @@
 //     every map in memory.
 #pragma once
 #include <Eigen/Core>
-
 #include <array>
 #include <cstdint>
 #include <string>
@@ -27,32 +26,32 @@ struct FusionCandidates {
   // the world point and normal from them with the same code as FuseDepthMaps (fusion_rule.h).
   struct Source {
     uint32_t view = 0;
-    uint32_t pixel = 0;              // y * width + x in the source's maps
+    uint32_t pixel = 0;  // y * width + x in the source's maps
     float depth = 0;
-    std::array<float, 3> normal{};   // camera frame, as in the normal map
+    std::array<float, 3> normal{};  // camera frame, as in the normal map
     std::array<uint8_t, 3> rgb{};
-    bool has_rgb = false;            // the source view has colours
+    bool has_rgb = false;  // the source view has colours
   };
   // One reference pixel with at least min_consistent agreeing sources.
   struct Pixel {
-    uint32_t pixel = 0;              // y * width + x in the reference's maps
+    uint32_t pixel = 0;  // y * width + x in the reference's maps
     float depth = 0;
     std::array<float, 3> normal{};
     std::array<uint8_t, 3> rgb{};
     bool has_rgb = false;
-    uint32_t num_sources = 0;        // its entries in `sources`, following the previous pixel's
+    uint32_t num_sources = 0;  // its entries in `sources`, following the previous pixel's
   };
   uint32_t ref = 0;
-  int width = 0;   // of the reference's maps; 0 for a view without maps
+  int width = 0;  // of the reference's maps; 0 for a view without maps
   int height = 0;
-  std::vector<Pixel> pixels;     // in pixel order
-  std::vector<Source> sources;   // per pixel, in the order of the view's source list
+  std::vector<Pixel> pixels;    // in pixel order
+  std::vector<Source> sources;  // per pixel, in the order of the view's source list
 };
 
 // Where a view's maps sit, as the merge needs it: the camera scaled to the maps' size.
 struct FusionMapFrame {
   Camera camera;
-  int width = 0;   // 0: the view has no maps
+  int width = 0;  // 0: the view has no maps
   int height = 0;
 };
 
