@@ -20,11 +20,13 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <type_traits>
 #include <vector>
 
 #include "sdmvs/cl/devices.h"
 #include "sdmvs/core/error.h"
+#include "sdmvs/dist/cluster.h"
 #include "sdmvs/eval/cloud_eval.h"
 #include "sdmvs/eval/depth_eval.h"
 #include "sdmvs/geometry/point_cleanup.h"
@@ -129,6 +131,8 @@ struct Settings {
   std::string views;        // --views i:j
   std::string config_path;  // --config
   bool quiet = false;
+  bool mpi = false;         // --mpi: spread the work over the ranks of an MPI job
+  ClusterOptions cluster;   // --mpi_timeout
   bool check_devices = false;
   bool peak_devices = false;
   std::string help_topic;
@@ -170,6 +174,13 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
                   "INI file with [general], [PatchMatch], [Fusion] sections; flags given on "
                   "the command line win")
       ->group(general);
+  if (flags.depth || flags.fusion) {
+    app->add_flag("--mpi", s.mpi,
+                  "spread the views over the ranks of an MPI job (automatic under mpirun / srun)")
+        ->group(general);
+    AddValue(app, "--mpi_timeout", s.cluster.timeout_seconds,
+             "seconds a busy rank may stay silent before the MPI job is ended", general);
+  }
   if (flags.depth) {
     VisitDepthStageOptions(s.stage, [&](const char* name, auto& value, const char* help) {
       AddValue(app, std::string("--") + name, value, help, general);
@@ -352,14 +363,19 @@ bool CoversAllViews(const DepthStageOptions& stage, size_t num_views) {
          (stage.view_end < 0 || stage.view_end >= static_cast<int>(num_views));
 }
 
-void PrintBanner(Settings& s, bool depth, bool fusion, std::string* device_line) {
+void PrintBanner(Settings& s, bool depth, bool fusion, const Cluster& cluster,
+                 std::string* device_line) {
   if (depth) {
-    s.device = SelectDevice(s.stage.device);
+    s.device = SelectDevice(DeviceSpecForRank(s.stage.device, cluster.local_rank()));
     *device_line = s.device.Describe();
   }
   if (s.quiet) return;
   std::cout << "sdmvs " << SDMVS_VERSION << "\n";
   if (depth) std::cout << "device: " << *device_line << "\n";
+  if (cluster.size() > 1) {
+    std::cout << "MPI: " << cluster.size() << " ranks (rank 0 on " << cluster.host()
+              << "; the report lists every rank's device)\n";
+  }
   // The options as INI sections, so that the banner can be pasted into a --config file.
   std::cout << "[general]\n";
   if (depth) s.stage.Print();
@@ -426,8 +442,9 @@ Workspace LoadAndDescribe(const Settings& s) {
 // Flushed: whoever watches the log (or a test) knows that fusion starts now.
 void PrintDepthReport(const DepthStageReport& report) {
   std::cout << "depth: " << report.views_computed << " view passes computed, "
-            << report.views_skipped << " skipped (outputs exist) in " << Seconds(report.seconds)
-            << std::endl;
+            << report.views_skipped << " skipped (outputs exist) in " << Seconds(report.seconds);
+  if (report.ranks > 1) std::cout << " on " << report.ranks << " ranks";
+  std::cout << std::endl;  // flushed: a log watcher knows the depth stage is over
 }
 
 // The memory estimate, after the workspace is loaded and before any work (part of the banner).
@@ -451,30 +468,45 @@ void PrintMemoryEstimate(const Settings& s, const Workspace& workspace, bool dep
   std::cout << std::flush;
 }
 
+// Fusion across the ranks when there are several (same bytes), else the one-pass path, which
+// is faster in one process (no candidate files).
+FusionReport Fuse(const Workspace& workspace, const Settings& s, Cluster& cluster) {
+  return cluster.size() > 1 ? RunFusion(workspace, s.fusion, s.stage.overwrite, cluster)
+                            : RunFusion(workspace, s.fusion, s.stage.overwrite);
+}
+
 void PrintFusionReport(const FusionReport& report) {
   std::cout << "fused.ply: " << report.path << " (" << report.num_points << " points";
   if (report.seconds > 0) std::cout << ", fused in " << Seconds(report.seconds);
   std::cout << ")\n";
 }
 
-int RunDepth(Settings& s) {
-  std::string device;
-  PrintBanner(s, true, false, &device);
-  const Workspace workspace = LoadAndDescribe(s);
-  CheckViewRange(s.stage, workspace.model.views.size());
-  PrintMemoryEstimate(s, workspace, true, false);
-  const DepthStageReport report = RunDepthStage(workspace, s.patch_match, s.stage);
-  PrintDepthReport(report);
+// The banner, the workspace and the --views check, on every rank: they fail alike everywhere
+// (a missing file, a bad option), and then the job ends with one message.
+Workspace Prepare(Settings& s, Cluster& cluster, bool depth, bool fusion) {
+  Workspace workspace;
+  RunOnEveryRank(cluster, [&] {
+    std::string device;
+    PrintBanner(s, depth, fusion, cluster, &device);
+    workspace = LoadAndDescribe(s);
+    if (depth) CheckViewRange(s.stage, workspace.model.views.size());
+    const size_t n = workspace.model.views.size();
+    PrintMemoryEstimate(s, workspace, depth, fusion && (!depth || CoversAllViews(s.stage, n)));
+  });
+  return workspace;
+}
+
+int RunDepth(Settings& s, Cluster& cluster) {
+  const Workspace workspace = Prepare(s, cluster, true, false);
+  const DepthStageReport report = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
+  if (cluster.IsRoot()) PrintDepthReport(report);
   return 0;
 }
 
-int RunFuse(Settings& s) {
-  std::string device;
-  PrintBanner(s, false, true, &device);
-  const Workspace workspace = LoadAndDescribe(s);
-  PrintMemoryEstimate(s, workspace, false, true);
-  const FusionReport report = RunFusion(workspace, s.fusion, s.stage.overwrite);
-  PrintFusionReport(report);
+int RunFuse(Settings& s, Cluster& cluster) {
+  const Workspace workspace = Prepare(s, cluster, false, true);
+  const FusionReport report = Fuse(workspace, s, cluster);
+  if (cluster.IsRoot()) PrintFusionReport(report);
   return 0;
 }
 
@@ -586,17 +618,30 @@ int RunExport(ExportSettings& e) {
   return 0;
 }
 
-int RunAll(Settings& s, const std::vector<std::string>& argv) {
-  const auto start = Clock::now();
-  std::string device;
-  PrintBanner(s, true, true, &device);
-  const auto load_start = Clock::now();
-  const Workspace workspace = LoadAndDescribe(s);
-  const double load_seconds = SecondsSince(load_start);
-  CheckViewRange(s.stage, workspace.model.views.size());
-  PrintMemoryEstimate(s, workspace, true, CoversAllViews(s.stage, workspace.model.views.size()));
+int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace& workspace,
+              const DepthStageReport& depth, const FusionReport* fused, double load_seconds,
+              Clock::time_point start);
 
-  const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage);
+int RunAll(Settings& s, const std::vector<std::string>& argv, Cluster& cluster) {
+  const auto start = Clock::now();
+  const Workspace workspace = Prepare(s, cluster, true, true);
+  const double load_seconds = SecondsSince(start);
+
+  const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
+  if (CoversAllViews(s.stage, workspace.model.views.size())) {
+    const FusionReport fusion = Fuse(workspace, s, cluster);
+    // Cleanup, meshing and the report are rank 0's; the other ranks are done.
+    if (!cluster.IsRoot()) return 0;
+    return FinishRun(s, argv, workspace, depth, &fusion, load_seconds, start);
+  }
+  if (!cluster.IsRoot()) return 0;
+  return FinishRun(s, argv, workspace, depth, nullptr, load_seconds, start);
+}
+
+// Rank 0's end of `run`: the depth and fusion summaries, cleanup, meshing and the report.
+int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace& workspace,
+              const DepthStageReport& depth, const FusionReport* fused, double load_seconds,
+              Clock::time_point start) {
   PrintDepthReport(depth);
 
   nlohmann::json report;
@@ -605,7 +650,8 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
   report["workspace"] = workspace.root;
   report["format"] = workspace.format;
   report["views"] = workspace.model.views.size();
-  report["device"] = depth.device.empty() ? device : depth.device;
+  report["device"] = depth.device;
+  report["ranks"] = depth.rank_devices;
   report["options"]["general"] = ToJson(s.workspace_options, [](auto& o, auto&& v) {
     VisitWorkspaceOptions(o, v);
   });
@@ -631,14 +677,24 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
                      {"peak_device_bytes", depth.peak_device_bytes},
                      {"estimated_device_bytes", depth.memory.device_bytes},
                      {"estimated_host_bytes", depth.memory.host_bytes}};
+  report["depth"]["computed"] = nlohmann::json::array();
+  for (const ViewPassRecord& r : depth.computed) {
+    report["depth"]["computed"].push_back(
+        {{"view", r.view}, {"pass", r.pass}, {"rank", r.rank}, {"seconds", r.seconds},
+         {"evaluations", r.evaluations}});
+  }
+  report["depth"]["skipped"] = nlohmann::json::array();
+  for (const ViewPassRecord& r : depth.skipped) {
+    report["depth"]["skipped"].push_back({{"view", r.view}, {"pass", r.pass}});
+  }
   report["depth"]["weights"] = nlohmann::json::array();
   for (const PassWeights& w : depth.weights) {
     report["depth"]["weights"].push_back({{"view", w.view}, {"pass", w.pass}, {"w_ms", w.w_ms},
                                           {"w_rp", w.w_rp}, {"w_pc", w.w_pc}, {"em", w.em_log}});
   }
 
-  if (CoversAllViews(s.stage, workspace.model.views.size())) {
-    const FusionReport fusion = RunFusion(workspace, s.fusion, s.stage.overwrite);
+  if (fused != nullptr) {
+    const FusionReport& fusion = *fused;
     PrintFusionReport(fusion);
     report["seconds"]["fusion"] = fusion.seconds;
     report["estimated_fusion_host_bytes"] = EstimateFusionHostBytes(workspace, s.fusion);
@@ -719,6 +775,60 @@ int RunDevices(const Settings& s) {
     return 1;
   }
   return 0;
+}
+
+// Subcommands that do not spread over ranks refuse a multi-rank launch instead of every rank
+// doing the same work into the same files.
+void RequireOneProcess(const std::string& subcommand) {
+  const int ranks = LaunchedRanks();
+  if (ranks > 1) {
+    throw UsageError("sdmvs " + subcommand + " runs in one process, but it was launched as " +
+                     std::to_string(ranks) + " ranks: start it without mpirun / srun (only run, "
+                     "depth and fuse spread over ranks)");
+  }
+}
+
+// Runs `stage` on a cluster: MPI when --mpi is given or a launcher started this process, else
+// this process alone. In an MPI job an error every rank agreed on (JobError) is printed by rank
+// 0 and MPI shuts down cleanly; any other error was seen by this rank alone, possibly while the
+// others wait for it, so it is printed and the whole job is aborted.
+int RunOnCluster(Settings& s, const std::function<int(Cluster&)>& stage) {
+  const bool mpi = s.mpi || LaunchedRanks() > 1 || (LaunchedRanks() == 1 && MpiBuilt());
+  if (!mpi) {
+    std::unique_ptr<Cluster> single = MakeSingleProcessCluster();
+    return stage(*single);
+  }
+  if (!MpiBuilt()) {
+    std::string how = "--mpi";
+    if (LaunchedRanks() > 1) how = std::to_string(LaunchedRanks()) + " ranks (mpirun / srun)";
+    throw UsageError(how + ": this sdmvs was built without MPI (SDMVS_WITH_MPI=OFF); install "
+                     "libopenmpi-dev and rebuild, or run one process (--views i:j shards "
+                     "without MPI)");
+  }
+  std::unique_ptr<Cluster> cluster = StartMpiCluster(s.cluster);
+  if (!cluster->IsRoot()) {
+    s.quiet = true;  // rank 0 prints for the job
+    s.stage.quiet = true;
+  }
+  try {
+    return stage(*cluster);
+  } catch (const JobError& e) {
+    std::cout << std::flush;
+    if (cluster->IsRoot()) std::cerr << std::string("error: ") + e.what() + "\n" << std::flush;
+    return 1;
+  } catch (const std::exception& e) {
+    std::cout << std::flush;
+    if (cluster->size() == 1) throw;
+    // When every rank fails alike (a missing workspace, say), rank 0 aborts first and its line
+    // is the only one; a rank that fails alone speaks after this short wait.
+    if (!cluster->IsRoot()) std::this_thread::sleep_for(std::chrono::seconds(2));
+    // One write: mpirun forwards stderr in pieces, and a split line gets interleaved.
+    const std::string line = "error: rank " + std::to_string(cluster->rank()) + " (" +
+                             cluster->host() + "): " + e.what() + "\n";
+    std::cerr << line << std::flush;
+    cluster->Abort(1);
+  }
+  return 1;  // not reached: Abort ends the process
 }
 
 int Main(int argc, char** argv) {
@@ -821,7 +931,9 @@ int Main(int argc, char** argv) {
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
     std::string where = "sdmvs";
     for (CLI::App* sub : app.get_subcommands()) where += " " + sub->get_name();
-    std::cerr << "error: " << e.what() << " (see '" << where << " --help')\n";
+    if (LaunchedRank() == 0) {
+      std::cerr << "error: " << e.what() << " (see '" << where << " --help')\n";
+    }
     return 2;
   }
 
@@ -846,8 +958,14 @@ int Main(int argc, char** argv) {
     return 0;
   }
   if (*devices) return RunDevices(s);
-  if (*eval) return RunEval(eval_settings);
-  if (*export_depth) return RunExport(export_settings);
+  if (*eval) {
+    RequireOneProcess("eval");
+    return RunEval(eval_settings);
+  }
+  if (*export_depth) {
+    RequireOneProcess("export-depth");
+    return RunExport(export_settings);
+  }
 
   CLI::App* active = *run ? run : (*depth ? depth : (*clean ? clean : (*mesh ? mesh : fuse)));
   ConfigOrigins origins;
@@ -875,11 +993,21 @@ int Main(int argc, char** argv) {
     RethrowWithOrigin(e, origins);
   }
 
-  if (active == run) return RunAll(s, std::vector<std::string>(argv, argv + argc));
-  if (active == depth) return RunDepth(s);
-  if (active == clean) return RunClean(s);
-  if (active == mesh) return RunMesh(s);
-  return RunFuse(s);
+  if (active == clean || active == mesh) {
+    RequireOneProcess(active->get_name());
+    return active == clean ? RunClean(s) : RunMesh(s);
+  }
+  try {
+    s.cluster.Check();
+  } catch (const Error& e) {
+    RethrowWithOrigin(e, origins);
+  }
+  const std::vector<std::string> args(argv, argv + argc);
+  return RunOnCluster(s, [&](Cluster& cluster) {
+    if (active == run) return RunAll(s, args, cluster);
+    if (active == depth) return RunDepth(s, cluster);
+    return RunFuse(s, cluster);
+  });
 }
 
 }  // namespace
@@ -893,7 +1021,8 @@ int main(int argc, char** argv) {
     return sdmvs::Main(argc, argv);
   } catch (const sdmvs::UsageError& e) {
     std::cout << std::flush;
-    std::cerr << "error: " << e.what() << "\n";
+    // Every rank of a launch parses the same command line: one line is enough.
+    if (sdmvs::LaunchedRank() == 0) std::cerr << "error: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
     std::cout << std::flush;

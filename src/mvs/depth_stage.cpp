@@ -1,21 +1,31 @@
 // The depth stage: pass by pass (photometric, then geometric passes), view by view, with
 // resume. Pass p of a view reads only pass p-1 outputs of its sources, so the result does not
-// depend on the order views are processed in (nor on sharding with --views).
+// depend on the order views are processed in, nor on sharding with --views, nor on which rank
+// of an MPI job computes which view: the Cluster hands the views of a pass out and returns when
+// all of them are written.
 #include "sdmvs/mvs/depth_stage.h"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <functional>
+#include <list>
 #include <map>
+#include <memory>
 #include <mutex>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <nlohmann/json.hpp>
+
 #include "sdmvs/core/error.h"
 #include "sdmvs/core/image.h"
+#include "sdmvs/dist/cluster.h"
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/mvs/patch_match.h"
 #include "sdmvs/mvs/reliable_pixels.h"
@@ -35,52 +45,70 @@ std::string IntermediatePath(const Workspace& ws, int view, int pass) {
       .string();
 }
 
-// Images at the working resolution, loaded once per view.
-class ImageCache {
+// The `capacity` most recently used values, by view index, loaded on demand. One view's input
+// needs its reference and its sources at once (1 + max sources entries, the least capacity);
+// beyond the capacity the least recently used entry goes. That bounds a rank's host memory
+// however many views it computes (an unbounded cache would end up holding every image and map
+// of a 1000-view job); a reload gives the same bytes.
+template <typename Value>
+class RecentViews {
  public:
-  explicit ImageCache(const Workspace& ws) : ws_(ws) {}
-  const Image& Get(int view) {
-    auto it = images_.find(view);
-    if (it != images_.end()) return it->second;
-    const View& v = ws_.model.views[view];
-    Image image = LoadImage(v.path);
-    if (image.width != v.camera.width || image.height != v.camera.height) {
-      image = ResizeImage(image, v.camera.width, v.camera.height);
+  RecentViews(size_t capacity, std::function<Value(int)> load)
+      : capacity_(std::max<size_t>(1, capacity)), load_(std::move(load)) {}
+
+  const Value& Get(int view) {
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (it->first == view) {
+        entries_.splice(entries_.begin(), entries_, it);
+        return entries_.front().second;
+      }
     }
-    return images_.emplace(view, std::move(image)).first->second;
+    entries_.emplace_front(view, load_(view));
+    if (entries_.size() > capacity_) entries_.pop_back();
+    return entries_.front().second;
   }
 
  private:
-  const Workspace& ws_;
-  std::map<int, Image> images_;
+  size_t capacity_;
+  std::function<Value(int)> load_;
+  std::list<std::pair<int, Value>> entries_;  // most recent first
 };
 
-// The previous pass's 5-channel maps (depth, normal, cost), read once per pass.
-class PassMapCache {
- public:
-  PassMapCache(const Workspace& ws, int pass) : ws_(ws), pass_(pass) {}
-  const DenseMap& Get(int view) {
-    auto it = maps_.find(view);
-    if (it != maps_.end()) return it->second;
-    const std::string path = IntermediatePath(ws_, view, pass_);
-    if (!fs::exists(path)) {
-      throw Error("view '" + ws_.model.views[view].name + "' has no pass-" +
-                  std::to_string(pass_) + " maps (" + path +
-                  "); when sharding with --views, run every shard's earlier passes first");
-    }
-    DenseMap map = ReadDenseMap(path);
-    const Camera& c = ws_.model.views[view].camera;
-    Require(map.width == c.width && map.height == c.height && map.channels == 5,
-            "'" + path + "' does not match view '" + ws_.model.views[view].name +
-                "' (stale output from another --max_image_size? use --overwrite)");
-    return maps_.emplace(view, std::move(map)).first->second;
+// Entries a cache keeps: two views' worth of reference + sources, so that neighbouring views
+// (which share sources) reuse loads.
+size_t CacheCapacity(const Workspace& ws) {
+  size_t max_sources = 0;
+  for (const Problem& problem : ws.problems) {
+    max_sources = std::max(max_sources, problem.srcs.size());
   }
+  return 2 * (max_sources + 1);
+}
 
- private:
-  const Workspace& ws_;
-  int pass_;
-  std::map<int, DenseMap> maps_;
-};
+// Images at the working resolution.
+Image LoadViewImage(const Workspace& ws, int view) {
+  const View& v = ws.model.views[view];
+  Image image = LoadImage(v.path);
+  if (image.width != v.camera.width || image.height != v.camera.height) {
+    image = ResizeImage(image, v.camera.width, v.camera.height);
+  }
+  return image;
+}
+
+// A view's maps of pass `pass` (5 channels: depth, normal, cost).
+DenseMap LoadPassMaps(const Workspace& ws, int view, int pass) {
+  const std::string path = IntermediatePath(ws, view, pass);
+  if (!fs::exists(path)) {
+    throw Error("view '" + ws.model.views[view].name + "' has no pass-" + std::to_string(pass) +
+                " maps (" + path +
+                "); when sharding with --views, run every shard's earlier passes first");
+  }
+  DenseMap map = ReadDenseMap(path);
+  const Camera& c = ws.model.views[view].camera;
+  Require(map.width == c.width && map.height == c.height && map.channels == 5,
+          "'" + path + "' does not match view '" + ws.model.views[view].name +
+              "' (stale output from another --max_image_size? use --overwrite)");
+  return map;
+}
 
 DenseMap PackPassMaps(const PatchMatchOutput& out) {
   const int W = out.depth.width, H = out.depth.height;
@@ -218,6 +246,151 @@ PassBytes LargestPass(const Workspace& ws, const PatchMatchOptions& options,
 std::string PassName(int pass) {
   return pass == 0 ? "photometric pass" : "geometric pass " + std::to_string(pass);
 }
+
+// Short pass name for the progress lines.
+std::string PassLabel(int pass) {
+  return pass == 0 ? "photometric" : "geometric " + std::to_string(pass);
+}
+
+// What a rank sends rank 0 about one computed view pass.
+struct ViewPassResult {
+  int view = 0;
+  int pass = 0;
+  int rank = 0;
+  double seconds = 0;
+  double evaluations = 0;
+  uint64_t peak_device_bytes = 0;  // of the rank's PatchMatch so far
+  std::array<float, 3> weights = {0, 0, 0};
+  std::string em_log;
+  std::map<std::string, KernelStats> kernels;  // device time per kernel
+
+  std::string Encode() const {
+    nlohmann::json json = {{"view", view}, {"pass", pass}, {"seconds", seconds},
+                           {"evaluations", evaluations}, {"peak", peak_device_bytes},
+                           {"weights", weights}, {"em", em_log}};
+    json["kernels"] = nlohmann::json::object();
+    for (const auto& [name, k] : kernels) json["kernels"][name] = {k.launches, k.seconds};
+    return json.dump();
+  }
+  static ViewPassResult Decode(const std::string& text, int rank) {
+    const nlohmann::json json = nlohmann::json::parse(text);
+    ViewPassResult r;
+    r.view = json.at("view").get<int>();
+    r.pass = json.at("pass").get<int>();
+    r.rank = rank;
+    r.seconds = json.at("seconds").get<double>();
+    r.evaluations = json.at("evaluations").get<double>();
+    r.peak_device_bytes = json.at("peak").get<uint64_t>();
+    r.weights = json.at("weights").get<std::array<float, 3>>();
+    r.em_log = json.at("em").get<std::string>();
+    for (const auto& [name, k] : json.at("kernels").items()) {
+      r.kernels[name] = {k.at(0).get<int64_t>(), k.at(1).get<double>()};
+    }
+    return r;
+  }
+};
+
+// Everything one rank keeps between the view passes it computes.
+class ViewPassRunner {
+ public:
+  ViewPassRunner(const Workspace& ws, const PatchMatchOptions& options,
+                 const DepthStageOptions& stage, const DeviceInfo& device)
+      : ws_(ws), options_(options), stage_(stage), device_(device),
+        images_(CacheCapacity(ws), [&ws](int view) { return LoadViewImage(ws, view); }),
+        labels_(CacheCapacity(ws), [this](int view) {
+          return InstanceMaskForView(ws_.root, ws_.model.views[view], images_.Get(view),
+                                     segmentation_);
+        }) {
+    segmentation_ = stage.segmentation;
+    if (options.UsesInstanceMasks()) {
+      segmentation_.Check();
+      segmentation_.method = ResolveSegmentationMethod(ws.root, ws.model.views, segmentation_);
+    }
+  }
+
+  // A new pass: the previous pass's maps are read afresh (they were all written by now).
+  void StartPass(int pass) {
+    const Workspace& ws = ws_;
+    previous_ = std::make_unique<RecentViews<DenseMap>>(
+        CacheCapacity(ws), [&ws, pass](int view) { return LoadPassMaps(ws, view, pass - 1); });
+  }
+
+  ViewPassResult Run(int view, int pass) {
+    const int last_pass = options_.num_geom_passes;
+    const View& v = ws_.model.views[view];
+    // Created on first use: a fully resumed run (or an idle rank) needs no device.
+    if (!patch_match_) patch_match_ = std::make_unique<PatchMatch>(device_, options_);
+    const Problem& problem = ws_.problems[view];
+    PatchMatchInput in;
+    in.view_id = static_cast<uint32_t>(view);
+    in.pass = pass;
+    in.geometric = pass > 0;
+    in.depth_min = problem.depth_min;
+    in.depth_max = problem.depth_max;
+    in.ref.camera = v.camera;
+    in.ref.gray = images_.Get(view).gray.data();
+    if (options_.UsesInstanceMasks()) {
+      in.labels = &labels_.Get(view);
+    }
+    if (pass > 0) in.init = &previous_->Get(view);
+    if (options_.em == "on" && pass > 0) {
+      auto it = em_pixels_.find(view);
+      if (it == em_pixels_.end()) {
+        std::vector<const Image*> src_images;
+        std::vector<Camera> src_cams;
+        for (int s : problem.srcs) {
+          src_images.push_back(&images_.Get(s));
+          src_cams.push_back(ws_.model.views[s].camera);
+        }
+        EmOptions em;
+        em.eta = options_.em_eta;
+        it = em_pixels_
+                 .emplace(view, ReliablePixels(images_.Get(view), v.camera, src_images, src_cams, em))
+                 .first;
+      }
+      in.em_pixels = &it->second;
+    }
+    for (int s : problem.srcs) {
+      PatchMatchView src;
+      src.camera = ws_.model.views[s].camera;
+      src.gray = images_.Get(s).gray.data();
+      if (pass > 0) src.depth = &previous_->Get(s);
+      in.sources.push_back(src);
+    }
+    const PatchMatchOutput out = patch_match_->Run(in);
+    if (pass == 0) WriteUserMaps(ws_, view, "photometric", out, problem, options_.max_output_cost);
+    if (pass == last_pass) {
+      if (pass > 0) WriteUserMaps(ws_, view, "geometric", out, problem, options_.max_output_cost);
+      if (stage_.write_previews) {
+        WriteDepthPreview(ws_, view, out, problem, options_.max_output_cost);
+      }
+    }
+    WriteDenseMap(IntermediatePath(ws_, view, pass), PackPassMaps(out));  // the commit record
+
+    ViewPassResult result;
+    result.view = view;
+    result.pass = pass;
+    result.seconds = out.seconds;
+    result.evaluations = out.evaluations;
+    result.peak_device_bytes = patch_match_->peak_device_bytes();
+    result.weights = out.weights;
+    result.em_log = out.em_log;
+    result.kernels = out.kernels;
+    return result;
+  }
+
+ private:
+  const Workspace& ws_;
+  const PatchMatchOptions& options_;
+  const DepthStageOptions& stage_;
+  DeviceInfo device_;
+  std::unique_ptr<PatchMatch> patch_match_;
+  RecentViews<Image> images_;
+  SegmentationOptions segmentation_;
+  RecentViews<LabelMap> labels_;                          // reference views' instance masks
+  std::map<int, std::vector<Eigen::Vector2i>> em_pixels_;  // reliable pixels per view (EM)
+  std::unique_ptr<RecentViews<DenseMap>> previous_;  // the previous pass's maps
+};
 
 }  // namespace
 
@@ -361,6 +534,12 @@ void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& ws,
 
 DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& options,
                                const DepthStageOptions& stage) {
+  const std::unique_ptr<Cluster> single = MakeSingleProcessCluster();
+  return RunDepthStage(ws, options, stage, *single);
+}
+
+DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& options,
+                               const DepthStageOptions& stage, Cluster& cluster) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
   const int num_views = static_cast<int>(ws.model.views.size());
@@ -370,109 +549,88 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
                            std::to_string(stage.view_end) + " selects no view (the workspace has " +
                            std::to_string(num_views) + ")");
   const int last_pass = options.num_geom_passes;
+  const bool root = cluster.IsRoot();
 
   stage.Check();
   DepthStageReport report;
-  const DeviceInfo device = SelectDevice(stage.device);
-  report.device = device.Describe();
-  // Before any work: the memory it needs fits, the output folder takes files, the masks fit.
-  report.memory = EstimateDepthStageMemory(ws, options, stage);
-  CheckDepthStageMemory(report.memory, ws, options, stage, device);
-  if (report.memory.passes > 0) CheckFolderWritable((fs::path(ws.output_root) / "stereo").string());
-  std::unique_ptr<PatchMatch> patch_match;  // created on first use: resume needs no device
-  ImageCache images(ws);
-  SegmentationOptions segmentation = stage.segmentation;
-  if (options.UsesInstanceMasks()) {
-    segmentation.Check();
-    segmentation.method = ResolveSegmentationMethod(ws.root, ws.model.views, segmentation);
-    if (segmentation.method == "sam") {
-      for (int view = begin; view < end; ++view) CheckInstanceMask(ws.root, ws.model.views[view], true);
+  report.ranks = cluster.size();
+  std::unique_ptr<ViewPassRunner> runner;
+  RunOnEveryRank(cluster, [&] {
+    const DeviceInfo device = SelectDevice(DeviceSpecForRank(stage.device, cluster.local_rank()));
+    report.device = device.Describe();
+    // Before any work: the memory it needs fits, the output folder takes files, the masks fit.
+    report.memory = EstimateDepthStageMemory(ws, options, stage);
+    CheckDepthStageMemory(report.memory, ws, options, stage, device);
+    if (report.memory.passes > 0) CheckFolderWritable((fs::path(ws.output_root) / "stereo").string());
+    if (options.UsesInstanceMasks()) {
+      SegmentationOptions segmentation = stage.segmentation;
+      segmentation.Check();
+      if (ResolveSegmentationMethod(ws.root, ws.model.views, segmentation) == "sam") {
+        for (int view = begin; view < end; ++view) CheckInstanceMask(ws.root, ws.model.views[view], true);
+      }
     }
-  }
-  std::map<int, LabelMap> labels;  // reference views' instance masks, made once
-  std::map<int, std::vector<Eigen::Vector2i>> em_pixels;  // reliable pixels per view (EM)
-  Progress progress((end - begin) * (last_pass + 1), "depth", stage.quiet);
+    runner = std::make_unique<ViewPassRunner>(ws, options, stage, device);
+  });
+  const std::vector<std::string> devices = cluster.Gather(cluster.host() + ": " + report.device);
+  if (root) report.rank_devices = devices;
+  Progress progress((end - begin) * (last_pass + 1), "depth", stage.quiet || !root);
+  std::vector<ViewPassResult> results;  // rank 0: every computed view pass, completion order
 
   for (int pass = 0; pass <= last_pass; ++pass) {
-    PassMapCache previous(ws, pass - 1);
-    const std::string pass_name = pass == 0 ? "photometric" : "geometric " + std::to_string(pass);
-    for (int view = begin; view < end; ++view) {
-      const View& v = ws.model.views[view];
-      if (!stage.overwrite && PassDone(ws, view, pass, last_pass)) {
-        ++report.views_skipped;
-        progress.Done(v.name + " (" + pass_name + ")", 0.0, "skipped: outputs exist");
-        continue;
-      }
-      if (!patch_match) patch_match = std::make_unique<PatchMatch>(device, options);
-      const Problem& problem = ws.problems[view];
-      PatchMatchInput in;
-      in.view_id = static_cast<uint32_t>(view);
-      in.pass = pass;
-      in.geometric = pass > 0;
-      in.depth_min = problem.depth_min;
-      in.depth_max = problem.depth_max;
-      in.ref.camera = v.camera;
-      in.ref.gray = images.Get(view).gray.data();
-      if (options.UsesInstanceMasks()) {
-        auto it = labels.find(view);
-        if (it == labels.end()) {
-          it = labels.emplace(view, InstanceMaskForView(ws.root, v, images.Get(view), segmentation)).first;
+    runner->StartPass(pass);
+    // Rank 0 plans: the view passes whose outputs are all valid are skipped.
+    std::vector<ClusterTask> tasks;
+    if (root) {
+      for (int view = begin; view < end; ++view) {
+        const std::string label = ws.model.views[view].name + " (" + PassLabel(pass) + ")";
+        if (!stage.overwrite && PassDone(ws, view, pass, last_pass)) {
+          report.skipped.push_back({ws.model.views[view].name, pass, 0, 0.0, 0.0});
+          progress.Done(label, 0.0, "skipped: outputs exist");
+          continue;
         }
-        in.labels = &it->second;
+        tasks.push_back({view, label});
       }
-      if (pass > 0) in.init = &previous.Get(view);
-      if (options.em == "on" && pass > 0) {
-        auto it = em_pixels.find(view);
-        if (it == em_pixels.end()) {
-          std::vector<const Image*> src_images;
-          std::vector<Camera> src_cams;
-          for (int s : problem.srcs) {
-            src_images.push_back(&images.Get(s));
-            src_cams.push_back(ws.model.views[s].camera);
-          }
-          EmOptions em;
-          em.eta = options.em_eta;
-          it = em_pixels.emplace(view, ReliablePixels(images.Get(view), v.camera, src_images, src_cams, em)).first;
-        }
-        in.em_pixels = &it->second;
-      }
-      for (int s : problem.srcs) {
-        PatchMatchView src;
-        src.camera = ws.model.views[s].camera;
-        src.gray = images.Get(s).gray.data();
-        if (pass > 0) src.depth = &previous.Get(s);
-        in.sources.push_back(src);
-      }
-      const PatchMatchOutput out = patch_match->Run(in);
-      // The pass's intermediate file is written last: it marks the pass as done, so a run
-      // killed between these writes redoes the pass instead of keeping half of its outputs.
-      if (pass == 0) WriteUserMaps(ws, view, "photometric", out, problem, options.max_output_cost);
-      if (pass == last_pass) {
-        if (pass > 0) WriteUserMaps(ws, view, "geometric", out, problem, options.max_output_cost);
-        if (stage.write_previews) WriteDepthPreview(ws, view, out, problem, options.max_output_cost);
-      }
-      WriteDenseMap(IntermediatePath(ws, view, pass), PackPassMaps(out));
-      PassWeights record;
-      record.view = v.name;
-      record.pass = pass;
-      record.w_ms = out.weights[0];
-      record.w_rp = out.weights[1];
-      record.w_pc = out.weights[2];
-      record.em_log = out.em_log;
-      report.weights.push_back(record);
-      if (!out.em_log.empty() && !stage.quiet) std::printf("  EM %s pass %d: %s\n", v.name.c_str(), pass, out.em_log.c_str());
-      ++report.views_computed;
-      report.view_seconds.push_back(out.seconds);
-      report.evaluations += out.evaluations;
-      for (const auto& [name, k] : out.kernels) {
-        report.kernels[name].launches += k.launches;
-        report.kernels[name].seconds += k.seconds;
-      }
-      progress.Done(v.name + " (" + pass_name + ")", out.seconds);
     }
+    cluster.RunTasks(
+        tasks, [&](int view) { return runner->Run(view, pass).Encode(); },
+        [&](int, int rank, const std::string& record) {
+          const ViewPassResult r = ViewPassResult::Decode(record, rank);
+          const std::string& name = ws.model.views[r.view].name;
+          if (!r.em_log.empty() && !stage.quiet) {
+            std::printf("  EM %s pass %d: %s\n", name.c_str(), r.pass, r.em_log.c_str());
+          }
+          const std::string where = cluster.size() > 1 ? "rank " + std::to_string(rank) : "";
+          progress.Done(name + " (" + PassLabel(r.pass) + ")", r.seconds, where);
+          results.push_back(r);
+        });
   }
   progress.Finish();
-  if (patch_match) report.peak_device_bytes = patch_match->peak_device_bytes();
+
+  // The report in (pass, view) order, whichever rank finished first.
+  std::sort(results.begin(), results.end(), [](const ViewPassResult& a, const ViewPassResult& b) {
+    return std::make_pair(a.pass, a.view) < std::make_pair(b.pass, b.view);
+  });
+  for (const ViewPassResult& r : results) {
+    const std::string& name = ws.model.views[r.view].name;
+    ++report.views_computed;
+    report.view_seconds.push_back(r.seconds);
+    report.evaluations += r.evaluations;
+    report.peak_device_bytes = std::max(report.peak_device_bytes, r.peak_device_bytes);
+    PassWeights record;
+    record.view = name;
+    record.pass = r.pass;
+    record.w_ms = r.weights[0];
+    record.w_rp = r.weights[1];
+    record.w_pc = r.weights[2];
+    record.em_log = r.em_log;
+    report.weights.push_back(record);
+    report.computed.push_back({name, r.pass, r.rank, r.seconds, r.evaluations});
+    for (const auto& [kernel, k] : r.kernels) {
+      report.kernels[kernel].launches += k.launches;
+      report.kernels[kernel].seconds += k.seconds;
+    }
+  }
+  report.views_skipped = static_cast<int>(report.skipped.size());
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }

@@ -1,6 +1,7 @@
 // The depth stage of a reconstruction: for every view of a Workspace, PatchMatch on the chosen
 // OpenCL device (photometric pass, then geometric passes that read the other views' latest
-// maps), written as COLMAP depth/normal/cost maps under <output>/stereo/.
+// maps), written as COLMAP depth/normal/cost maps under <output>/stereo/. With a Cluster, the
+// views of each pass are spread over the ranks of an MPI job (results stay byte-identical).
 #pragma once
 #include <map>
 #include <cstdint>
@@ -15,8 +16,12 @@
 
 namespace sdmvs {
 
+class Cluster;
+
 struct DepthStageOptions {
-  std::string device = "auto";  // auto | cpu | gpu | <platform>:<device>
+  // auto | cpu | gpu | gpu:<n> | <platform>:<device>, or a comma-separated list of those:
+  // the node-local rank r of an MPI job takes entry r mod count (one rank per device).
+  std::string device = "auto";
   // Bytes of device memory one view pass may use: a count with an optional K/M/G/T suffix
   // (powers of 1024, e.g. "2G"), or "auto" = the device's global memory. The stage refuses to
   // start when its estimate (EstimateDepthStageMemory) exceeds it.
@@ -38,7 +43,9 @@ struct DepthStageOptions {
 // INI keys (the others have their own spellings: --views, --overwrite, --segmentation, ...).
 template <typename Options, typename Visitor>
 void VisitDepthStageOptions(Options& o, Visitor&& visit) {
-  visit("device", o.device, "auto | cpu | gpu | <platform>:<device>");
+  visit("device", o.device,
+        "auto | cpu | gpu | gpu:<n> | <platform>:<device>, or a comma-separated list: rank r "
+        "of a node takes entry r mod count (e.g. gpu:0,gpu:1)");
   visit("max_device_memory", o.max_device_memory,
         "device memory one view pass may use: bytes, or with a K/M/G suffix (2G); auto = the "
         "device's global memory. The run stops before any work when its estimate exceeds it");
@@ -82,8 +89,17 @@ struct PassWeights {
   std::string em_log;  // the M-step's line ("" without EM)
 };
 
+// One view pass the stage computed or skipped.
+struct ViewPassRecord {
+  std::string view;    // image name
+  int pass = 0;        // 0 photometric, 1.. geometric
+  int rank = 0;        // rank that computed it (0 in a single process)
+  double seconds = 0;  // PatchMatch seconds; 0 when skipped
+  double evaluations = 0;  // hypothesis x source cost evaluations; 0 when skipped
+};
+
 struct DepthStageReport {
-  std::string device;                 // DeviceInfo::Describe()
+  std::string device;                 // DeviceInfo::Describe() (of this rank)
   int views_computed = 0;
   int views_skipped = 0;              // resumed: outputs already valid
   double seconds = 0;                 // wall time of the whole stage
@@ -93,9 +109,20 @@ struct DepthStageReport {
   DepthStageMemory memory;            // the estimate checked before the first pass
   std::vector<PassWeights> weights;   // per computed view pass, in order
   std::map<std::string, KernelStats> kernels;  // device time per kernel, all computed passes
+  // The fields below, like the per-view ones above, cover every rank on rank 0 of an MPI job
+  // and are empty on the other ranks; "in order" means by pass, then view.
+  std::vector<ViewPassRecord> computed;  // in order
+  std::vector<ViewPassRecord> skipped;   // resumed (outputs already valid), in order
+  int ranks = 1;                         // processes of the job
+  std::vector<std::string> rank_devices;  // per rank: "<host>: <device>"
 };
 
 DepthStageReport RunDepthStage(const Workspace& workspace, const PatchMatchOptions& options,
                                const DepthStageOptions& stage);
+// The same on every rank of `cluster` (sdmvs/dist/cluster.h): rank 0 plans each pass (which
+// view passes are done), the views are handed out one at a time, and a pass ends when all of
+// its views are written. Every rank must call it with the same arguments.
+DepthStageReport RunDepthStage(const Workspace& workspace, const PatchMatchOptions& options,
+                               const DepthStageOptions& stage, Cluster& cluster);
 
 }  // namespace sdmvs
