@@ -628,6 +628,8 @@ int RunAll(Settings& s, const std::vector<std::string>& argv, Cluster& cluster) 
   const double load_seconds = SecondsSince(start);
 
   const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
+  // Printed (and flushed) before fusion starts, so a log watcher knows which stage is running.
+  if (cluster.IsRoot()) PrintDepthReport(depth);
   if (CoversAllViews(s.stage, workspace.model.views.size())) {
     const FusionReport fusion = Fuse(workspace, s, cluster);
     // Cleanup, meshing and the report are rank 0's; the other ranks are done.
@@ -638,11 +640,10 @@ int RunAll(Settings& s, const std::vector<std::string>& argv, Cluster& cluster) 
   return FinishRun(s, argv, workspace, depth, nullptr, load_seconds, start);
 }
 
-// Rank 0's end of `run`: the depth and fusion summaries, cleanup, meshing and the report.
+// Rank 0's end of `run`: the fusion summary, cleanup, meshing and the report.
 int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace& workspace,
               const DepthStageReport& depth, const FusionReport* fused, double load_seconds,
               Clock::time_point start) {
-  PrintDepthReport(depth);
 
   nlohmann::json report;
   report["version"] = SDMVS_VERSION;

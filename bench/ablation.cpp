@@ -23,27 +23,13 @@
 #include "sdmvs/io/ply.h"
 #include "sdmvs/io/workspace.h"
 #include "sdmvs/mvs/depth_stage.h"
+#include "sdmvs/mvs/full_method.h"
 #include "sdmvs/mvs/fusion.h"
 
 namespace fs = std::filesystem;
 using namespace sdmvs;
 
 namespace {
-
-// The full SD-MVS configuration (DESIGN §3.9).
-PatchMatchOptions FullMethod() {
-  PatchMatchOptions o;
-  o.cost_patch = "deformed";
-  o.cost_scales = 3;
-  o.propagation = "deformed";
-  o.prop_scales = 3;
-  o.refine = "spherical";
-  o.em = "on";
-  o.weight_ms = 1.0f;
-  o.weight_rp = 0.2f;
-  o.weight_pc = 0.2f;
-  return o;
-}
 
 struct Row {
   std::string key, label;
@@ -106,7 +92,7 @@ int main(int argc, char** argv) {
     std::vector<Result> results;
     for (const Row& row : Rows()) {
       if (!rows_text.empty() && ("," + rows_text + ",").find("," + row.key + ",") == std::string::npos) continue;
-      PatchMatchOptions o = FullMethod();
+      PatchMatchOptions o = FullSdMvsOptions();
       row.change(&o);
       WorkspaceOptions wo;
       wo.max_image_size = max_image_size;

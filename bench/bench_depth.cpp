@@ -24,6 +24,7 @@
 #include "sdmvs/io/workspace.h"
 #include "sdmvs/cl/devices.h"
 #include "sdmvs/mvs/depth_stage.h"
+#include "sdmvs/mvs/full_method.h"
 #include "sdmvs/mvs/patch_match.h"
 #include "sdmvs/mvs/patch_match_options.h"
 
@@ -79,13 +80,13 @@ int Run(int argc, char** argv) {
   }
 
   if (method == "sdmvs") {
-    options.cost_patch = "deformed";
-    options.cost_scales = 3;
-    options.propagation = "deformed";
-    options.prop_scales = 3;
-    options.refine = "spherical";
-    options.em = "on";
-    options.weight_pc = 0.2f;
+    const uint64_t seed = options.seed;
+    const int iterations[3] = {options.num_iterations, options.num_geom_passes, options.num_geom_iterations};
+    options = sdmvs::FullSdMvsOptions();
+    options.seed = seed;
+    options.num_iterations = iterations[0];
+    options.num_geom_passes = iterations[1];
+    options.num_geom_iterations = iterations[2];
   } else if (method != "baseline") {
     throw sdmvs::Error("--method '" + method + "': expected baseline or sdmvs");
   }

@@ -1,6 +1,7 @@
 // PatchMatchOptions::Check / Print. Every error names the option as the CLI spells it and
 // echoes the bad value, with the allowed range or list.
 #include "sdmvs/mvs/patch_match_options.h"
+#include "sdmvs/mvs/full_method.h"
 
 #include <cmath>
 #include <iostream>
@@ -88,6 +89,20 @@ void PatchMatchOptions::Print() const {
   VisitPatchMatchOptions(*this, [](const char* name, const auto& value, const char*) {
     std::cout << "  " << name << " = " << value << "\n";
   });
+}
+
+PatchMatchOptions FullSdMvsOptions() {
+  PatchMatchOptions o;
+  o.cost_patch = "deformed";
+  o.cost_scales = 3;
+  o.propagation = "deformed";
+  o.prop_scales = 3;
+  o.refine = "spherical";
+  o.em = "on";
+  o.weight_ms = 1.0f;
+  o.weight_rp = 0.2f;
+  o.weight_pc = 0.2f;
+  return o;
 }
 
 }  // namespace sdmvs
