@@ -11,6 +11,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(SDMVS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SDMVS_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(SDMVS_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only; scripts/fuzz.sh)" OFF)
 
 find_package(OpenCL 3.0 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -75,6 +76,10 @@ if(SDMVS_BUILD_BENCH)
   endforeach()
 endif()
 
+if(SDMVS_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
+
 # --- tests: one executable per folder of tests/ (tests/io -> test_io), so a folder under
 # construction never blocks the others from linking ----------------------------------------
 if(SDMVS_BUILD_TESTS)
@@ -107,4 +112,8 @@ if(SDMVS_BUILD_TESTS)
       endif()
     endif()
   endforeach()
+  # The fuzz-regression test runs each input through the fuzz targets' own harness.
+  if(TARGET test_fuzzregress)
+    target_include_directories(test_fuzzregress PRIVATE ${CMAKE_SOURCE_DIR}/fuzz)
+  endif()
 endif()

@@ -9,6 +9,8 @@ SDMVS_PACKAGES=(
   pocl-opencl-icd clinfo libeigen3-dev libopencv-dev libcgal-dev libtbb-dev libgmp-dev
   libmpfr-dev libboost-dev libcli11-dev nlohmann-json3-dev libnanoflann-dev
 )
+# Only scripts/fuzz.sh needs these (clang with libFuzzer and its sanitizer runtimes).
+SDMVS_FUZZ_PACKAGES=(clang libclang-rt-14-dev)
 
 # Installs the packages that are not installed yet (dpkg -s), so a rerun costs nothing.
 sdmvs_install_packages() {

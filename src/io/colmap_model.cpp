@@ -204,15 +204,11 @@ Model Assemble(RawModel raw, const std::string& image_dir) {
 
 // --- text reader -------------------------------------------------------------------------
 
-std::vector<std::string> ReadLines(const std::string& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw Error("cannot open '" + path + "': no such file");
-  std::ifstream in(path);
-  if (!in) throw Error("cannot open '" + path + "'");
+std::vector<std::string> SplitLines(const std::string& bytes) {
+  std::istringstream in(bytes);
   std::vector<std::string> lines;
   std::string line;
   while (std::getline(in, line)) lines.push_back(line);
-  if (in.bad()) throw Error("cannot read '" + path + "': I/O error");
   return lines;
 }
 
@@ -244,9 +240,10 @@ int64_t NeedInt(const std::string& token, const std::string& where, const char* 
 
 constexpr int64_t kMaxUint32 = 0xFFFFFFFFll;
 
-void ReadCamerasText(const std::string& path, RawModel* raw) {
+void ReadCamerasText(const ColmapFileBytes& file, RawModel* raw) {
+  const std::string& path = file.name;
   raw->cameras_file = path;
-  const std::vector<std::string> lines = ReadLines(path);
+  const std::vector<std::string> lines = SplitLines(file.bytes);
   for (size_t i = 0; i < lines.size(); ++i) {
     if (!IsDataLine(lines[i])) continue;
     const std::string where = LineRef(path, i);
@@ -273,9 +270,10 @@ void ReadCamerasText(const std::string& path, RawModel* raw) {
   }
 }
 
-void ReadImagesText(const std::string& path, RawModel* raw) {
+void ReadImagesText(const ColmapFileBytes& file, RawModel* raw) {
+  const std::string& path = file.name;
   raw->images_file = path;
-  const std::vector<std::string> lines = ReadLines(path);
+  const std::vector<std::string> lines = SplitLines(file.bytes);
   for (size_t i = 0; i < lines.size(); ++i) {
     if (!IsDataLine(lines[i])) continue;
     const std::string where = LineRef(path, i);
@@ -322,9 +320,10 @@ void ReadImagesText(const std::string& path, RawModel* raw) {
   }
 }
 
-void ReadPointsText(const std::string& path, RawModel* raw) {
+void ReadPointsText(const ColmapFileBytes& file, RawModel* raw) {
+  const std::string& path = file.name;
   raw->points_file = path;
-  const std::vector<std::string> lines = ReadLines(path);
+  const std::vector<std::string> lines = SplitLines(file.bytes);
   for (size_t i = 0; i < lines.size(); ++i) {
     if (!IsDataLine(lines[i])) continue;
     const std::string where = LineRef(path, i);
@@ -358,10 +357,10 @@ void CheckFullyRead(const binary::Reader& r) {
   }
 }
 
-void ReadCamerasBinary(const std::string& path, RawModel* raw) {
+void ReadCamerasBinary(const ColmapFileBytes& file, RawModel* raw) {
+  const std::string& path = file.name;
   raw->cameras_file = path;
-  const std::string bytes = binary::ReadWholeFile(path);
-  binary::Reader r(bytes, path);
+  binary::Reader r(file.bytes, path);
   const uint64_t num = r.Read<uint64_t>("the camera count");
   r.NeedItems(num, 24, "cameras");
   for (uint64_t i = 0; i < num; ++i) {
@@ -384,10 +383,10 @@ void ReadCamerasBinary(const std::string& path, RawModel* raw) {
   CheckFullyRead(r);
 }
 
-void ReadImagesBinary(const std::string& path, RawModel* raw) {
+void ReadImagesBinary(const ColmapFileBytes& file, RawModel* raw) {
+  const std::string& path = file.name;
   raw->images_file = path;
-  const std::string bytes = binary::ReadWholeFile(path);
-  binary::Reader r(bytes, path);
+  binary::Reader r(file.bytes, path);
   const uint64_t num = r.Read<uint64_t>("the image count");
   r.NeedItems(num, 4 + 7 * 8 + 4 + 1 + 8, "images");
   for (uint64_t i = 0; i < num; ++i) {
@@ -413,10 +412,10 @@ void ReadImagesBinary(const std::string& path, RawModel* raw) {
   CheckFullyRead(r);
 }
 
-void ReadPointsBinary(const std::string& path, RawModel* raw) {
+void ReadPointsBinary(const ColmapFileBytes& file, RawModel* raw) {
+  const std::string& path = file.name;
   raw->points_file = path;
-  const std::string bytes = binary::ReadWholeFile(path);
-  binary::Reader r(bytes, path);
+  binary::Reader r(file.bytes, path);
   const uint64_t num = r.Read<uint64_t>("the point count");
   r.NeedItems(num, 8 + 24 + 3 + 8 + 8, "points");
   raw->points.reserve(num);
@@ -542,22 +541,39 @@ Model ReadColmapModel(const std::string& sparse_dir, const std::string& image_di
   if (!fs::is_directory(sparse_dir, ec)) {
     throw Error("cannot read the COLMAP model: '" + sparse_dir + "' is not a folder");
   }
-  RawModel raw;
-  auto pick = [&](const std::string& stem, void (*read_bin)(const std::string&, RawModel*),
-                  void (*read_txt)(const std::string&, RawModel*)) {
+  auto pick = [&](const std::string& stem) {
     const std::string bin = sparse_dir + "/" + stem + ".bin";
     const std::string txt = sparse_dir + "/" + stem + ".txt";
+    std::string path;
     if (fs::exists(bin, ec)) {
-      read_bin(bin, &raw);
+      path = bin;
     } else if (fs::exists(txt, ec)) {
-      read_txt(txt, &raw);
+      path = txt;
     } else {
       throw Error("cannot read the COLMAP model: neither '" + bin + "' nor '" + txt + "' exists");
     }
+    return ColmapFileBytes{path, binary::ReadWholeFile(path)};
   };
-  pick("cameras", ReadCamerasBinary, ReadCamerasText);
-  pick("images", ReadImagesBinary, ReadImagesText);
-  pick("points3D", ReadPointsBinary, ReadPointsText);
+  ColmapModelBytes files;
+  files.cameras = pick("cameras");
+  files.images = pick("images");
+  files.points3D = pick("points3D");
+  return ReadColmapModel(files, image_dir);
+}
+
+Model ReadColmapModel(const ColmapModelBytes& files, const std::string& image_dir) {
+  auto is_binary = [](const ColmapFileBytes& file) {
+    const std::string& n = file.name;
+    return n.size() >= 4 && n.compare(n.size() - 4, 4, ".bin") == 0;
+  };
+  RawModel raw;
+  auto read = [&](const ColmapFileBytes& file, void (*read_bin)(const ColmapFileBytes&, RawModel*),
+                  void (*read_txt)(const ColmapFileBytes&, RawModel*)) {
+    (is_binary(file) ? read_bin : read_txt)(file, &raw);
+  };
+  read(files.cameras, ReadCamerasBinary, ReadCamerasText);
+  read(files.images, ReadImagesBinary, ReadImagesText);
+  read(files.points3D, ReadPointsBinary, ReadPointsText);
   return Assemble(std::move(raw), image_dir);
 }
 

@@ -62,19 +62,18 @@ std::string ParseHeader(const std::string& head, DenseHeader* header) {
   return "";
 }
 
-// Reads and checks the header and the file length; returns "" or the reason it is invalid.
-std::string InspectFile(const std::string& path, DenseHeader* header) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    return std::filesystem::exists(path, ec) ? "not a regular file" : "no such file";
-  }
-  const uint64_t file_size = std::filesystem::file_size(path, ec);
-  if (ec) return "cannot get the file size: " + ec.message();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return "cannot open the file";
+// Reads and checks the header and the stream length (the stream is left at the start of the
+// data); returns "" or the reason it is invalid.
+std::string InspectStream(std::istream& in, DenseHeader* header) {
+  in.seekg(0, std::ios::end);
+  const std::streamoff end = in.tellg();
+  if (!in || end < 0) return "cannot get the file size";
+  const uint64_t file_size = static_cast<uint64_t>(end);
+  in.seekg(0, std::ios::beg);
   std::string head(kMaxHeaderBytes, '\0');
   in.read(head.data(), static_cast<std::streamsize>(head.size()));
   head.resize(static_cast<size_t>(in.gcount()));
+  in.clear();  // a file shorter than kMaxHeaderBytes sets eof, which is not an error here
   const std::string why = ParseHeader(head, header);
   if (!why.empty()) return why;
   const uint64_t expected = header->header_bytes + header->DataBytes();
@@ -82,22 +81,42 @@ std::string InspectFile(const std::string& path, DenseHeader* header) {
     return "file has " + std::to_string(file_size) + " bytes but its header " +
            head.substr(0, header->header_bytes) + " needs " + std::to_string(expected);
   }
+  in.seekg(static_cast<std::streamoff>(header->header_bytes), std::ios::beg);
+  if (!in) return "cannot seek to the data";
+  return "";
+}
+
+// Opens `path` for InspectStream; returns "" or the reason it cannot be opened.
+std::string OpenFile(const std::string& path, std::ifstream* in) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return std::filesystem::exists(path, ec) ? "not a regular file" : "no such file";
+  }
+  in->open(path, std::ios::binary);
+  if (!*in) return "cannot open the file";
   return "";
 }
 
 }  // namespace
 
 DenseMap ReadDenseMap(const std::string& path) {
-  DenseHeader header;
-  const std::string why = InspectFile(path, &header);
+  std::ifstream in;
+  const std::string why = OpenFile(path, &in);
   if (!why.empty()) throw Error("cannot read dense map '" + path + "': " + why);
+  return ReadDenseMap(in, path);
+}
+
+DenseMap ReadDenseMap(std::istream& in, const std::string& name) {
+  DenseHeader header;
+  const std::string why = InspectStream(in, &header);
+  if (!why.empty()) throw Error("cannot read dense map '" + name + "': " + why);
+  // The header's size was checked against the stream length, so this allocation is bounded
+  // by the input's size.
   DenseMap map(static_cast<int>(header.width), static_cast<int>(header.height),
                static_cast<int>(header.channels));
-  std::ifstream in(path, std::ios::binary);
-  in.seekg(static_cast<std::streamoff>(header.header_bytes));
   in.read(reinterpret_cast<char*>(map.data.data()), static_cast<std::streamsize>(header.DataBytes()));
   if (!in || static_cast<uint64_t>(in.gcount()) != header.DataBytes()) {
-    throw Error("cannot read dense map '" + path + "': the data could not be read completely");
+    throw Error("cannot read dense map '" + name + "': the data could not be read completely");
   }
   for (float& v : map.data) v = binary::SwapToLittleEndian(v);
   return map;
@@ -124,8 +143,9 @@ void WriteDenseMap(const std::string& path, const DenseMap& map) {
 }
 
 bool IsValidDenseMap(const std::string& path) {
+  std::ifstream in;
   DenseHeader header;
-  return InspectFile(path, &header).empty();
+  return OpenFile(path, &in).empty() && InspectStream(in, &header).empty();
 }
 
 }  // namespace sdmvs

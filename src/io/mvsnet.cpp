@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 #include "sdmvs/core/error.h"
@@ -39,14 +40,33 @@ int64_t CamFileId(const std::string& name) {
   return std::stoll(digits);
 }
 
-struct CamFile {
-  Camera camera;  // size filled in from the image
-  double depth_min = 0, depth_max = 0;
-};
+std::string FindImage(const std::string& image_dir, int64_t id) {
+  static const char* kExtensions[] = {".jpg", ".png", ".jpeg", ".JPG", ".PNG", ".JPEG",
+                                      ".tif", ".tiff", ".bmp", ".webp", ".pfm"};
+  for (const char* ext : kExtensions) {
+    const std::string name = IdName(id) + ext;
+    std::error_code ec;
+    if (fs::is_regular_file(image_dir + "/" + name, ec)) return name;
+  }
+  throw Error("cannot read image '" + image_dir + "/" + IdName(id) +
+              ".jpg': no image file for view " + std::to_string(id) +
+              " (tried .jpg, .png, .jpeg, .tif, .bmp, .webp and upper-case forms)");
+}
 
-CamFile ReadCamFile(const std::string& path) {
-  text::TokenStream in(path);
-  CamFile cam;
+// Opens a text input, with the same errors as the other readers.
+std::ifstream OpenText(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error("cannot open '" + path + "': no such file");
+  std::ifstream in(path);
+  if (!in) throw Error("cannot open '" + path + "'");
+  return in;
+}
+
+}  // namespace
+
+MvsnetCam ReadMvsnetCam(std::istream& stream, const std::string& name) {
+  text::TokenStream in(stream, name);
+  MvsnetCam cam;
   auto expect_word = [&](const char* word) {
     const int line = in.Line();
     const std::string t = in.Next(std::string("'") + word + "'");
@@ -58,7 +78,7 @@ CamFile ReadCamFile(const std::string& path) {
     for (int c = 0; c < 4; ++c) E(r, c) = in.NextDouble("extrinsic value");
   }
   if (E(3, 0) != 0 || E(3, 1) != 0 || E(3, 2) != 0 || E(3, 3) != 1) {
-    throw Error(path + ": the extrinsic's last row must be 0 0 0 1");
+    throw Error(name + ": the extrinsic's last row must be 0 0 0 1");
   }
   expect_word("intrinsic");
   Eigen::Matrix3d K;
@@ -103,20 +123,47 @@ CamFile ReadCamFile(const std::string& path) {
   return cam;
 }
 
-std::string FindImage(const std::string& image_dir, int64_t id) {
-  static const char* kExtensions[] = {".jpg", ".png", ".jpeg", ".JPG", ".PNG", ".JPEG",
-                                      ".tif", ".tiff", ".bmp", ".webp", ".pfm"};
-  for (const char* ext : kExtensions) {
-    const std::string name = IdName(id) + ext;
-    std::error_code ec;
-    if (fs::is_regular_file(image_dir + "/" + name, ec)) return name;
+std::vector<std::vector<int>> ReadMvsnetPairs(std::istream& stream, const std::string& name,
+                                              const std::vector<int64_t>& view_ids) {
+  text::TokenStream pair(stream, name);
+  std::map<int64_t, int> index_of_id;
+  for (size_t i = 0; i < view_ids.size(); ++i) index_of_id[view_ids[i]] = static_cast<int>(i);
+  const int64_t count = pair.NextInt("the number of views", 0, 1 << 24);
+  std::vector<std::vector<int>> pairs(view_ids.size());
+  std::vector<bool> seen(view_ids.size(), false);
+  auto lookup = [&](int64_t id, int line, const char* role) {
+    const auto it = index_of_id.find(id);
+    if (it == index_of_id.end()) {
+      pair.FailAt(line, std::string(role) + " view id " + std::to_string(id) + " has no cams/" +
+                            IdName(id) + "_cam.txt");
+    }
+    return it->second;
+  };
+  for (int64_t i = 0; i < count; ++i) {
+    const int line = pair.Line();
+    const int ref = lookup(pair.NextInt("reference view id", 0, INT32_MAX), line, "reference");
+    if (seen[ref]) pair.FailAt(line, "reference view " + IdName(view_ids[ref]) + " is listed twice");
+    seen[ref] = true;
+    const int64_t m = pair.NextInt("number of source views", 0, 1 << 20);
+    std::vector<std::pair<double, int>> sources;
+    for (int64_t k = 0; k < m; ++k) {
+      const int sline = pair.Line();
+      const int src = lookup(pair.NextInt("source view id", 0, INT32_MAX), sline, "source");
+      const double score = pair.NextDouble("source view score");
+      if (!(score > 0) || src == ref) continue;  // MVSNet marks unusable pairs with score <= 0
+      sources.emplace_back(score, src);
+    }
+    std::stable_sort(sources.begin(), sources.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (const auto& s : sources) {
+      if (std::find(pairs[ref].begin(), pairs[ref].end(), s.second) == pairs[ref].end()) {
+        pairs[ref].push_back(s.second);
+      }
+    }
   }
-  throw Error("cannot read image '" + image_dir + "/" + IdName(id) +
-              ".jpg': no image file for view " + std::to_string(id) +
-              " (tried .jpg, .png, .jpeg, .tif, .bmp, .webp and upper-case forms)");
+  if (!pair.AtEnd()) pair.Fail("unexpected data after the last view ('" + pair.Peek() + "')");
+  return pairs;
 }
-
-}  // namespace
 
 Model ReadMvsnetModel(const std::string& root) {
   const std::string cams_dir = root + "/cams";
@@ -133,16 +180,17 @@ Model ReadMvsnetModel(const std::string& root) {
   if (cam_files.empty()) throw Error("cannot read MVSNet input: no <id>_cam.txt files in '" + cams_dir + "'");
 
   Model model;
-  std::map<int64_t, int> index_of_id;
+  std::vector<int64_t> view_ids;
   for (const auto& [id, path] : cam_files) {
-    CamFile cam = ReadCamFile(path);
+    std::ifstream cam_file = OpenText(path);
+    MvsnetCam cam = ReadMvsnetCam(cam_file, path);
     View view;
     view.name = FindImage(image_dir, id);
     view.path = image_dir + "/" + view.name;
     ReadImageSize(view.path, &cam.camera.width, &cam.camera.height);
     view.camera = cam.camera;
     view.camera.Check(path);
-    index_of_id[id] = static_cast<int>(model.views.size());
+    view_ids.push_back(id);
     model.views.push_back(view);
     model.depth_min.push_back(cam.depth_min);
     model.depth_max.push_back(cam.depth_max);
@@ -153,41 +201,8 @@ Model ReadMvsnetModel(const std::string& root) {
     model.depth_max.clear();
   }
 
-  text::TokenStream pair(pair_path);
-  const int64_t count = pair.NextInt("the number of views", 0, 1 << 24);
-  model.pairs.assign(model.views.size(), {});
-  std::vector<bool> seen(model.views.size(), false);
-  auto lookup = [&](int64_t id, int line, const char* role) {
-    const auto it = index_of_id.find(id);
-    if (it == index_of_id.end()) {
-      pair.FailAt(line, std::string(role) + " view id " + std::to_string(id) + " has no cams/" +
-                            IdName(id) + "_cam.txt");
-    }
-    return it->second;
-  };
-  for (int64_t i = 0; i < count; ++i) {
-    const int line = pair.Line();
-    const int ref = lookup(pair.NextInt("reference view id", 0, INT32_MAX), line, "reference");
-    if (seen[ref]) pair.FailAt(line, "reference view " + model.views[ref].name + " is listed twice");
-    seen[ref] = true;
-    const int64_t m = pair.NextInt("number of source views", 0, 1 << 20);
-    std::vector<std::pair<double, int>> sources;
-    for (int64_t k = 0; k < m; ++k) {
-      const int sline = pair.Line();
-      const int src = lookup(pair.NextInt("source view id", 0, INT32_MAX), sline, "source");
-      const double score = pair.NextDouble("source view score");
-      if (!(score > 0) || src == ref) continue;  // MVSNet marks unusable pairs with score <= 0
-      sources.emplace_back(score, src);
-    }
-    std::stable_sort(sources.begin(), sources.end(),
-                     [](const auto& a, const auto& b) { return a.first > b.first; });
-    for (const auto& s : sources) {
-      if (std::find(model.pairs[ref].begin(), model.pairs[ref].end(), s.second) == model.pairs[ref].end()) {
-        model.pairs[ref].push_back(s.second);
-      }
-    }
-  }
-  if (!pair.AtEnd()) pair.Fail("unexpected data after the last view ('" + pair.Peek() + "')");
+  std::ifstream pair_file = OpenText(pair_path);
+  model.pairs = ReadMvsnetPairs(pair_file, pair_path, view_ids);
   return model;
 }
 

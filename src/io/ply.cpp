@@ -409,12 +409,16 @@ PointCloud ReadPly(const std::string& path) {
   } catch (const Error& e) {
     throw Error("cannot read PLY: " + std::string(e.what()));
   }
-  const PlyHeader header = ParseHeader(bytes, path);
+  return ReadPlyFromBytes(bytes, path);
+}
+
+PointCloud ReadPlyFromBytes(const std::string& bytes, const std::string& name) {
+  const PlyHeader header = ParseHeader(bytes, name);
   PointCloud cloud;
   if (header.format == PlyFormat::kAscii) {
-    ReadAsciiBody(bytes, header, path, &cloud);
+    ReadAsciiBody(bytes, header, name, &cloud);
   } else {
-    ReadBinaryBody(bytes, header, path, &cloud);
+    ReadBinaryBody(bytes, header, name, &cloud);
   }
   return cloud;
 }

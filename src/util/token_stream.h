@@ -4,6 +4,7 @@
 #pragma once
 #include <filesystem>
 #include <fstream>
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -14,20 +15,16 @@ namespace sdmvs::text {
 
 class TokenStream {
  public:
+  // Tokens of the file at `path`.
   explicit TokenStream(const std::string& path) : path_(path) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec)) throw Error("cannot open '" + path + "': no such file");
     std::ifstream in(path);
     if (!in) throw Error("cannot open '" + path + "'");
-    std::string line;
-    int number = 0;
-    while (std::getline(in, line)) {
-      ++number;
-      for (std::string& t : Tokenize(line)) tokens_.push_back({std::move(t), number});
-    }
-    if (in.bad()) throw Error("cannot read '" + path + "': I/O error");
-    last_line_ = number;
+    ReadTokens(in);
   }
+  // Tokens of a stream; `name` is what error messages call it.
+  TokenStream(std::istream& in, const std::string& name) : path_(name) { ReadTokens(in); }
 
   bool AtEnd() const { return next_ >= tokens_.size(); }
   // Line of the next token (or of the end of the file).
@@ -71,6 +68,17 @@ class TokenStream {
   const std::string& Path() const { return path_; }
 
  private:
+  void ReadTokens(std::istream& in) {
+    std::string line;
+    int number = 0;
+    while (std::getline(in, line)) {
+      ++number;
+      for (std::string& t : text::Tokenize(line)) tokens_.push_back({std::move(t), number});
+    }
+    if (in.bad()) throw Error("cannot read '" + path_ + "': I/O error");
+    last_line_ = number;
+  }
+
   struct Token {
     std::string text;
     int line;

@@ -13,6 +13,19 @@ namespace sdmvs {
 // Camera sizes are taken from cameras.*; images are not opened here.
 Model ReadColmapModel(const std::string& sparse_dir, const std::string& image_dir);
 
+// One model file held in memory: `name` is what error messages call it, and its extension
+// picks the encoding (".bin" = binary, anything else = text); `bytes` is the file content.
+struct ColmapFileBytes {
+  std::string name;
+  std::string bytes;
+};
+struct ColmapModelBytes {
+  ColmapFileBytes cameras, images, points3D;
+};
+// The same reader over files already in memory (the path version reads the files and calls
+// this; fuzzing and tests call it directly). Same checks and errors.
+Model ReadColmapModel(const ColmapModelBytes& files, const std::string& image_dir);
+
 // Writes cameras.txt, images.txt, points3D.txt (one PINHOLE camera per view; image ids are
 // view index + 1, point ids index + 1; 2-D observations are the projections of the points).
 void WriteColmapModelText(const Model& model, const std::string& sparse_dir);

@@ -22,6 +22,9 @@ void WritePly(const std::string& path, const PointCloud& cloud);       // atomic
 // uint32 n and n uint32 view indices (COLMAP's fused.ply.vis layout). Atomic.
 void WritePlyVisibility(const std::string& path, const PointCloud& cloud);
 PointCloud ReadPly(const std::string& path);  // throws Error naming path
+// The same over a file's bytes already in memory (the path version reads the file and calls
+// this; fuzzing and tests call it directly); `name` is what error messages call it.
+PointCloud ReadPlyFromBytes(const std::string& bytes, const std::string& name);
 std::vector<std::vector<uint32_t>> ReadPlyVisibility(const std::string& vis_path);
 
 }  // namespace sdmvs
