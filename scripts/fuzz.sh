@@ -43,10 +43,19 @@ for target in "${targets[@]}"; do
   if [ -d "$SDMVS_ROOT/tests/fuzz_corpus/$target" ]; then
     inputs+=("$SDMVS_ROOT/tests/fuzz_corpus/$target")
   fi
+  case "$target" in  # fuzz/dicts/: keywords and awkward numbers the mutator would rarely guess
+    colmap_*_txt) dict=colmap_text ;;
+    colmap_*_bin) dict=colmap_bin ;;
+    mvsnet_*) dict=mvsnet ;;
+    *) dict="$target" ;;
+  esac
+  options=(-max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 -malloc_limit_mb=256
+           -timeout=10 -print_final_stats=1 -artifact_prefix="$artifacts/")
+  if [ -f "$SDMVS_ROOT/fuzz/dicts/$dict.dict" ]; then
+    options+=(-dict="$SDMVS_ROOT/fuzz/dicts/$dict.dict")
+  fi
   echo "=== fuzz_$target for ${seconds} s"
-  if ! "$build/fuzz/fuzz_$target" -max_total_time="$seconds" -max_len=65536 \
-      -rss_limit_mb=2048 -malloc_limit_mb=256 -timeout=10 -print_final_stats=1 \
-      -artifact_prefix="$artifacts/" "${inputs[@]}" 2>"$build/fuzz_$target.log"; then
+  if ! "$build/fuzz/fuzz_$target" "${options[@]}" "${inputs[@]}" 2>"$build/fuzz_$target.log"; then
     failed+=("$target")
     grep -E "^==[0-9]+==ERROR|runtime error|^SUMMARY|deadly signal|Test unit written" \
       "$build/fuzz_$target.log" | head -n 20 || true

@@ -291,15 +291,18 @@ void ReadBinaryBody(const std::string& bytes, const PlyHeader& header, const std
     const bool is_vertex = element.name == "vertex";
     VertexSlots slots;
     if (is_vertex) slots = FindSlots(element, path);
-    bool fixed_size = true;
-    size_t record = 0;
+    // An element without properties has nothing to read, however large its count (looping
+    // over a count taken from the file would hang).
+    if (element.properties.empty()) continue;
+    // The smallest record (lists empty) bounds the count by the bytes left, so that neither the
+    // reserve below nor the loop trusts a count the file cannot hold.
+    size_t min_record = 0;
     for (const PlyProperty& p : element.properties) {
-      if (p.is_list) fixed_size = false;
-      else record += TypeSize(p.type);
+      min_record += TypeSize(p.is_list ? p.count_type : p.type);
     }
-    if (fixed_size && record > 0 && element.count > (bytes.size() - pos) / record) {
+    if (element.count > (bytes.size() - pos) / min_record) {
       throw Error("cannot read PLY '" + path + "': truncated: " + std::to_string(element.count) +
-                  " " + element.name + " records of " + std::to_string(record) +
+                  " " + element.name + " records of at least " + std::to_string(min_record) +
                   " bytes do not fit in the " + std::to_string(bytes.size() - pos) +
                   " bytes after byte " + std::to_string(pos));
     }
@@ -368,6 +371,7 @@ void ReadAsciiBody(const std::string& bytes, const PlyHeader& header, const std:
     const bool is_vertex = element.name == "vertex";
     VertexSlots slots;
     if (is_vertex) slots = FindSlots(element, path);
+    if (element.properties.empty()) continue;  // nothing to read (see ReadBinaryBody)
     std::vector<double> values(element.properties.size());
     for (uint64_t i = 0; i < element.count; ++i) {
       for (size_t k = 0; k < element.properties.size(); ++k) {

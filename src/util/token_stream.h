@@ -2,6 +2,7 @@
 // formats whose records may be laid out freely over lines (MVSNet cams and pair.txt,
 // Middlebury *_par.txt); errors name the file and line.
 #pragma once
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <istream>
@@ -48,9 +49,12 @@ class TokenStream {
     int64_t v;
     if (!ParseInt64(t, &v)) {
       // Accept integers written as floats ("3.0"), which some exporters produce.
+      // The range check comes before the cast: converting a double outside int64's range
+      // (or NaN) is undefined behaviour.
       double d;
-      if (!ParseDouble(t, &d) || d != static_cast<double>(static_cast<int64_t>(d))) {
-        FailAt(line, "malformed " + what + " '" + t + "'");
+      if (!ParseDouble(t, &d) || std::trunc(d) != d) FailAt(line, "malformed " + what + " '" + t + "'");
+      if (!(std::abs(d) <= 9.2e18)) {
+        FailAt(line, what + " " + t + " is outside " + std::to_string(lo) + ".." + std::to_string(hi));
       }
       v = static_cast<int64_t>(d);
     }

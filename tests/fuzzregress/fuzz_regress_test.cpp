@@ -2,17 +2,36 @@
 // same reader as in fuzz/fuzz_targets.h: it must read or throw sdmvs::Error, never crash,
 // hang or throw anything else (under the asan preset, a sanitizer report fails the run too).
 // The seed corpus (fuzz/seeds/<target>/) is valid by construction and must read cleanly.
+// As under libFuzzer, a single allocation over 256 MiB and 10 s for one input count as
+// failures, so that a reader that trusts a count from the file fails here in a normal build
+// too, not only under the fuzzer's limits.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <new>
 #include <sstream>
 
 #include "fuzz_targets.h"
 #include "sdmvs/core/error.h"
 
 namespace fs = std::filesystem;
+
+// Every input here is a few KiB; a reader bounded by its input's size never asks for this.
+constexpr size_t kMaxAllocationBytes = size_t{256} << 20;
+
+void* operator new(size_t size) {
+  if (size > kMaxAllocationBytes) throw std::bad_alloc();
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, size_t) noexcept { std::free(p); }
 
 namespace sdmvs {
 namespace {
@@ -46,6 +65,35 @@ void PrintTo(const FuzzTarget& target, std::ostream* os) { *os << target.name; }
 
 namespace {
 
+// A hang is reported by SIGALRM: the handler names the input and ends the process.
+char g_current_input[4096];
+void OnAlarm(int) {
+  const char prefix[] = "\nfuzz regression input took over 10 s (hang): ";
+  (void)!write(2, prefix, sizeof(prefix) - 1);
+  (void)!write(2, g_current_input, std::strlen(g_current_input));
+  (void)!write(2, "\n", 1);
+  _exit(1);
+}
+
+// Reads `file` with the target's reader; returns "" on success, the Error's message prefixed
+// with "Error: ", or fails the test for anything else.
+std::string ReadInput(const fuzz::FuzzTarget& target, const fs::path& file) {
+  std::snprintf(g_current_input, sizeof(g_current_input), "%s", file.c_str());
+  std::signal(SIGALRM, OnAlarm);
+  alarm(10);
+  std::string result;
+  try {
+    target.read(Slurp(file));
+  } catch (const Error& e) {
+    result = std::string("Error: ") + e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "threw " << typeid(e).name() << " instead of sdmvs::Error: " << e.what();
+    result = "other exception";
+  }
+  alarm(0);
+  return result;
+}
+
 class FuzzRegress : public ::testing::TestWithParam<fuzz::FuzzTarget> {};
 
 TEST_P(FuzzRegress, FoundInputsReadOrThrowError) {
@@ -53,15 +101,13 @@ TEST_P(FuzzRegress, FoundInputsReadOrThrowError) {
   int rejected = 0, accepted = 0;
   for (const fs::path& file : FilesIn(dir)) {
     SCOPED_TRACE(file.string());
-    try {
-      GetParam().read(Slurp(file));
+    const std::string result = ReadInput(GetParam(), file);
+    if (result.empty()) {
       ++accepted;
-    } catch (const Error& e) {
+    } else if (result.rfind("Error: ", 0) == 0) {
       // The message is one line (the CLI prints it as such).
-      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+      EXPECT_EQ(result.find('\n'), std::string::npos) << result;
       ++rejected;
-    } catch (const std::exception& e) {
-      ADD_FAILURE() << "threw " << typeid(e).name() << " instead of sdmvs::Error: " << e.what();
     }
   }
   std::printf("%s: %d regression inputs, %d rejected with sdmvs::Error, %d read\n",
@@ -72,9 +118,7 @@ TEST_P(FuzzRegress, SeedsRead) {
   const fs::path dir = fs::path(SDMVS_SOURCE_DIR) / "fuzz" / "seeds" / GetParam().name;
   const std::vector<fs::path> files = FilesIn(dir);
   EXPECT_FALSE(files.empty()) << "no seeds in " << dir;
-  for (const fs::path& file : files) {
-    EXPECT_NO_THROW(GetParam().read(Slurp(file))) << file;
-  }
+  for (const fs::path& file : files) EXPECT_EQ(ReadInput(GetParam(), file), "") << file;
 }
 
 INSTANTIATE_TEST_SUITE_P(Readers, FuzzRegress, ::testing::ValuesIn(fuzz::Targets()),
