@@ -10,6 +10,8 @@ SDMVS_PACKAGES=(
   libmpfr-dev libboost-dev libcli11-dev nlohmann-json3-dev libnanoflann-dev libopenmpi-dev
   openmpi-bin
 )
+# Only scripts/fuzz.sh needs these (clang with libFuzzer and its sanitizer runtimes).
+SDMVS_FUZZ_PACKAGES=(clang libclang-rt-14-dev)
 
 # Installs the packages that are not installed yet (dpkg -s), so a rerun costs nothing.
 sdmvs_install_packages() {

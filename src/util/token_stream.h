@@ -2,8 +2,10 @@
 // formats whose records may be laid out freely over lines (MVSNet cams and pair.txt,
 // Middlebury *_par.txt); errors name the file and line.
 #pragma once
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -14,20 +16,16 @@ namespace sdmvs::text {
 
 class TokenStream {
  public:
+  // Tokens of the file at `path`.
   explicit TokenStream(const std::string& path) : path_(path) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec)) throw Error("cannot open '" + path + "': no such file");
     std::ifstream in(path);
     if (!in) throw Error("cannot open '" + path + "'");
-    std::string line;
-    int number = 0;
-    while (std::getline(in, line)) {
-      ++number;
-      for (std::string& t : Tokenize(line)) tokens_.push_back({std::move(t), number});
-    }
-    if (in.bad()) throw Error("cannot read '" + path + "': I/O error");
-    last_line_ = number;
+    ReadTokens(in);
   }
+  // Tokens of a stream; `name` is what error messages call it.
+  TokenStream(std::istream& in, const std::string& name) : path_(name) { ReadTokens(in); }
 
   bool AtEnd() const { return next_ >= tokens_.size(); }
   // Line of the next token (or of the end of the file).
@@ -51,9 +49,12 @@ class TokenStream {
     int64_t v;
     if (!ParseInt64(t, &v)) {
       // Accept integers written as floats ("3.0"), which some exporters produce.
+      // The range check comes before the cast: converting a double outside int64's range
+      // (or NaN) is undefined behaviour.
       double d;
-      if (!ParseDouble(t, &d) || d != static_cast<double>(static_cast<int64_t>(d))) {
-        FailAt(line, "malformed " + what + " '" + t + "'");
+      if (!ParseDouble(t, &d) || std::trunc(d) != d) FailAt(line, "malformed " + what + " '" + t + "'");
+      if (!(std::abs(d) <= 9.2e18)) {
+        FailAt(line, what + " " + t + " is outside " + std::to_string(lo) + ".." + std::to_string(hi));
       }
       v = static_cast<int64_t>(d);
     }
@@ -71,6 +72,17 @@ class TokenStream {
   const std::string& Path() const { return path_; }
 
  private:
+  void ReadTokens(std::istream& in) {
+    std::string line;
+    int number = 0;
+    while (std::getline(in, line)) {
+      ++number;
+      for (std::string& t : text::Tokenize(line)) tokens_.push_back({std::move(t), number});
+    }
+    if (in.bad()) throw Error("cannot read '" + path_ + "': I/O error");
+    last_line_ = number;
+  }
+
   struct Token {
     std::string text;
     int line;
