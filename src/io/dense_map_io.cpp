@@ -149,8 +149,10 @@ bool IsValidDenseMap(const std::string& path) {
 }
 
 bool IsValidDenseMap(const std::string& path, int width, int height, int channels) {
+  std::ifstream in;
   DenseHeader header;
-  return InspectFile(path, &header).empty() && header.width == static_cast<uint64_t>(width) &&
+  return OpenFile(path, &in).empty() && InspectStream(in, &header).empty() &&
+         header.width == static_cast<uint64_t>(width) &&
          header.height == static_cast<uint64_t>(height) &&
          header.channels == static_cast<uint64_t>(channels);
 }
