@@ -48,6 +48,10 @@ target_compile_definitions(sdmvs PUBLIC SDMVS_VERSION="${PROJECT_VERSION}"
 target_link_libraries(sdmvs PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
   Threads::Threads PRIVATE OpenCL::OpenCL CGAL::CGAL CGAL::Eigen3_support nanoflann::nanoflann)
 target_compile_options(sdmvs PRIVATE -Wall -Wextra)
+# The scalar twins of the kernels round every product and sum on its own, like the kernels
+# (kernels/common.cl: FP_CONTRACT OFF), whatever -march a build picks.
+file(GLOB SDMVS_REFERENCE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/mvs/reference/*.cpp)
+set_source_files_properties(${SDMVS_REFERENCE_SOURCES} PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # --- applications ----------------------------------------------------------------------------
 if(EXISTS ${CMAKE_SOURCE_DIR}/apps/sdmvs.cpp)

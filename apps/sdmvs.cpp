@@ -167,7 +167,10 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
                   "the command line win")
       ->group(general);
   if (flags.depth) {
-    AddValue(app, "--device", s.stage.device, "auto | cpu | gpu | <platform>:<device>", general);
+    AddValue(app, "--device", s.stage.device,
+             "auto | cpu | gpu | <platform>:<device> | reference (scalar C++ twin of the kernels, "
+             "slow: for small images)",
+             general);
     app->add_option("--views", s.views,
                     "i:j computes only views i..j-1 (sharding across machines); default all")
         ->group(general);
@@ -350,7 +353,7 @@ bool CoversAllViews(const DepthStageOptions& stage, size_t num_views) {
 
 void PrintBanner(const Settings& s, bool depth, bool fusion, std::string* device_line) {
   if (depth) {
-    *device_line = SelectDevice(s.stage.device).Describe();
+    *device_line = DescribeDepthDevice(s.stage.device);
   }
   if (s.quiet) return;
   std::cout << "sdmvs " << SDMVS_VERSION << "\n";

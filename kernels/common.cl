@@ -12,6 +12,13 @@
 //
 // Defines: none required here.
 
+// No contraction of a * b + c into one fused multiply-add: every device (and the C++ twins, built
+// with -ffp-contract=off) then rounds each product and sum the same way. PoCL contracted where
+// the CPU has FMA, which let the cross-device suite's end-to-end agreement with the reference
+// drop from 99.9 % to 98.9 % of the pixels within 0.5 % relative depth (SD-MVS switches,
+// tests/xdev); it costs ~2 % CPU time on PoCL (bench_depth, 320x240, 5 sources).
+#pragma OPENCL FP_CONTRACT OFF
+
 #define COST_MAX 2.0f
 
 // Source-camera parameter block (host: src/mvs/patch_match.cpp, PackSourceParams):

@@ -27,6 +27,9 @@
 //          DOMAIN_CHUNK (triples per round, power of two).
 // Launch: global (ceil(width / 2) rounded up to DOMAIN_TILE, height), local (DOMAIN_TILE, 1).
 
+// Same rounding on every device as the C++ twin (see common.cl).
+#pragma OPENCL FP_CONTRACT OFF
+
 #define NUM_DOMAINS 8
 #define MAX_PROP_LEVELS 3
 
@@ -209,6 +212,18 @@ inline int CandidatePixel(const DomainImage* img, const DomainPart* part, int k,
   return index;
 }
 
+// The centre's label for the same-instance test. Without PROPAGATION_DEFORMED the host may
+// bind a one-element labels buffer (no instance masks), so it must not be read.
+inline ushort PixelLabel(__global const ushort* labels, int index) {
+#ifdef PROPAGATION_DEFORMED
+  return labels[index];
+#else
+  (void)labels;
+  (void)index;
+  return (ushort)0;
+#endif
+}
+
 #define DOMAIN_ARGS                                                                       \
   __global const float *costs, int width, int height, __global const ushort *labels,      \
       __global const uchar4 *boundaries, int4 level_width, int4 level_height,             \
@@ -232,7 +247,7 @@ __kernel void DomainArgmin(DOMAIN_ARGS) {
   const int x = 2 * get_global_id(0) + ((y & 1) ^ color);
   if (y >= height || x >= width) return;
   const int center = y * width + x;
-  const ushort label = labels[center];
+  const ushort label = PixelLabel(labels, center);
   DomainPart parts[PROP_SCALES * NUM_DOMAINS];
   PixelDomains(&img, x, y, parts);
   for (int d = 0; d < NUM_DOMAINS; ++d) {
@@ -281,7 +296,7 @@ __kernel __attribute__((reqd_work_group_size(DOMAIN_TILE, 1, 1))) void DomainArg
   int sizes[NUM_DOMAINS];
   pixel_x[lid] = x;
   pixel_y[lid] = y;
-  pixel_label[lid] = valid ? labels[y * width + x] : (ushort)0;
+  pixel_label[lid] = valid ? PixelLabel(labels, y * width + x) : (ushort)0;
   {
     DomainPart mine[PROP_SCALES * NUM_DOMAINS];
     if (valid) PixelDomains(&img, x, y, mine);

@@ -16,8 +16,9 @@
 #include "sdmvs/core/error.h"
 #include "sdmvs/core/image.h"
 #include "sdmvs/io/dense_map_io.h"
+#include "mvs/pass_inputs.h"
+#include "mvs/reference/patch_match_reference.h"
 #include "sdmvs/mvs/patch_match.h"
-#include "sdmvs/mvs/reliable_pixels.h"
 #include "sdmvs/util/atomic_file.h"
 #include "sdmvs/util/progress.h"
 
@@ -26,59 +27,6 @@ namespace fs = std::filesystem;
 namespace sdmvs {
 
 namespace {
-
-std::string IntermediatePath(const Workspace& ws, int view, int pass) {
-  return (fs::path(ws.output_root) / "stereo" / "intermediate" /
-          (ws.model.views[view].name + ".pass" + std::to_string(pass) + ".bin"))
-      .string();
-}
-
-// Images at the working resolution, loaded once per view.
-class ImageCache {
- public:
-  explicit ImageCache(const Workspace& ws) : ws_(ws) {}
-  const Image& Get(int view) {
-    auto it = images_.find(view);
-    if (it != images_.end()) return it->second;
-    const View& v = ws_.model.views[view];
-    Image image = LoadImage(v.path);
-    if (image.width != v.camera.width || image.height != v.camera.height) {
-      image = ResizeImage(image, v.camera.width, v.camera.height);
-    }
-    return images_.emplace(view, std::move(image)).first->second;
-  }
-
- private:
-  const Workspace& ws_;
-  std::map<int, Image> images_;
-};
-
-// The previous pass's 5-channel maps (depth, normal, cost), read once per pass.
-class PassMapCache {
- public:
-  PassMapCache(const Workspace& ws, int pass) : ws_(ws), pass_(pass) {}
-  const DenseMap& Get(int view) {
-    auto it = maps_.find(view);
-    if (it != maps_.end()) return it->second;
-    const std::string path = IntermediatePath(ws_, view, pass_);
-    if (!fs::exists(path)) {
-      throw Error("view '" + ws_.model.views[view].name + "' has no pass-" +
-                  std::to_string(pass_) + " maps (" + path +
-                  "); when sharding with --views, run every shard's earlier passes first");
-    }
-    DenseMap map = ReadDenseMap(path);
-    const Camera& c = ws_.model.views[view].camera;
-    Require(map.width == c.width && map.height == c.height && map.channels == 5,
-            "'" + path + "' does not match view '" + ws_.model.views[view].name +
-                "' (stale output from another --max_image_size? use --overwrite)");
-    return maps_.emplace(view, std::move(map)).first->second;
-  }
-
- private:
-  const Workspace& ws_;
-  int pass_;
-  std::map<int, DenseMap> maps_;
-};
 
 DenseMap PackPassMaps(const PatchMatchOutput& out) {
   const int W = out.depth.width, H = out.depth.height;
@@ -137,13 +85,19 @@ void WriteDepthPreview(const Workspace& ws, int view, const PatchMatchOutput& ou
 }
 
 bool PassDone(const Workspace& ws, int view, int pass, int last_pass) {
-  if (!IsValidDenseMap(IntermediatePath(ws, view, pass))) return false;
+  if (!IsValidDenseMap(IntermediateMapPath(ws, view, pass))) return false;
   if (pass == 0 && !IsValidDenseMap(ws.DepthMapPath(view, "photometric"))) return false;
   if (pass == last_pass && pass > 0 && !IsValidDenseMap(ws.DepthMapPath(view, "geometric"))) return false;
   return true;
 }
 
 }  // namespace
+
+bool IsReferenceDevice(const std::string& spec) { return spec == reference::kReferenceDeviceName; }
+
+std::string DescribeDepthDevice(const std::string& spec) {
+  return IsReferenceDevice(spec) ? reference::DescribeReferenceDevice() : SelectDevice(spec).Describe();
+}
 
 DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& options,
                                const DepthStageOptions& stage) {
@@ -158,17 +112,15 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
   const int last_pass = options.num_geom_passes;
 
   DepthStageReport report;
-  const DeviceInfo device = SelectDevice(stage.device);
-  report.device = device.Describe();
-  std::unique_ptr<PatchMatch> patch_match;  // created on first use: resume needs no device
-  ImageCache images(ws);
-  SegmentationOptions segmentation = stage.segmentation;
-  if (options.UsesInstanceMasks()) {
-    segmentation.Check();
-    segmentation.method = ResolveSegmentationMethod(ws.root, ws.model.views, segmentation);
-  }
-  std::map<int, LabelMap> labels;  // reference views' instance masks, made once
-  std::map<int, std::vector<Eigen::Vector2i>> em_pixels;  // reliable pixels per view (EM)
+  // --device reference runs the scalar C++ twin of the kernels instead of an OpenCL device.
+  const bool use_reference = IsReferenceDevice(stage.device);
+  DeviceInfo device;
+  if (!use_reference) device = SelectDevice(stage.device);
+  report.device = use_reference ? reference::DescribeReferenceDevice() : device.Describe();
+  // Created on first use: resume needs no device.
+  std::unique_ptr<PatchMatch> patch_match;
+  std::unique_ptr<reference::PatchMatchReference> patch_match_reference;
+  PassInputs inputs(ws, options, stage.segmentation);
   Progress progress((end - begin) * (last_pass + 1), "depth", stage.quiet);
 
   for (int pass = 0; pass <= last_pass; ++pass) {
@@ -181,48 +133,15 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
         progress.Done(v.name + " (" + pass_name + ")", 0.0, "skipped: outputs exist");
         continue;
       }
-      if (!patch_match) patch_match = std::make_unique<PatchMatch>(device, options);
+      if (use_reference && !patch_match_reference) {
+        patch_match_reference = std::make_unique<reference::PatchMatchReference>(options);
+      } else if (!use_reference && !patch_match) {
+        patch_match = std::make_unique<PatchMatch>(device, options);
+      }
       const Problem& problem = ws.problems[view];
-      PatchMatchInput in;
-      in.view_id = static_cast<uint32_t>(view);
-      in.pass = pass;
-      in.geometric = pass > 0;
-      in.depth_min = problem.depth_min;
-      in.depth_max = problem.depth_max;
-      in.ref.camera = v.camera;
-      in.ref.gray = images.Get(view).gray.data();
-      if (options.UsesInstanceMasks()) {
-        auto it = labels.find(view);
-        if (it == labels.end()) {
-          it = labels.emplace(view, InstanceMaskForView(ws.root, v, images.Get(view), segmentation)).first;
-        }
-        in.labels = &it->second;
-      }
-      if (pass > 0) in.init = &previous.Get(view);
-      if (options.em == "on" && pass > 0) {
-        auto it = em_pixels.find(view);
-        if (it == em_pixels.end()) {
-          std::vector<const Image*> src_images;
-          std::vector<Camera> src_cams;
-          for (int s : problem.srcs) {
-            src_images.push_back(&images.Get(s));
-            src_cams.push_back(ws.model.views[s].camera);
-          }
-          EmOptions em;
-          em.eta = options.em_eta;
-          it = em_pixels.emplace(view, ReliablePixels(images.Get(view), v.camera, src_images, src_cams, em)).first;
-        }
-        in.em_pixels = &it->second;
-      }
-      for (int s : problem.srcs) {
-        PatchMatchView src;
-        src.camera = ws.model.views[s].camera;
-        src.gray = images.Get(s).gray.data();
-        if (pass > 0) src.depth = &previous.Get(s);
-        in.sources.push_back(src);
-      }
-      const PatchMatchOutput out = patch_match->Run(in);
-      WriteDenseMap(IntermediatePath(ws, view, pass), PackPassMaps(out));
+      const PatchMatchInput in = inputs.Input(view, pass, &previous);
+      const PatchMatchOutput out = use_reference ? patch_match_reference->Run(in) : patch_match->Run(in);
+      WriteDenseMap(IntermediateMapPath(ws, view, pass), PackPassMaps(out));
       if (pass == 0) WriteUserMaps(ws, view, "photometric", out, problem, options.max_output_cost);
       if (pass == last_pass) {
         if (pass > 0) WriteUserMaps(ws, view, "geometric", out, problem, options.max_output_cost);

@@ -1,34 +1,23 @@
-// Host driver of the PatchMatch kernels: packs one problem's image pyramids, labels and
-// boundary distances, uploads them once, runs init, the red/black iterations (domain search,
-// then update) and the median filter, and reads the maps back (DESIGN §3, §3.1, §3.10).
+// Host side of PatchMatch: the kernels' program options and the domain kernel's binding (shared
+// with the benches and tests), the device-memory estimate, and Run: pack the problem
+// (problem_packing.h), run the pass schedule on the OpenCL steps (patch_match_kernels.h) and
+// return the maps (DESIGN §3, §3.1, §3.10).
 #include "sdmvs/mvs/patch_match.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <numeric>
 #include <sstream>
 
 #include "cl/context.h"
+#include "mvs/patch_match_kernels.h"
 #include "mvs/patch_match_programs.h"
-#include "mvs/pyramid.h"
-#include "mvs/source_params.h"
-#include "sdmvs/core/error.h"
-#include "sdmvs/mvs/em_weights.h"
-#include "seg/boundary_distances_cl.h"
+#include "mvs/patch_match_steps.h"
+#include "mvs/problem_packing.h"
 
 namespace sdmvs {
 
 namespace {
-
-const std::vector<std::string> kDomainFiles = {"domains.cl"};
-// Kernel files of one PatchMatch program, in dependency order.
-const std::vector<std::string> kPatchMatchFiles = {
-    "common.cl", "cost.cl",      "problem.cl", "view_selection.cl",
-    "refine.cl", "propagate.cl", "init.cl",    "filter.cl", "terms.cl"};
-
-constexpr int kViewInfoStride = 12;  // kernels/cost.cl VIEW_INFO_STRIDE
-constexpr int kViewInfoExtra = 9;    // kernels/cost.cl VIEW_INFO_EXTRA
-constexpr int kMaxLevels = 3;
 
 std::string FloatLiteral(float value) {
   char buffer[64];
@@ -37,20 +26,6 @@ std::string FloatLiteral(float value) {
 }
 
 size_t RoundUp(size_t value, size_t multiple) { return (value + multiple - 1) / multiple * multiple; }
-
-// Keys of the RNG streams: pass, iteration and colour never collide for < 512 iterations.
-uint32_t RngIteration(int pass, int iteration, int color) {
-  return static_cast<uint32_t>(pass) * 1024u + static_cast<uint32_t>(iteration) * 2u +
-         static_cast<uint32_t>(color) + 1u;
-}
-
-// Pyramid levels whose boundary distances the kernels read.
-int BoundaryLevels(const PatchMatchOptions& o) {
-  int levels = 0;
-  if (o.cost_patch == "deformed") levels = std::max(levels, o.cost_scales);
-  if (o.propagation == "deformed") levels = std::max(levels, o.prop_scales);
-  return levels;
-}
 
 }  // namespace
 
@@ -137,322 +112,12 @@ uint64_t PatchMatch::EstimateDeviceBytes(int width, int height, int num_sources,
 
 PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   const auto start = std::chrono::steady_clock::now();
-  const PatchMatchOptions& opt = impl_->options;
-  ocl::ClContext& ctx = impl_->context;
-  const int S = static_cast<int>(in.sources.size());
-  const std::string view = "view " + std::to_string(in.view_id);
-  Require(S >= 1 && S <= 32, view + ": " + std::to_string(S) +
-                                 " source views; PatchMatch needs 1 to 32 (--max_src_images)");
-  Require(in.depth_min > 0 && in.depth_max > in.depth_min,
-          view + ": invalid depth range [" + std::to_string(in.depth_min) + ", " +
-              std::to_string(in.depth_max) + "] (set --depth_min/--depth_max)");
-  const int W = in.ref.camera.width, H = in.ref.camera.height;
-  const size_t N = static_cast<size_t>(W) * H;
-  const int levels = opt.cost_scales;
-  const int boundary_levels = BoundaryLevels(opt);
-
-  // Image pyramids of the reference and the sources, back to back, and the view table.
-  std::vector<int> info(static_cast<size_t>(1 + S) * kViewInfoStride, 0);
-  std::vector<float> images;
-  std::vector<float> params(static_cast<size_t>(S) * kSourceParamStride, 0.0f);
-  size_t depth_floats = 0;
-  for (int v = 0; v <= S; ++v) {
-    const PatchMatchView& pv = v == 0 ? in.ref : in.sources[v - 1];
-    const Pyramid pyramid = BuildPyramid(pv.gray, pv.camera.width, pv.camera.height, levels);
-    for (int l = 0; l < levels; ++l) {
-      info[v * kViewInfoStride + 3 * l + 0] = pyramid.levels[l].width;
-      info[v * kViewInfoStride + 3 * l + 1] = pyramid.levels[l].height;
-      info[v * kViewInfoStride + 3 * l + 2] = static_cast<int>(images.size() + pyramid.levels[l].offset);
-    }
-    images.insert(images.end(), pyramid.data.begin(), pyramid.data.end());
-    if (v == 0) continue;
-    const auto p = PackSourceParams(in.ref.camera, pv.camera);
-    std::copy(p.begin(), p.end(), params.begin() + static_cast<size_t>(v - 1) * kSourceParamStride);
-    info[v * kViewInfoStride + kViewInfoExtra] = static_cast<int>(depth_floats);
-    if (in.geometric) depth_floats += static_cast<size_t>(pv.camera.width) * pv.camera.height;
-  }
-  // Level-0 Laplacians for C_pc, at the same offsets as the images (other levels unused).
-  std::vector<float> laplacians(images.size(), 0.0f);
-  float w_ms = in.weights[0] >= 0 ? in.weights[0] : opt.weight_ms;
-  float w_rp = in.weights[1] >= 0 ? in.weights[1] : opt.weight_rp;
-  float w_pc = in.weights[2] >= 0 ? in.weights[2] : opt.weight_pc;
-  const bool m_step = in.em_pixels != nullptr && in.init != nullptr && in.geometric;
-  const bool need_laplacians = w_pc > 0 || m_step;
-  if (need_laplacians) {
-    for (int v = 0; v <= S; ++v) {
-      const int w = info[v * kViewInfoStride], h = info[v * kViewInfoStride + 1];
-      const float* g = images.data() + info[v * kViewInfoStride + 2];
-      float* out = laplacians.data() + info[v * kViewInfoStride + 2];
-      for (int y = 0; y < h; ++y) {
-        const int ym = std::max(y - 1, 0), yp = std::min(y + 1, h - 1);
-        for (int x = 0; x < w; ++x) {
-          const int xm = std::max(x - 1, 0), xp = std::min(x + 1, w - 1);
-          out[y * w + x] = g[ym * w + x] + g[yp * w + x] + g[y * w + xm] + g[y * w + xp] - 4.0f * g[y * w + x];
-        }
-      }
-    }
-  }
-  std::vector<float> depths(std::max<size_t>(depth_floats, 1), 0.0f);
-  if (in.geometric) {
-    for (int j = 0; j < S; ++j) {
-      const Camera& c = in.sources[j].camera;
-      const DenseMap* d = in.sources[j].depth;
-      Require(d && d->width == c.width && d->height == c.height,
-              view + ": geometric pass needs the depth map of source " + std::to_string(j) +
-                  " at " + std::to_string(c.width) + "x" + std::to_string(c.height));
-      std::copy(d->Plane(0), d->Plane(0) + static_cast<size_t>(c.width) * c.height,
-                depths.begin() + info[(j + 1) * kViewInfoStride + kViewInfoExtra]);
-    }
-  }
-  std::vector<float> init_depth(1, 0.0f), init_normal(3, 0.0f);
-  const bool use_init = in.init != nullptr;
-  if (use_init) {
-    Require(in.init->width == W && in.init->height == H && in.init->channels >= 4,
-            view + ": previous-pass map has the wrong size");
-    init_depth.assign(in.init->Plane(0), in.init->Plane(0) + N);
-    init_normal.assign(in.init->Plane(1), in.init->Plane(1) + 3 * N);
-  }
-
-  // Labels of every level the boundary distances are needed at, back to back; the level-0
-  // labels also serve the deformed propagation's same-instance test.
-  std::vector<cl_ushort> labels(1, 0);
-  std::vector<int> boundary_width(kMaxLevels, 1), boundary_height(kMaxLevels, 1), boundary_offset(kMaxLevels, 0);
-  size_t boundary_count = 1;
-  if (boundary_levels > 0) {
-    LabelMap level0;
-    if (in.labels) {
-      Require(in.labels->width == W && in.labels->height == H,
-              view + ": instance labels are " + std::to_string(in.labels->width) + "x" +
-                  std::to_string(in.labels->height) + ", the image is " + std::to_string(W) + "x" +
-                  std::to_string(H));
-      level0 = *in.labels;
-    } else {
-      level0.width = W;
-      level0.height = H;
-      level0.labels.assign(N, 1);
-    }
-    const std::vector<LabelMap> pyramid = LabelPyramid(level0, std::max(boundary_levels, opt.prop_scales));
-    labels.clear();
-    for (int l = 0; l < static_cast<int>(pyramid.size()); ++l) {
-      boundary_width[l] = pyramid[l].width;
-      boundary_height[l] = pyramid[l].height;
-      boundary_offset[l] = static_cast<int>(labels.size());
-      labels.insert(labels.end(), pyramid[l].labels.begin(), pyramid[l].labels.end());
-      info[kViewInfoExtra + l] = boundary_offset[l];
-    }
-    boundary_count = labels.size();
-  }
-
-  cl::Program& program = ctx.Program(kPatchMatchFiles, PatchMatchProgramOptions(opt, S));
-  cl::Kernel init_kernel = ctx.Kernel(program, "InitHypotheses");
-  cl::Kernel update_kernel = ctx.Kernel(program, "CheckerboardUpdate");
-  cl::Kernel filter_kernel = ctx.Kernel(program, "CheckerboardMedianFilter");
-  cl::Kernel export_kernel = ctx.Kernel(program, "ExportMaps");
-  cl::Program& domain_program = ctx.Program(kDomainFiles, DomainProgramOptions(opt, ctx.info().type));
-  cl::Kernel domain_kernel = ctx.Kernel(domain_program, "DomainArgmin");
-
-  const uint64_t bytes_before = ctx.bytes_allocated();
-  std::vector<std::pair<cl::Buffer, size_t>> owned;
-  auto make = [&](size_t bytes, const std::string& what) {
-    cl::Buffer b = ctx.Allocate(bytes, what + " of " + view);
-    owned.emplace_back(b, bytes);
-    return b;
-  };
-  struct ReleaseGuard {
-    ocl::ClContext& ctx;
-    std::vector<std::pair<cl::Buffer, size_t>>& owned;
-    ~ReleaseGuard() {
-      for (auto& b : owned) ctx.Release(b.second);
-    }
-  } guard{ctx, owned};
-  cl::Buffer d_images = make(images.size() * sizeof(float), "image pyramids");
-  cl::Buffer d_params = make(params.size() * sizeof(float), "camera parameters");
-  cl::Buffer d_info = make(info.size() * sizeof(int), "view table");
-  cl::Buffer d_depths = make(depths.size() * sizeof(float), "source depth maps");
-  cl::Buffer d_laplacians = make((need_laplacians ? laplacians.size() : 1) * sizeof(float), "Laplacian images");
-  cl::Buffer d_planes = make(N * sizeof(cl_float4), "plane hypotheses");
-  cl::Buffer d_costs = make(N * sizeof(float), "costs");
-  cl::Buffer d_selected = make(N * sizeof(cl_uint), "selected views");
-  cl::Buffer d_evals = make(N * sizeof(cl_uint), "evaluation counters");
-  cl::Buffer d_winners = make(8 * N * sizeof(cl_int), "domain winners");
-  cl::Buffer d_labels = make(labels.size() * sizeof(cl_ushort), "instance labels");
-  cl::Buffer d_boundaries = make(boundary_count * sizeof(cl_uchar4), "boundary distances");
-  cl::Buffer d_init_depth = make(init_depth.size() * sizeof(float), "initial depths");
-  cl::Buffer d_init_normal = make(init_normal.size() * sizeof(float), "initial normals");
-  cl::Buffer d_out_depth = make(N * sizeof(float), "output depths");
-  cl::Buffer d_out_normal = make(3 * N * sizeof(float), "output normals");
-  cl::Buffer d_out_cost = make(N * sizeof(float), "output costs");
-  const uint64_t this_pass_bytes = ctx.bytes_allocated() - bytes_before;
-  impl_->peak_bytes = std::max(impl_->peak_bytes, ctx.peak_bytes_allocated());
-
-  cl::CommandQueue& q = ctx.queue();
-  try {
-    q.enqueueWriteBuffer(d_images, CL_FALSE, 0, images.size() * sizeof(float), images.data());
-    q.enqueueWriteBuffer(d_params, CL_FALSE, 0, params.size() * sizeof(float), params.data());
-    q.enqueueWriteBuffer(d_info, CL_FALSE, 0, info.size() * sizeof(int), info.data());
-    q.enqueueWriteBuffer(d_depths, CL_FALSE, 0, depths.size() * sizeof(float), depths.data());
-    q.enqueueWriteBuffer(d_laplacians, CL_FALSE, 0, (need_laplacians ? laplacians.size() : 1) * sizeof(float), laplacians.data());
-    q.enqueueWriteBuffer(d_init_depth, CL_FALSE, 0, init_depth.size() * sizeof(float), init_depth.data());
-    q.enqueueWriteBuffer(d_init_normal, CL_FALSE, 0, init_normal.size() * sizeof(float), init_normal.data());
-    q.enqueueWriteBuffer(d_labels, CL_FALSE, 0, labels.size() * sizeof(cl_ushort), labels.data());
-    q.enqueueFillBuffer(d_evals, cl_uint(0), 0, N * sizeof(cl_uint));
-    q.enqueueFillBuffer(d_boundaries, cl_uchar4{{0, 0, 0, 0}}, 0, boundary_count * sizeof(cl_uchar4));
-  } catch (const cl::Error& e) {
-    ctx.Fail(e, "uploading the images of " + view);
-  }
-  for (int l = 0; l < boundary_levels; ++l) {
-    EnqueueBoundaryDistances(ctx, d_labels, d_boundaries, boundary_width[l], boundary_height[l],
-                             boundary_offset[l], boundary_width[l]);
-  }
-
-  const cl_float4 K = {{static_cast<float>(in.ref.camera.fx()), static_cast<float>(in.ref.camera.fy()),
-                        static_cast<float>(in.ref.camera.cx()), static_cast<float>(in.ref.camera.cy())}};
-  const cl_uint seed_lo = static_cast<cl_uint>(opt.seed & 0xffffffffu);
-  const cl_uint seed_hi = static_cast<cl_uint>(opt.seed >> 32);
-  const cl_int geometric = in.geometric ? 1 : 0;
-  // Arguments 0..15 of every PatchMatch kernel (PROBLEM_ARGS in kernels/problem.cl).
-  auto set_problem_args = [&](cl::Kernel& k) {
-    k.setArg(0, d_images);
-    k.setArg(1, W);
-    k.setArg(2, H);
-    k.setArg(3, K);
-    k.setArg(4, d_params);
-    k.setArg(5, d_info);
-    k.setArg(6, d_boundaries);
-    k.setArg(7, d_depths);
-    k.setArg(8, d_laplacians);
-    k.setArg(9, geometric);
-    k.setArg(10, w_ms);
-    k.setArg(11, w_rp);
-    k.setArg(12, w_pc);
-    k.setArg(13, opt.geom_max_cost);
-    k.setArg(14, static_cast<float>(in.depth_min));
-    k.setArg(15, static_cast<float>(in.depth_max));
-  };
-  constexpr int kFirst = 16;  // first kernel-specific argument
-
-  const cl::NDRange local(16, 4);
-  const cl::NDRange full(RoundUp(W, 16), RoundUp(H, 4));
-  const cl::NDRange half(RoundUp((W + 1) / 2, 16), RoundUp(H, 4));
-
-  set_problem_args(init_kernel);
-  init_kernel.setArg(kFirst + 0, d_planes);
-  init_kernel.setArg(kFirst + 1, d_costs);
-  init_kernel.setArg(kFirst + 2, d_selected);
-  init_kernel.setArg(kFirst + 3, d_evals);
-  init_kernel.setArg(kFirst + 4, d_init_depth);
-  init_kernel.setArg(kFirst + 5, d_init_normal);
-  init_kernel.setArg(kFirst + 6, cl_int(use_init ? 1 : 0));
-  init_kernel.setArg(kFirst + 7, cl_uint(RngIteration(in.pass, 0, 0) - 1u));
-  init_kernel.setArg(kFirst + 8, seed_lo);
-  init_kernel.setArg(kFirst + 9, seed_hi);
-  init_kernel.setArg(kFirst + 10, cl_uint(in.view_id));
-  ctx.Launch(init_kernel, full, local);
-
+  const PackedProblem problem = PackProblem(in, impl_->options);
+  KernelSteps steps(impl_->context, impl_->options, problem);
+  impl_->peak_bytes = std::max(impl_->peak_bytes, impl_->context.peak_bytes_allocated());
   PatchMatchOutput out;
-  if (m_step) {
-    // M-step on the previous pass's hypotheses (now loaded into d_planes by the init kernel).
-    cl::Kernel terms_kernel = ctx.Kernel(program, "ExportCostTerms");
-    cl::Buffer d_terms = make(3 * N * sizeof(float), "cost terms");
-    set_problem_args(terms_kernel);
-    terms_kernel.setArg(kFirst + 0, d_planes);
-    terms_kernel.setArg(kFirst + 1, d_selected);
-    terms_kernel.setArg(kFirst + 2, d_terms);
-    ctx.Launch(terms_kernel, full, local);
-    std::vector<float> terms(3 * N);
-    try {
-      q.enqueueReadBuffer(d_terms, CL_TRUE, 0, 3 * N * sizeof(float), terms.data());
-    } catch (const cl::Error& e) {
-      ctx.Fail(e, "reading the cost terms of " + view);
-    }
-    CostTerms samples;
-    for (const Eigen::Vector2i& p : *in.em_pixels) {
-      if (p.x() < 0 || p.x() >= W || p.y() < 0 || p.y() >= H) continue;
-      const size_t i = static_cast<size_t>(p.y()) * W + p.x();
-      samples.ms.push_back(terms[i]);
-      samples.rp.push_back(terms[N + i]);
-      samples.pc.push_back(terms[2 * N + i]);
-    }
-    EmOptions em;
-    em.eta = opt.em_eta;
-    EmWeights previous;
-    previous.w_ms = w_ms;
-    previous.w_rp = w_rp;
-    previous.w_pc = w_pc;
-    const EmWeights solved = SolveWeights(samples, previous, em, &out.em_log);
-    w_ms = solved.w_ms;
-    w_rp = solved.w_rp;
-    w_pc = solved.w_pc;
-    set_problem_args(init_kernel);  // rescore the loaded hypotheses with the new weights
-    ctx.Launch(init_kernel, full, local);
-  }
-  out.weights = {w_ms, w_rp, w_pc};
-
-  SetDomainKernelArgs(domain_kernel, d_costs, W, H, d_labels, d_boundaries,
-                      {boundary_width[0], boundary_width[1], boundary_width[2]},
-                      {boundary_height[0], boundary_height[1], boundary_height[2]},
-                      {boundary_offset[0], boundary_offset[1], boundary_offset[2]}, d_winners);
-  const cl::NDRange domain_global = DomainGlobalSize(W, H);
-  const cl::NDRange domain_local = DomainLocalSize();
-
-  const int iterations = in.geometric ? opt.num_geom_iterations : opt.num_iterations;
-  set_problem_args(update_kernel);
-  update_kernel.setArg(kFirst + 0, d_planes);
-  update_kernel.setArg(kFirst + 1, d_costs);
-  update_kernel.setArg(kFirst + 2, d_selected);
-  update_kernel.setArg(kFirst + 3, d_evals);
-  update_kernel.setArg(kFirst + 4, d_winners);
-  for (int it = 0; it < iterations; ++it) {
-    for (int color = 0; color < 2; ++color) {
-      domain_kernel.setArg(8, cl_int(color));
-      ctx.Launch(domain_kernel, domain_global, domain_local);
-      update_kernel.setArg(kFirst + 5, cl_int(color));
-      update_kernel.setArg(kFirst + 6, cl_int(it));
-      update_kernel.setArg(kFirst + 7, cl_uint(RngIteration(in.pass, it, color)));
-      update_kernel.setArg(kFirst + 8, seed_lo);
-      update_kernel.setArg(kFirst + 9, seed_hi);
-      update_kernel.setArg(kFirst + 10, cl_uint(in.view_id));
-      ctx.Launch(update_kernel, half, local);
-    }
-  }
-
-  if (opt.filter) {
-    filter_kernel.setArg(0, W);
-    filter_kernel.setArg(1, H);
-    filter_kernel.setArg(2, K);
-    filter_kernel.setArg(3, d_planes);
-    filter_kernel.setArg(4, d_costs);
-    filter_kernel.setArg(5, opt.filter_min_cost);
-    for (int color = 0; color < 2; ++color) {
-      filter_kernel.setArg(6, cl_int(color));
-      ctx.Launch(filter_kernel, half, local);
-    }
-  }
-
-  export_kernel.setArg(0, W);
-  export_kernel.setArg(1, H);
-  export_kernel.setArg(2, K);
-  export_kernel.setArg(3, d_planes);
-  export_kernel.setArg(4, d_costs);
-  export_kernel.setArg(5, d_out_depth);
-  export_kernel.setArg(6, d_out_normal);
-  export_kernel.setArg(7, d_out_cost);
-  ctx.Launch(export_kernel, full, local);
-
-  out.depth = DenseMap(W, H, 1);
-  out.normal = DenseMap(W, H, 3);
-  out.cost = DenseMap(W, H, 1);
-  std::vector<cl_uint> evals(N);
-  try {
-    q.enqueueReadBuffer(d_out_depth, CL_FALSE, 0, N * sizeof(float), out.depth.data.data());
-    q.enqueueReadBuffer(d_out_normal, CL_FALSE, 0, 3 * N * sizeof(float), out.normal.data.data());
-    q.enqueueReadBuffer(d_out_cost, CL_FALSE, 0, N * sizeof(float), out.cost.data.data());
-    q.enqueueReadBuffer(d_evals, CL_TRUE, 0, N * sizeof(cl_uint), evals.data());
-  } catch (const cl::Error& e) {
-    ctx.Fail(e, "reading back the maps of " + view);
-  }
-  out.evaluations = std::accumulate(evals.begin(), evals.end(), 0.0);
-  out.device_bytes = this_pass_bytes;
+  RunPatchMatchSchedule(steps, problem, impl_->options, in.em_pixels, &out);
+  out.device_bytes = steps.device_bytes();
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }

@@ -12,7 +12,9 @@
 namespace sdmvs {
 
 struct DepthStageOptions {
-  std::string device = "auto";  // auto | cpu | gpu | <platform>:<device>
+  // auto | cpu | gpu | <platform>:<device> | reference (the scalar C++ twin of the kernels,
+  // single-threaded and slow: for cross-device checks on small images)
+  std::string device = "auto";
   bool overwrite = false;       // recompute views whose outputs already exist and are valid
   int view_begin = 0;           // first view index of this shard (--views i:j)
   int view_end = -1;            // one past the last view index; -1 = all
@@ -39,6 +41,12 @@ struct DepthStageReport {
   uint64_t peak_device_bytes = 0;
   std::vector<PassWeights> weights;   // per computed view pass, in order
 };
+
+// True for --device reference.
+bool IsReferenceDevice(const std::string& spec);
+// The banner line of the depth stage's device: DeviceInfo::Describe() of the OpenCL device
+// `spec` selects, or the reference's description.
+std::string DescribeDepthDevice(const std::string& spec);
 
 DepthStageReport RunDepthStage(const Workspace& workspace, const PatchMatchOptions& options,
                                const DepthStageOptions& stage);

@@ -1,0 +1,55 @@
+// KernelSteps: the PatchMatch steps as OpenCL kernels on one device (kernels/*.cl). The
+// constructor builds (or takes from the cache) the programs for the options and the problem's
+// source count, allocates the device buffers through the context's accounting, uploads the
+// packed problem and computes the reference's boundary distances on the device.
+#pragma once
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cl/context.h"
+#include "mvs/patch_match_steps.h"
+
+namespace sdmvs {
+
+class KernelSteps : public PatchMatchSteps {
+ public:
+  // `problem` must outlive this object.
+  KernelSteps(ocl::ClContext& context, const PatchMatchOptions& options, const PackedProblem& problem);
+  ~KernelSteps() override;
+  KernelSteps(const KernelSteps&) = delete;
+  KernelSteps& operator=(const KernelSteps&) = delete;
+
+  std::string Name() const override;
+  void SetWeights(float w_ms, float w_rp, float w_pc) override;
+  void Init() override;
+  std::vector<float> CostTerms() override;
+  void DomainArgmin(int color) override;
+  void Update(int color, int iteration) override;
+  void Filter(int color) override;
+  void Export(PatchMatchOutput* out) override;
+  HypothesisState ReadState() override;
+  void WriteState(const HypothesisState& state) override;
+  std::vector<int> ReadWinners() override;
+  void WriteWinners(const std::vector<int>& winners) override;
+
+  // Device bytes of the buffers allocated by the constructor.
+  uint64_t device_bytes() const { return device_bytes_; }
+
+ private:
+  cl::Buffer Make(size_t bytes, const std::string& what);
+  void SetProblemArgs(cl::Kernel& kernel);
+
+  ocl::ClContext& ctx_;
+  const PatchMatchOptions options_;
+  const PackedProblem& p_;
+  float w_ms_ = 1, w_rp_ = 0, w_pc_ = 0;
+  uint64_t device_bytes_ = 0;
+  std::vector<std::pair<cl::Buffer, size_t>> owned_;
+  cl::Kernel init_, update_, filter_, export_, terms_, domain_;
+  cl::Buffer images_, params_, info_, depths_, laplacians_, planes_, costs_, selected_, evals_,
+      winners_, labels_, boundaries_, init_depth_, init_normal_, out_depth_, out_normal_, out_cost_,
+      terms_buffer_;
+};
+
+}  // namespace sdmvs

@@ -1,0 +1,61 @@
+// Scalar C++ twin of kernels/problem.cl: the packed problem as the kernels see it (the view
+// table's pyramids, source camera blocks, source depth maps, Laplacians and the reference's
+// boundary distances), the extra cost terms C_rp and C_pc of §3.5, the weighted multi-view cost
+// of one plane and the depth-range test. Same float operations in the same order as the
+// kernels.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "mvs/problem_packing.h"
+#include "mvs/pyramid.h"
+#include "mvs/reference/cost_reference.h"
+#include "mvs/reference/geometry_reference.h"
+#include "sdmvs/mvs/patch_match_options.h"
+
+namespace sdmvs::reference {
+
+constexpr float kPhotoConsistencyCap = 2.0f;  // problem.cl PHOTO_CONSISTENCY_CAP
+
+using BoundaryLevel = std::vector<std::array<uint8_t, 4>>;  // (d_l, d_r, d_u, d_d) per pixel
+
+// Twin of problem.cl's Problem, built from a PackedProblem (which must outlive it).
+struct ProblemView {
+  const PackedProblem* packed = nullptr;
+  int width = 0, height = 0;  // reference, level 0
+  int num_sources = 0;
+  Intrinsics K;
+  WindowParams window;                 // the cost.cl -D values of the options
+  std::vector<Pyramid> pyramids;       // [0] reference, [1 + j] source j, read from the view table
+  std::vector<BoundaryLevel> boundaries;  // reference, every boundary level (boundary.cl twin)
+  bool geometric = false;
+  float w_ms = 1, w_rp = 0, w_pc = 0;  // current weights (geom_weight is w_rp)
+  float geom_max_cost = 3;             // pixels
+  float depth_min = 0, depth_max = 0;
+
+  const float* SourceParams(int j) const;     // kSourceParamStride floats of source j
+  const float* SourceDepth(int j) const;      // source j's depth map (geometric passes)
+  int SourceWidth(int j) const;               // level 0
+  int SourceHeight(int j) const;
+  const float* Laplacian(int view) const;     // level-0 Laplacian of view (0 = reference)
+};
+
+ProblemView MakeProblemView(const PackedProblem& packed, const PatchMatchOptions& options);
+
+// cost.cl BuildRefPatch for the reference at (x, y).
+RefPatch BuildRefPatch(const ProblemView& pb, int x, int y);
+// cost.cl SourceCost (C_ms) of `plane` against source j.
+float SourceCost(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane, int j);
+// C_rp: cost.cl GeometricCost through source j's depth map.
+float SourceGeometricCost(const ProblemView& pb, int x, int y, const Vec4& plane, int j);
+// C_pc: truncated Laplacian difference at the window centre against source j.
+float SourcePhotoConsistency(const ProblemView& pb, int x, int y, const Vec4& plane, int j);
+// w_rp C_rp (geometric passes) + w_pc C_pc (w_pc > 0).
+float ExtraCost(const ProblemView& pb, int x, int y, const Vec4& plane, int j);
+// sum_j v_j (w_ms C_ms,j + extra_j) / weight_sum over the sources with v_j > 0.
+float WeightedCost(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
+                   const float* weights, float weight_sum, uint32_t* evals);
+bool DepthInRange(const ProblemView& pb, float depth);
+
+}  // namespace sdmvs::reference

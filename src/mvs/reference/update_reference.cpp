@@ -1,0 +1,115 @@
+#include "mvs/reference/update_reference.h"
+
+#include <cfloat>
+
+#include "mvs/reference/view_selection_reference.h"
+
+namespace sdmvs::reference {
+
+namespace {
+
+Vec4 PlaneAt(const std::vector<float>& planes, int index) {
+  const float* p = planes.data() + 4 * static_cast<size_t>(index);
+  return {p[0], p[1], p[2], p[3]};
+}
+
+}  // namespace
+
+void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settings, int x, int y,
+                             int iteration, uint32_t rng_iteration, HypothesisBuffers* h) {
+  const int S = pb.num_sources;
+  const int center = y * pb.width + x;
+  uint32_t evals = 0;
+  const RefPatch patch = BuildRefPatch(pb, x, y);
+
+  int winner[kNumCandidates];
+  for (int d = 0; d < kNumCandidates; ++d) winner[d] = h->winners[kNumCandidates * center + d];
+
+  std::vector<float> photo(kNumCandidates * S), extra(kNumCandidates * S);
+  for (int d = 0; d < kNumCandidates; ++d) {
+    const Vec4 plane = winner[d] >= 0 ? PlaneAt(h->planes, winner[d]) : Vec4{0.0f, 0.0f, -1.0f, 1.0f};
+    for (int j = 0; j < S; ++j) {
+      float c = kCostMax, g = 0.0f;
+      if (winner[d] >= 0) {
+        c = SourceCost(pb, patch, x, y, plane, j);
+        g = ExtraCost(pb, x, y, plane, j);
+        ++evals;
+      }
+      photo[d * S + j] = c;
+      extra[d * S + j] = g;
+    }
+  }
+
+  const std::vector<float> prior = ViewPrior(h->selected.data(), pb.width, pb.height, x, y, S);
+  RandomStream rng(settings.seed_lo, settings.seed_hi, settings.view_id, static_cast<uint32_t>(center),
+                   rng_iteration, 1u);
+  std::vector<float> weights;
+  float weight_sum = ViewWeights(photo, prior, S, settings.num_view_samples, iteration, &rng, &weights);
+  if (!(weight_sum > 0.0f)) {
+    // Every source looks occluded or mismatched: keep the views used before (all if none).
+    const uint32_t bits = h->selected[center];
+    weight_sum = 0.0f;
+    for (int j = 0; j < S; ++j) {
+      weights[j] = bits == 0u ? 1.0f : static_cast<float>((bits >> j) & 1u);
+      weight_sum += weights[j];
+    }
+  }
+
+  int best = -1;
+  float best_cost = FLT_MAX;
+  for (int d = 0; d < kNumCandidates; ++d) {
+    if (winner[d] < 0) continue;
+    float acc = 0.0f;
+    for (int j = 0; j < S; ++j) {
+      if (weights[j] > 0.0f) acc += weights[j] * (pb.w_ms * photo[d * S + j] + extra[d * S + j]);
+    }
+    acc /= weight_sum;
+    if (acc < best_cost) {
+      best_cost = acc;
+      best = d;
+    }
+  }
+
+  Vec4 plane = PlaneAt(h->planes, center);
+  float cost = WeightedCost(pb, patch, x, y, plane, weights.data(), weight_sum, &evals);
+  if (best >= 0 && best_cost < cost) {
+    const Vec4 candidate = PlaneAt(h->planes, winner[best]);
+    const float depth = DepthFromPlane(pb.K, candidate, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
+    if (DepthInRange(pb, depth)) {
+      plane = candidate;
+      cost = best_cost;
+    }
+  }
+
+  RandomStream refine_rng(settings.seed_lo, settings.seed_hi, settings.view_id,
+                          static_cast<uint32_t>(center), rng_iteration, 2u);
+  switch (settings.refinement) {
+    case Refinement::kSpherical:
+      RefineSpherical(pb, patch, h->planes.data(), x, y, &plane, &cost, weights.data(), weight_sum,
+                      &refine_rng, &evals);
+      break;
+    case Refinement::kGipuma:
+      RefineGipuma(pb, patch, x, y, &plane, &cost, weights.data(), weight_sum, &refine_rng, &evals);
+      break;
+    case Refinement::kAcmmp:
+      RefineAcmmp(pb, patch, x, y, &plane, &cost, weights.data(), weight_sum, &refine_rng, &evals);
+      break;
+    case Refinement::kNone:
+      break;
+  }
+
+  uint32_t bits = 0u;
+  for (int j = 0; j < S; ++j) {
+    if (weights[j] > 0.0f) bits |= 1u << j;
+  }
+  float* out = h->planes.data() + 4 * static_cast<size_t>(center);
+  out[0] = plane.x;
+  out[1] = plane.y;
+  out[2] = plane.z;
+  out[3] = plane.w;
+  h->costs[center] = cost;
+  h->selected[center] = bits;
+  h->evaluations[center] += evals;
+}
+
+}  // namespace sdmvs::reference

@@ -1,0 +1,33 @@
+// Scalar C++ twin of kernels/propagate.cl CheckerboardUpdate (DESIGN §3.4, §3.6, §3.10): for one
+// pixel, the 8 domain winners scored against every source, the view weights drawn from the
+// pixel's purpose-1 stream with the neighbours' prior, the cheapest in-range candidate taken if
+// it beats the current plane, then the refinement with the same weights (purpose-2 stream).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "mvs/reference/problem_reference.h"
+#include "mvs/reference/refine_reference.h"
+
+namespace sdmvs::reference {
+
+// Hypotheses of every pixel, the layout of the kernels' buffers.
+struct HypothesisBuffers {
+  std::vector<float> planes;          // 4 per pixel
+  std::vector<float> costs;
+  std::vector<uint32_t> selected;
+  std::vector<uint32_t> evaluations;
+  std::vector<int> winners;           // 8 per pixel
+};
+
+struct UpdateSettings {
+  int num_view_samples = 15;          // NUM_VIEW_SAMPLES
+  Refinement refinement = Refinement::kAcmmp;
+  uint32_t seed_lo = 0, seed_hi = 0, view_id = 0;
+};
+
+// Updates pixel (x, y) in place; reads only other-colour pixels besides itself, like the kernel.
+void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settings, int x, int y,
+                             int iteration, uint32_t rng_iteration, HypothesisBuffers* h);
+
+}  // namespace sdmvs::reference
