@@ -1,0 +1,136 @@
+// Per-kernel agreement of every OpenCL device present with the scalar C++ reference: each
+// PatchMatch step (init, cost terms, domain argmin, checkerboard update with view selection and
+// refinement, median filter, export) runs on both from one shared state, for every switch
+// combination, in a photometric and (defaults, full SD-MVS) a geometric pass.
+//
+// Tolerances, from float32 rounding (unit roundoff u = 6e-8). A bilateral NCC cost sums 36
+// weighted products of gray levels sampled where a homography puts them; kernels and twins do
+// the same operations in the same order without contraction into FMAs (kernels/common.cl), so
+// what still differs are the devices' exp/sin/cos/sqrt/division (a few ulps on PoCL, up to a
+// few more on GPUs): measured on PoCL, cost differences <= 7e-6 and plane differences <= 3e-7
+// relative (up to 3e-5 where the two picked different refinement candidates closer than the
+// tolerance). Hence: costs within 1e-4 absolute (the DESIGN §1 tolerance for one evaluation, 15x
+// the measured maximum), planes the same within 1e-4 relative depth and 1e-4 per normal
+// component. Init and cost terms score random planes, some at grazing angles where the
+// homography is ill-conditioned and amplifies ulps by ~100x (2.7e-4 measured with FMAs), so
+// >= 99.9 % of them, and all within 1e-3.
+// A step decides by comparing costs (argmin over candidates, accept if cheaper, view draws
+// against a cumulative sum): where two candidates' costs lie within ~1e-6, rounding picks the
+// other one. Measured on PoCL: 1 pixel in 3072 in one of the 7 configurations' update steps;
+// the thresholds (>= 99.5 % the same) leave room for GPUs' less exact builtins. A real
+// mismatch between kernel and twin (a missing term, a different draw) moves these shares to
+// well below 90 %.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "cl/context.h"
+#include "mvs/pass_inputs.h"
+#include "mvs/patch_match_kernels.h"
+#include "mvs/problem_packing.h"
+#include "mvs/reference/patch_match_reference.h"
+#include "mvs/step_agreement.h"
+#include "sdmvs/mvs/depth_stage.h"
+#include "test_support.h"
+#include "xdev_scene.h"
+
+namespace sdmvs {
+namespace {
+
+void Print(const std::string& label, const std::vector<StepAgreement>& steps) {
+  for (const StepAgreement& s : steps) {
+    std::printf("%-34s %-13s pixels %6zu  same %.5f  cost<=1e-4 %.5f  selected %.5f  max dcost %.2e  max ddepth %.2e\n",
+                label.c_str(), s.step.c_str(), s.pixels, s.SameShare(), s.CostWithinShare(),
+                s.SelectedShare(), s.max_cost_diff, s.max_depth_diff);
+  }
+}
+
+const StepAgreement& Find(const std::vector<StepAgreement>& steps, const std::string& name) {
+  for (const StepAgreement& s : steps) {
+    if (s.step == name) return s;
+  }
+  throw std::runtime_error("no step " + name);
+}
+
+void ExpectAgreement(const std::string& label, const std::vector<StepAgreement>& steps) {
+  for (const StepAgreement& s : steps) {
+    // Wherever both chose the same plane, its cost agrees to 1e-4 at >= 99.9 % of the pixels
+    // and to 1e-3 everywhere (see the header).
+    EXPECT_GE(s.CostWithinShare(), 0.999) << label << " " << s.step;
+    EXPECT_LE(s.max_cost_diff, 1e-3) << label << " " << s.step;
+  }
+  // Init draws planes from the RNG (bit-identical streams): measured 1.0 everywhere.
+  const StepAgreement& init = Find(steps, "init");
+  EXPECT_GE(init.SameShare(), 0.9999) << label;
+  EXPECT_GE(init.SelectedShare(), 0.999) << label;
+  // The domain argmin compares the very same stored floats: exact.
+  EXPECT_EQ(Find(steps, "domain_argmin").SameShare(), 1.0) << label;
+  // Near-ties in the candidate argmin, the acceptance tests and the view draws: measured
+  // 0.99967 .. 1.0 on PoCL.
+  const StepAgreement& update = Find(steps, "update");
+  EXPECT_GE(update.SameShare(), 0.995) << label;
+  EXPECT_GE(update.SelectedShare(), 0.995) << label;
+  // The median of the same 21 depths (each a few ulps apart) and the export: measured 1.0.
+  EXPECT_GE(Find(steps, "filter").SameShare(), 0.9999) << label;
+  EXPECT_GE(Find(steps, "export").SameShare(), 0.9999) << label;
+}
+
+class StepAgreementTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    devices_ = test::TestDevices();
+    if (devices_.empty()) GTEST_SKIP() << "no OpenCL device";
+  }
+  std::vector<DeviceInfo> devices_;
+};
+
+TEST_F(StepAgreementTest, PhotometricPassEverySwitch) {
+  const std::string dir = test::TempDir();
+  const Workspace ws = test::SmallSyntheticWorkspace(dir, 4, 64, 48);
+  for (const DeviceInfo& device : devices_) {
+    ocl::ClContext ctx(device);
+    for (const auto& [name, options] : test::SwitchConfigurations()) {
+      PassInputs inputs(ws, options, SegmentationOptions{});
+      const PatchMatchInput in = inputs.Input(1, 0, nullptr);
+      const PackedProblem problem = PackProblem(in, options);
+      KernelSteps kernel(ctx, options, problem);
+      reference::ReferenceSteps twin(options, problem);
+      const auto steps = CompareSteps(kernel, twin, problem, 2);
+      const std::string label = device.Id() + " " + name;
+      Print(label, steps);
+      ExpectAgreement(label, steps);
+    }
+  }
+}
+
+TEST_F(StepAgreementTest, GeometricPassWithMStep) {
+  const std::string dir = test::TempDir();
+  const Workspace ws = test::SmallSyntheticWorkspace(dir, 4, 64, 48);
+  for (const DeviceInfo& device : devices_) {
+    for (const PatchMatchOptions& base : {test::FastOptions(), test::SdMvsOptions()}) {
+      PatchMatchOptions photometric = base;
+      photometric.num_geom_passes = 0;
+      DepthStageOptions stage;
+      stage.device = device.Id();
+      stage.quiet = true;
+      stage.overwrite = true;
+      stage.write_previews = false;
+      RunDepthStage(ws, photometric, stage);
+      ocl::ClContext ctx(device);
+      PassInputs inputs(ws, base, SegmentationOptions{});
+      PassMapCache previous(ws, 0);
+      const PatchMatchInput in = inputs.Input(1, 1, &previous);
+      const PackedProblem problem = PackProblem(in, base);
+      EXPECT_EQ(problem.m_step, base.em == "on");
+      KernelSteps kernel(ctx, base, problem);
+      reference::ReferenceSteps twin(base, problem);
+      const auto steps = CompareSteps(kernel, twin, problem, 1);
+      const std::string label = device.Id() + (base.em == "on" ? " sd-mvs geometric" : " defaults geometric");
+      Print(label, steps);
+      ExpectAgreement(label, steps);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace sdmvs
