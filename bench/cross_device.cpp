@@ -12,8 +12,13 @@
 //   cross_device [--data <dir with middlebury_templeSparseRing>] [--scenes synthetic,temple]
 //                [--configs defaults,sd-mvs] [--devices all | <id>,reference,...]
 //                [--max_image_size 160] [--temple_views 5] [--synth_views 5]
-//                [--synth_width 160] [--synth_height 120] [--kernel_view 1]
-//                [--output <scratch dir>] [--keep]
+//                [--synth_width 160] [--synth_height 120] [--kernel_view 1] [--seed 0]
+//                [--seed_baseline] [--output <scratch dir>] [--keep]
+//
+// --seed_baseline also runs the first device with seed + 1 and prints that pair, marked as a
+// baseline (no target): how far two runs of the algorithm itself spread on the scene, which
+// shows how much any rounding difference between devices can grow into. Each pair also
+// reports the within-0.5 % share among the "confident" pixels (both costs < 0.5).
 //
 // Prints a JSON line per device run ("cross_device_run") and per device pair
 // ("cross_device_pair"), and a table per pair. Exit status 0 when every pair meets the targets,
@@ -72,6 +77,8 @@ struct Settings {
   int synth_width = 160;
   int synth_height = 120;
   int kernel_view = 1;
+  uint64_t seed = 0;
+  bool seed_baseline = false;
   std::string output;
   bool keep = false;
 };
@@ -134,8 +141,21 @@ std::string FolderName(const std::string& device) {
   return name;
 }
 
+constexpr float kConfidentCost = 0.5f;  // cost = 1 - NCC: both windows correlate at >= 0.5
+
+// `depth` with 0 wherever the view's geometric cost is >= kConfidentCost.
+sdmvs::DenseMap ConfidentOnly(sdmvs::DenseMap depth, const sdmvs::Workspace& ws, int view) {
+  const sdmvs::DenseMap cost = sdmvs::ReadDenseMap(ws.CostMapPath(view, "geometric"));
+  for (size_t i = 0; i < depth.data.size(); ++i) {
+    if (!(cost.data[i] < kConfidentCost)) depth.data[i] = 0.0f;
+  }
+  return depth;
+}
+
 struct DeviceRun {
   std::string device;       // --device spelling
+  std::string label;        // device, or "<device>@seed+1" for the seed baseline
+  uint64_t seed = 0;
   std::string description;
   sdmvs::Workspace ws;      // with this run's output_root
   double depth_seconds = 0, fusion_seconds = 0;
@@ -203,6 +223,10 @@ int Run(int argc, char** argv) {
   app.add_option("--synth_height", s.synth_height, "synthetic: height, pixels")->capture_default_str();
   app.add_option("--kernel_view", s.kernel_view, "view whose kernels are compared step by step")
       ->capture_default_str();
+  app.add_option("--seed", s.seed, "RNG seed of every run")->capture_default_str();
+  app.add_flag("--seed_baseline", s.seed_baseline,
+               "also run the first device with seed + 1 and print that pair: the algorithm's own "
+               "run-to-run spread, against which the device pairs can be judged (not a target)");
   app.add_option("--output", s.output, "scratch folder (default: a fresh temp folder, removed unless --keep)");
   app.add_flag("--keep", s.keep, "keep the scratch folder");
   try {
@@ -258,25 +282,32 @@ int Run(int argc, char** argv) {
     for (const std::string& config : Split(s.configs)) {
       const PatchMatchOptions options = ConfigOptions(config);
       std::vector<DeviceRun> runs;
-      for (const std::string& device : devices) {
+      std::vector<std::pair<std::string, uint64_t>> specs;
+      for (const std::string& device : devices) specs.emplace_back(device, s.seed);
+      if (s.seed_baseline) specs.emplace_back(devices.front(), s.seed + 1);
+      for (const auto& [device, seed] : specs) {
         DeviceRun run;
         run.device = device;
+        run.seed = seed;
+        run.label = seed == s.seed ? device : device + "@seed+1";
         run.description = sdmvs::DescribeDepthDevice(device);
         run.ws = base;
-        run.ws.output_root = (fs::path(s.output) / scene / config / FolderName(device)).string();
+        run.ws.output_root = (fs::path(s.output) / scene / config / FolderName(run.label)).string();
+        PatchMatchOptions run_options = options;
+        run_options.seed = seed;
         sdmvs::DepthStageOptions stage;
         stage.device = device;
         stage.quiet = true;
         stage.overwrite = true;
         stage.write_previews = false;
         const auto t0 = std::chrono::steady_clock::now();
-        sdmvs::RunDepthStage(run.ws, options, stage);
+        sdmvs::RunDepthStage(run.ws, run_options, stage);
         run.depth_seconds = Since(t0);
         const auto t1 = std::chrono::steady_clock::now();
         run.points = sdmvs::RunFusion(run.ws, sdmvs::FusionOptions{}, true).num_points;
         run.fusion_seconds = Since(t1);
         nlohmann::json line = {{"bench", "cross_device_run"}, {"scene", scene}, {"config", config},
-                               {"device", device}, {"description", run.description},
+                               {"device", device}, {"seed", seed}, {"description", run.description},
                                {"views", run.ws.model.views.size()}, {"width", c0.width}, {"height", c0.height},
                                {"depth_seconds", run.depth_seconds}, {"fusion_seconds", run.fusion_seconds},
                                {"points", run.points}};
@@ -287,25 +318,33 @@ int Run(int argc, char** argv) {
         for (size_t j = i + 1; j < runs.size(); ++j) {
           const DeviceRun& a = runs[i];
           const DeviceRun& b = runs[j];
-          sdmvs::DepthAgreement depth;
+          const bool baseline = a.seed != b.seed;
+          if (a.seed != b.seed && a.device != b.device) continue;  // only the first device's seeds
+          sdmvs::DepthAgreement depth, confident;
           for (size_t v = 0; v < a.ws.model.views.size(); ++v) {
-            depth.Add(sdmvs::CompareDepthMaps(sdmvs::ReadDenseMap(a.ws.DepthMapPath(v, "geometric")),
-                                              sdmvs::ReadDenseMap(b.ws.DepthMapPath(v, "geometric")),
-                                              kDepthTolerance));
+            const sdmvs::DenseMap da = sdmvs::ReadDenseMap(a.ws.DepthMapPath(v, "geometric"));
+            const sdmvs::DenseMap db = sdmvs::ReadDenseMap(b.ws.DepthMapPath(v, "geometric"));
+            depth.Add(sdmvs::CompareDepthMaps(da, db, kDepthTolerance));
+            confident.Add(sdmvs::CompareDepthMaps(ConfidentOnly(da, a.ws, v), ConfidentOnly(db, b.ws, v),
+                                                  kDepthTolerance));
           }
           const double point_diff = std::fabs(static_cast<double>(a.points) - static_cast<double>(b.points)) /
                                     std::max<double>(1.0, static_cast<double>(std::max(a.points, b.points)));
           const bool pass = depth.WithinShare() >= kMinWithinShare &&
                             depth.ValidityDiffShare() <= kMaxValidityDiff && point_diff <= kMaxPointDiff;
-          all_pass = all_pass && pass;
+          if (!baseline) all_pass = all_pass && pass;
           const int view = std::min<int>(s.kernel_view, static_cast<int>(a.ws.model.views.size()) - 1);
-          const std::vector<PassSteps> kernels = KernelAgreement(factory, a, b, options, view);
+          std::vector<PassSteps> kernels;
+          if (!baseline) kernels = KernelAgreement(factory, a, b, options, view);
 
           nlohmann::json line = {{"bench", "cross_device_pair"}, {"scene", scene}, {"config", config},
-                                 {"a", a.device}, {"b", b.device}, {"views", a.ws.model.views.size()},
+                                 {"a", a.label}, {"b", b.label}, {"baseline", baseline},
+                                 {"views", a.ws.model.views.size()},
                                  {"pixels", depth.pixels}, {"valid_a", depth.valid_a}, {"valid_b", depth.valid_b},
                                  {"valid_both", depth.valid_both}, {"within_0.5pct", depth.WithinShare()},
                                  {"validity_differs", depth.ValidityDiffShare()},
+                                 {"confident_valid_both", confident.valid_both},
+                                 {"confident_within_0.5pct", confident.WithinShare()},
                                  {"max_rel_diff", depth.max_rel_diff}, {"points_a", a.points},
                                  {"points_b", b.points}, {"points_diff", point_diff}, {"pass", pass},
                                  {"kernel_view", view}};
@@ -314,8 +353,9 @@ int Run(int argc, char** argv) {
           }
           std::cout << line.dump() << std::endl;
 
-          std::printf("\n== %s %dx%d x %zu views, %s: %s vs %s ==\n", scene.c_str(), c0.width, c0.height,
-                      a.ws.model.views.size(), config.c_str(), a.device.c_str(), b.device.c_str());
+          std::printf("\n== %s %dx%d x %zu views, %s: %s vs %s%s ==\n", scene.c_str(), c0.width, c0.height,
+                      a.ws.model.views.size(), config.c_str(), a.label.c_str(), b.label.c_str(),
+                      baseline ? " (seed baseline, not a target)" : "");
           std::printf("%-34s %12s %12s %8s\n", "final depth maps", "measured", "target", "");
           std::printf("%-34s %11.3f%% %12s %8s\n", "valid on both within 0.5 %", 100 * depth.WithinShare(),
                       ">= 99 %", depth.WithinShare() >= kMinWithinShare ? "ok" : "MISS");
@@ -323,9 +363,11 @@ int Run(int argc, char** argv) {
                       "<= 0.5 %", depth.ValidityDiffShare() <= kMaxValidityDiff ? "ok" : "MISS");
           std::printf("%-34s %5zu/%-6zu %11s %8s\n", "fused points", a.points, b.points, "within 1 %",
                       point_diff <= kMaxPointDiff ? "ok" : "MISS");
-          std::printf("  (valid %zu / %zu of %zu pixels; fused points differ by %.3f %%)\n", depth.valid_a,
-                      depth.valid_b, depth.pixels, 100 * point_diff);
-          std::printf("%-12s %-14s %7s %9s %11s %9s %10s %10s\n", "pass", "kernel", "pixels", "same",
+          std::printf("  (valid %zu / %zu of %zu pixels; fused points differ by %.3f %%; of the %zu pixels\n"
+                      "   valid on both with both costs < %.1f, %.3f %% within 0.5 %%)\n",
+                      depth.valid_a, depth.valid_b, depth.pixels, 100 * point_diff, confident.valid_both,
+                      kConfidentCost, 100 * confident.WithinShare());
+          if (!kernels.empty()) std::printf("%-12s %-14s %7s %9s %11s %9s %10s %10s\n", "pass", "kernel", "pixels", "same",
                       "cost<=1e-4", "selected", "max dcost", "max ddepth");
           for (const PassSteps& p : kernels) {
             for (const sdmvs::StepAgreement& st : p.steps) {
@@ -337,17 +379,17 @@ int Run(int argc, char** argv) {
             }
           }
           char row[256];
-          std::snprintf(row, sizeof(row), "%-9s %-8s %-10s %-10s %9.3f%% %9.3f%% %8zu %8zu %7.3f%% %s",
-                        scene.c_str(), config.c_str(), a.device.c_str(), b.device.c_str(),
-                        100 * depth.WithinShare(), 100 * depth.ValidityDiffShare(), a.points, b.points,
-                        100 * point_diff, pass ? "PASS" : "MISS");
+          std::snprintf(row, sizeof(row), "%-9s %-8s %-10s %-13s %9.3f%% %9.3f%% %9.3f%% %8zu %8zu %7.3f%% %s",
+                        scene.c_str(), config.c_str(), a.label.c_str(), b.label.c_str(),
+                        100 * depth.WithinShare(), 100 * confident.WithinShare(), 100 * depth.ValidityDiffShare(),
+                        a.points, b.points, 100 * point_diff, baseline ? "baseline" : pass ? "PASS" : "MISS");
           summary.push_back(row);
         }
       }
     }
   }
-  std::printf("\n%-9s %-8s %-10s %-10s %10s %10s %8s %8s %8s\n", "scene", "config", "a", "b", "within.5%",
-              "valid-diff", "points a", "points b", "pts diff");
+  std::printf("\n%-9s %-8s %-10s %-13s %10s %10s %10s %8s %8s %8s\n", "scene", "config", "a", "b", "within.5%",
+              "confident", "valid-diff", "points a", "points b", "pts diff");
   for (const std::string& row : summary) std::printf("%s\n", row.c_str());
   std::printf("total %.1f s\n", Since(start));
   if (own_scratch && !s.keep) fs::remove_all(s.output);

@@ -13,13 +13,74 @@
 // Defines: none required here.
 
 // No contraction of a * b + c into one fused multiply-add: every device (and the C++ twins, built
-// with -ffp-contract=off) then rounds each product and sum the same way. PoCL contracted where
-// the CPU has FMA, which let the cross-device suite's end-to-end agreement with the reference
-// drop from 99.9 % to 98.9 % of the pixels within 0.5 % relative depth (SD-MVS switches,
-// tests/xdev); it costs ~2 % CPU time on PoCL (bench_depth, 320x240, 5 sources).
+// with -ffp-contract=off) rounds each product and sum on its own. Together with the portable
+// math below and correctly rounded division and sqrt, PoCL computes the same bits as the twins
+// (tests/xdev). With contraction and the builtin exp/sin/cos, PoCL and the twins drifted apart
+// through PatchMatch's argmins (temple at 160 px: 94 % of the pixels within 0.5 % relative
+// depth; the same device with contraction on vs off: 89 %). CPU time on PoCL unchanged within
+// the noise (bench_depth 320x240, 5 sources: 4.45 vs 4.46 s).
 #pragma OPENCL FP_CONTRACT OFF
 
 #define COST_MAX 2.0f
+
+// ---------------------------------------------------------------------------------------------
+// Portable math: exp, sin/cos and the vector helpers from IEEE-754 +, -, *, /, sqrt and rint
+// only, so that (with no contraction and correctly rounded division and sqrt, see
+// PatchMatchProgramOptions) every device and the C++ twins (src/mvs/reference/math_reference.h)
+// compute the same bits; the builtins differ by a few ulps between PoCL, GPUs and libm, and
+// PatchMatch's argmins turn a few ulps into other winners.
+
+// e^x to ~2 ulps: x = n ln2 + r with |r| <= ln2 / 2 (ln2 split so that n * hi is exact), e^r by
+// its Taylor series to r^7 (remainder < 6e-9 relative), times 2^n from the exponent bits.
+// Below -86 the result is 0 (no subnormals: devices may flush them), NaN stays NaN.
+inline float PortableExp(float x) {
+  if (!(x >= -86.0f)) return x < -86.0f ? 0.0f : x;
+  if (x > 88.0f) return INFINITY;
+  const float n = rint(x * 1.44269502f);
+  const float r = (x - n * 0.693115234375f) - n * 3.19461833e-05f;
+  float p = 1.98412701e-04f;  // 1/7!
+  p = p * r + 1.38888892e-03f;
+  p = p * r + 8.33333377e-03f;
+  p = p * r + 4.16666679e-02f;
+  p = p * r + 1.66666672e-01f;
+  p = p * r + 0.5f;
+  p = p * r + 1.0f;
+  p = p * r + 1.0f;
+  return p * as_float(((int)n + 127) << 23);
+}
+
+// (sin x, cos x) to a few ulps for |x| <= 1000: x = k pi/2 + r with |r| <= pi/4 (pi/2 in three
+// parts), Taylor series of sin r to r^9 and cos r to r^10, then the quadrant k mod 4.
+inline float2 PortableSinCos(float x) {
+  const float k = rint(x * 0.636619747f);
+  const float r = ((x - k * 1.5703125f) - k * 4.83751297e-04f) - k * 7.54979013e-08f;
+  const float r2 = r * r;
+  float s = 2.75573188e-06f;  // 1/9!
+  s = s * r2 - 1.98412701e-04f;
+  s = s * r2 + 8.33333377e-03f;
+  s = s * r2 - 1.66666672e-01f;
+  s = s * r2 * r + r;
+  float c = -2.75573200e-07f;  // -1/10!
+  c = c * r2 + 2.48015876e-05f;
+  c = c * r2 - 1.38888892e-03f;
+  c = c * r2 + 4.16666679e-02f;
+  c = c * r2 - 0.5f;
+  c = c * r2 + 1.0f;
+  switch ((int)k & 3) {
+    case 0: return (float2)(s, c);
+    case 1: return (float2)(c, -s);
+    case 2: return (float2)(-s, -c);
+    default: return (float2)(-c, s);
+  }
+}
+
+inline float Dot3(float3 a, float3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+
+inline float3 Cross3(float3 a, float3 b) {
+  return (float3)(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+
+inline float3 Normalize3(float3 v) { return v * (1.0f / sqrt(Dot3(v, v))); }
 
 // Source-camera parameter block (host: src/mvs/patch_match.cpp, PackSourceParams):
 //   [0..8] R_rs row-major (ref camera -> source camera), [9..11] t_rs,
@@ -166,8 +227,8 @@ inline float3 RandomNormal(RandomStream* rng, float3 ray) {
   }
   const float root = sqrt(1.0f - s);
   float3 n = (float3)(2.0f * q1 * root, 2.0f * q2 * root, 1.0f - 2.0f * s);
-  if (dot(n, ray) > 0.0f) n = -n;
-  return normalize(n);
+  if (Dot3(n, ray) > 0.0f) n = -n;
+  return Normalize3(n);
 }
 
 // Rotates n by small random angles about x, y, z (each in [-max_angle/2, max_angle/2)); a result
@@ -176,31 +237,34 @@ inline float3 PerturbNormal(RandomStream* rng, float3 n, float3 ray, float max_a
   const float a1 = (NextUniform(rng) - 0.5f) * max_angle;
   const float a2 = (NextUniform(rng) - 0.5f) * max_angle;
   const float a3 = (NextUniform(rng) - 0.5f) * max_angle;
-  const float s1 = sin(a1), c1 = cos(a1);
-  const float s2 = sin(a2), c2 = cos(a2);
-  const float s3 = sin(a3), c3 = cos(a3);
+  const float2 sc1 = PortableSinCos(a1), sc2 = PortableSinCos(a2), sc3 = PortableSinCos(a3);
+  const float s1 = sc1.x, c1 = sc1.y;
+  const float s2 = sc2.x, c2 = sc2.y;
+  const float s3 = sc3.x, c3 = sc3.y;
   // R = Rx(a1) * Ry(a2) * Rz(a3)
   const float r00 = c2 * c3, r01 = -c2 * s3, r02 = s2;
   const float r10 = c1 * s3 + c3 * s1 * s2, r11 = c1 * c3 - s1 * s2 * s3, r12 = -c2 * s1;
   const float r20 = s1 * s3 - c1 * c3 * s2, r21 = c3 * s1 + c1 * s2 * s3, r22 = c1 * c2;
   float3 p = (float3)(r00 * n.x + r01 * n.y + r02 * n.z, r10 * n.x + r11 * n.y + r12 * n.z,
                       r20 * n.x + r21 * n.y + r22 * n.z);
-  if (dot(p, ray) >= 0.0f) p = n;
-  return normalize(p);
+  if (Dot3(p, ray) >= 0.0f) p = n;
+  return Normalize3(p);
 }
 
 // Rodrigues' rotation of v about the unit axis k by angle theta (full formula: it preserves
 // |v| for any axis, not only for k perpendicular to v).
 inline float3 RotateRodrigues(float3 v, float3 k, float theta) {
-  const float c = cos(theta), s = sin(theta);
-  return v * c + cross(k, v) * s + k * (dot(k, v) * (1.0f - c));
+  const float2 sc = PortableSinCos(theta);
+  const float c = sc.y, s = sc.x;
+  return v * c + Cross3(k, v) * s + k * (Dot3(k, v) * (1.0f - c));
 }
 
 // A random unit vector perpendicular to the unit vector n.
 inline float3 RandomPerpendicular(RandomStream* rng, float3 n) {
   const float phi = 2.0f * M_PI_F * NextUniform(rng);
   const float3 helper = fabs(n.x) < 0.9f ? (float3)(1.0f, 0.0f, 0.0f) : (float3)(0.0f, 1.0f, 0.0f);
-  const float3 a = normalize(cross(n, helper));
-  const float3 b = cross(n, a);
-  return a * cos(phi) + b * sin(phi);
+  const float3 a = Normalize3(Cross3(n, helper));
+  const float3 b = Cross3(n, a);
+  const float2 sc = PortableSinCos(phi);
+  return a * sc.y + b * sc.x;
 }

@@ -117,7 +117,7 @@ inline void BuildRefPatch(__global const float* images, __global const int* info
     float sum_w = 0.0f;
     for (int k = 0; k < n; ++k) {
       const float val = SampleBilinear(image, w, h, u + patch->ox[level][k], v + patch->oy[level][k]) - centre;
-      const float wgt = exp(-dist[k] * spatial_scale - fabs(val) * color_scale);
+      const float wgt = PortableExp(-dist[k] * spatial_scale - fabs(val) * color_scale);
       patch->value[level][k] = val;
       patch->weight[level][k] = wgt;
       sum_w += wgt;

@@ -128,7 +128,7 @@ inline void BranchEnds(uchar4 b, float2* ends) {
 
 // How many of the first candidates of branch e lie within arc length `shift` of p.
 inline int CandidatesWithin(float2 e, float shift) {
-  const float len = length(e);
+  const float len = sqrt(e.x * e.x + e.y * e.y);
   const float major = fmax(fabs(e.x), fabs(e.y));
   if (!(len > 0.0f) || !(shift > 0.0f)) return 0;
   // candidate i sits at arc length (2i + 1) * len / major
@@ -138,7 +138,8 @@ inline int CandidatesWithin(float2 e, float shift) {
 
 inline DomainPart MakeDomainPart(const float2* ends, int d, int level) {
   const int opp = d ^ 1;
-  const float a = length(ends[d]), b = length(ends[opp]);
+  const float a = sqrt(ends[d].x * ends[d].x + ends[d].y * ends[d].y);
+  const float b = sqrt(ends[opp].x * ends[opp].x + ends[opp].y * ends[opp].y);
   DomainPart part;
   part.own_end = ends[d];
   part.opp_end = ends[opp];

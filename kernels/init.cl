@@ -30,9 +30,9 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
     depth = clamp(init_depth[center], depth_min, depth_max);
     n = (float3)(init_normal[center], init_normal[num_pixels + center],
                  init_normal[2 * num_pixels + center]);
-    if (!(dot(n, n) > 0.0f)) n = -ray;
-    if (dot(n, ray) > 0.0f) n = -n;
-    n = normalize(n);
+    if (!(Dot3(n, n) > 0.0f)) n = -ray;
+    if (Dot3(n, ray) > 0.0f) n = -n;
+    n = Normalize3(n);
   } else {
     depth = depth_min + NextUniform(&rng) * (depth_max - depth_min);
     n = RandomNormal(&rng, ray);

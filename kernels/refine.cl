@@ -26,7 +26,7 @@ inline void TryCandidate(const Problem* pb, const RefPatch* patch, int x, int y,
                          float depth, float4* plane, float* cost, const float* weights,
                          float weight_sum, uint* evals, bool* accepted) {
   const float u = (float)x + 0.5f, v = (float)y + 0.5f;
-  if (!(dot(n, PixelRay(pb->K, u, v)) < 0.0f)) return;  // faces away from the camera
+  if (!(Dot3(n, PixelRay(pb->K, u, v)) < 0.0f)) return;  // faces away from the camera
   const float4 candidate = (float4)(n.x, n.y, n.z, PlaneDistance(pb->K, n, u, v, depth));
   const float d = DepthFromPlane(pb->K, candidate, u, v);
   if (!DepthInRange(pb, d)) return;
@@ -113,13 +113,13 @@ inline void RefineSpherical(const Problem* pb, const RefPatch* patch,
     const float depth = DepthFromPlane(pb->K, *plane, u, v);
     if (!follow) {
       e1 = RandomPerpendicular(rng, n);
-      e2 = cross(n, e1);
+      e2 = Cross3(n, e1);
     }
     const float max_angle = (5.0f * M_PI_F / 180.0f) * (float)(1 << (SPHERICAL_ROUNDS - round));
     const float theta1 = NextUniform(rng) * max_angle;
     const float theta2 = NextUniform(rng) * max_angle;
     const float3 n1 = RotateRodrigues(n, e1, theta1);
-    const float3 n2 = normalize(RotateRodrigues(n1, e2, theta2));
+    const float3 n2 = Normalize3(RotateRodrigues(n1, e2, theta2));
     const float2 interval = PatchDepthInterval(pb, patch, planes, x, y, SPHERICAL_ROUNDS - round, depth);
     const float d = interval.x + NextUniform(rng) * (interval.y - interval.x);
     bool accepted = false, normal_moved = false;
@@ -133,10 +133,10 @@ inline void RefineSpherical(const Problem* pb, const RefPatch* patch,
     follow = false;
     if (normal_moved) {
       const float3 move = n2 - n;
-      const float len = length(move);
+      const float len = sqrt(Dot3(move, move));
       if (len > 1e-6f) {
         e1 = move / len;
-        e2 = normalize(cross(e1, n2));
+        e2 = Normalize3(Cross3(e1, n2));
         follow = true;
       }
     }

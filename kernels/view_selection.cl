@@ -11,7 +11,7 @@
 
 // tau(it) = 0.8 exp(-it^2 / 90): the "good match" threshold tightens with the iteration.
 inline float GoodCostThreshold(int iteration) {
-  return 0.8f * exp(-(float)(iteration * iteration) / 90.0f);
+  return 0.8f * PortableExp(-(float)(iteration * iteration) / 90.0f);
 }
 
 // Writes weights[NUM_SOURCES]; returns their sum (0 when every source looks bad).
@@ -26,7 +26,7 @@ inline float ViewWeights(const float* cost, const float* prior, int iteration, R
     for (int c = 0; c < NUM_CANDIDATES; ++c) {
       const float v = cost[c * NUM_SOURCES + j];
       if (v < tau) {
-        acc += exp(-v * v / 0.18f);
+        acc += PortableExp(-v * v / 0.18f);
         ++good;
       }
       if (v > 1.2f) ++bad;
@@ -35,7 +35,7 @@ inline float ViewWeights(const float* cost, const float* prior, int iteration, R
     if (good > 2 && bad < 3) {
       p = acc / (float)good;
     } else if (bad < 3) {
-      p = exp(-tau * tau / 0.32f);
+      p = PortableExp(-tau * tau / 0.32f);
     }
     prob[j] = p * prior[j];
     total += prob[j];

@@ -59,6 +59,15 @@ std::string DomainProgramOptions(const PatchMatchOptions& options, const std::st
   return s;
 }
 
+std::string CorrectlyRoundedOption(const cl::Device& device) {
+  try {
+    const cl_device_fp_config config = device.getInfo<CL_DEVICE_SINGLE_FP_CONFIG>();
+    return (config & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT) ? " -cl-fp32-correctly-rounded-divide-sqrt" : "";
+  } catch (const cl::Error&) {
+    return "";
+  }
+}
+
 void SetDomainKernelArgs(cl::Kernel& kernel, const cl::Buffer& costs, int width, int height,
                          const cl::Buffer& labels, const cl::Buffer& boundaries,
                          const std::array<int, 3>& level_width, const std::array<int, 3>& level_height,

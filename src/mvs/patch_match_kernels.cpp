@@ -32,13 +32,16 @@ size_t Bytes(const std::vector<T>& v) {
 KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, const PackedProblem& p)
     : ctx_(ctx), options_(options), p_(p) {
   const size_t N = p.num_pixels();
-  cl::Program& program = ctx.Program(kPatchMatchFiles, PatchMatchProgramOptions(options, p.num_sources));
+  // Correctly rounded division and sqrt where the device has them: with the portable math of
+  // kernels/common.cl every such device computes the same bits as the C++ reference.
+  const std::string exact = CorrectlyRoundedOption(ctx.device());
+  cl::Program& program = ctx.Program(kPatchMatchFiles, PatchMatchProgramOptions(options, p.num_sources) + exact);
   init_ = ctx.Kernel(program, "InitHypotheses");
   update_ = ctx.Kernel(program, "CheckerboardUpdate");
   filter_ = ctx.Kernel(program, "CheckerboardMedianFilter");
   export_ = ctx.Kernel(program, "ExportMaps");
   terms_ = ctx.Kernel(program, "ExportCostTerms");
-  cl::Program& domain_program = ctx.Program(kDomainFiles, DomainProgramOptions(options, ctx.info().type));
+  cl::Program& domain_program = ctx.Program(kDomainFiles, DomainProgramOptions(options, ctx.info().type) + exact);
   domain_ = ctx.Kernel(domain_program, "DomainArgmin");
 
   const uint64_t bytes_before = ctx.bytes_allocated();

@@ -19,6 +19,11 @@ std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_s
 // resolves domain_search auto.
 std::string DomainProgramOptions(const PatchMatchOptions& options, const std::string& device_type);
 
+// " -cl-fp32-correctly-rounded-divide-sqrt" when `device` reports CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT,
+// else "": OpenCL lets single-precision division and sqrt be off by up to 2.5 and 3 ulps, and
+// with the flag they round like the host's (and every other such device's).
+std::string CorrectlyRoundedOption(const cl::Device& device);
+
 // Binds the arguments of kernels/domains.cl DomainArgmin except the colour (argument 8):
 // level-0 costs and labels, the boundary distances of up to 3 levels (per-level width, height
 // and offset into `boundaries`), and the winners buffer (8 ints per pixel).

@@ -48,19 +48,13 @@ TEST(SphericalRefinement, RodriguesKeepsNormAndBoundsTheAngle) {
 TEST(SphericalRefinement, KernelRotationMatchesTwin) {
   const auto devices = test::TestDevices();
   if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
-  const char* source = R"(
-    inline float3 RotateRodrigues(float3 v, float3 k, float theta) {
-      const float c = cos(theta), s = sin(theta);
-      return v * c + cross(k, v) * s + k * (dot(k, v) * (1.0f - c));
-    }
+  // The kernel under test is kernels/common.cl's RotateRodrigues itself.
+  const std::string source = ocl::EmbeddedKernelSources().at("common.cl") + R"(
     __kernel void Rotate(__global const float4* v, __global const float4* k, __global float4* out) {
       const int i = get_global_id(0);
       const float3 r = RotateRodrigues(v[i].xyz, k[i].xyz, k[i].w);
       out[i] = (float4)(r, 0.0f);
     })";
-  // The kernel text above must stay the one in kernels/common.cl: compare them.
-  const std::string common = ocl::EmbeddedKernelSources().at("common.cl");
-  ASSERT_NE(common.find("return v * c + cross(k, v) * s + k * (dot(k, v) * (1.0f - c));"), std::string::npos);
   std::mt19937 rng(2);
   std::uniform_real_distribution<float> angle(-1.0f, 1.0f);
   const int n = 256;

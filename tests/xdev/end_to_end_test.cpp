@@ -3,7 +3,8 @@
 // present and once on the scalar C++ reference (--device reference), on a tiny synthetic scene;
 // the final depth maps and fused clouds must meet the cross-device criteria of DESIGN §6:
 // >= 99 % of the pixels valid on both within 0.5 % relative depth, validity differing in
-// <= 0.5 % of the pixels, fused point counts within 1 %.
+// <= 0.5 % of the pixels, fused point counts within 1 %; and on a CPU device (PoCL), where the
+// kernels compute the same bits as the twins, identical maps and point counts.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -49,7 +50,7 @@ RunResult RunPipeline(const std::string& scene, const std::string& config, const
   return r;
 }
 
-void ExpectConsistent(const std::string& label, const RunResult& a, const RunResult& b) {
+void ExpectConsistent(const DeviceInfo& device, const std::string& label, const RunResult& a, const RunResult& b) {
   DepthAgreement all;
   for (size_t v = 0; v < a.depth.size(); ++v) all.Add(CompareDepthMaps(a.depth[v], b.depth[v], 0.005));
   const double point_diff = std::fabs(static_cast<double>(a.points) - static_cast<double>(b.points)) /
@@ -62,20 +63,35 @@ void ExpectConsistent(const std::string& label, const RunResult& a, const RunRes
   EXPECT_GE(all.WithinShare(), 0.99) << label;
   EXPECT_LE(all.ValidityDiffShare(), 0.005) << label;
   EXPECT_LE(point_diff, 0.01) << label;
+  if (device.type == "cpu") {
+    // Same operations, same rounding (see step_agreement_test.cpp): bit-identical maps.
+    EXPECT_EQ(all.within, all.valid_both) << label;
+    EXPECT_EQ(all.validity_differs, 0u) << label;
+    EXPECT_EQ(all.max_rel_diff, 0.0) << label;
+    EXPECT_EQ(a.points, b.points) << label;
+  }
 }
 
-TEST(CrossDeviceEndToEnd, EveryDeviceAgreesWithTheReference) {
+void CompareWithReference(const std::string& name, int width, int height, const PatchMatchOptions& options) {
   const auto devices = test::TestDevices();
   if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
   const std::string dir = test::TempDir();
-  test::SmallSyntheticWorkspace(dir, 4, 96, 72);
-  for (const auto& [name, options] : {std::make_pair(std::string("defaults"), test::FastOptions()),
-                                      std::make_pair(std::string("sd-mvs"), test::SdMvsOptions())}) {
-    const RunResult reference = RunPipeline(dir, name, "reference", options);
-    for (const DeviceInfo& device : devices) {
-      ExpectConsistent(name + " " + device.Id() + " vs reference", RunPipeline(dir, name, device.Id(), options), reference);
-    }
+  test::SmallSyntheticWorkspace(dir, 4, width, height);
+  const RunResult reference = RunPipeline(dir, name, "reference", options);
+  for (const DeviceInfo& device : devices) {
+    ExpectConsistent(device, name + " " + device.Id() + " vs reference", RunPipeline(dir, name, device.Id(), options),
+                     reference);
   }
+}
+
+TEST(CrossDeviceEndToEnd, DefaultsAgreeWithTheReference) {
+  CompareWithReference("defaults", 96, 72, test::FastOptions());
+}
+
+// The full SD-MVS switches cost ~4x per pixel (3 cost scales, 9 refinement candidates, SIFT for
+// the EM pixels): a smaller scene keeps the suite short.
+TEST(CrossDeviceEndToEnd, SdMvsAgreesWithTheReference) {
+  CompareWithReference("sd-mvs", 64, 48, test::SdMvsOptions());
 }
 
 }  // namespace

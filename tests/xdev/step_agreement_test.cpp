@@ -3,22 +3,24 @@
 // refinement, median filter, export) runs on both from one shared state, for every switch
 // combination, in a photometric and (defaults, full SD-MVS) a geometric pass.
 //
-// Tolerances, from float32 rounding (unit roundoff u = 6e-8). A bilateral NCC cost sums 36
-// weighted products of gray levels sampled where a homography puts them; kernels and twins do
-// the same operations in the same order without contraction into FMAs (kernels/common.cl), so
-// what still differs are the devices' exp/sin/cos/sqrt/division (a few ulps on PoCL, up to a
-// few more on GPUs): measured on PoCL, cost differences <= 7e-6 and plane differences <= 3e-7
-// relative (up to 3e-5 where the two picked different refinement candidates closer than the
-// tolerance). Hence: costs within 1e-4 absolute (the DESIGN §1 tolerance for one evaluation, 15x
-// the measured maximum), planes the same within 1e-4 relative depth and 1e-4 per normal
-// component. Init and cost terms score random planes, some at grazing angles where the
-// homography is ill-conditioned and amplifies ulps by ~100x (2.7e-4 measured with FMAs), so
-// >= 99.9 % of them, and all within 1e-3.
-// A step decides by comparing costs (argmin over candidates, accept if cheaper, view draws
-// against a cumulative sum): where two candidates' costs lie within ~1e-6, rounding picks the
-// other one. Measured on PoCL: 1 pixel in 3072 in one of the 7 configurations' update steps;
-// the thresholds (>= 99.5 % the same) leave room for GPUs' less exact builtins. A real
-// mismatch between kernel and twin (a missing term, a different draw) moves these shares to
+// Kernels and twins do the same IEEE-754 operations in the same order: no contraction into
+// FMAs, exp/sin/cos from +, -, *, rint (kernels/common.cl PortableExp/PortableSinCos and
+// src/mvs/reference/math_reference.h), explicit dot/cross/normalize, and correctly rounded
+// division and sqrt (-cl-fp32-correctly-rounded-divide-sqrt where the device reports it). So on
+// a CPU device (PoCL) every step's output must be bit-identical to the twin's: that is checked
+// exactly. Other devices (GPUs) may still differ where they flush subnormals or their compiler
+// rounds otherwise; for them the statistical bounds below apply, sized from float32 rounding
+// (unit roundoff u = 6e-8): a bilateral NCC cost sums 36 weighted products of gray levels at
+// homography-mapped positions, so a few ulps in its inputs move it by ~1e-6 (measured on PoCL
+// before the portable math: <= 7e-6, planes <= 3e-7 relative) — costs within 1e-4 absolute
+// (the DESIGN §1 tolerance for one evaluation) at >= 99.9 % of the pixels and within 1e-3 at
+// all (init and cost terms score random planes, some at grazing angles where the homography
+// amplifies ulps ~100x: 2.7e-4 measured with FMAs and libm exp); planes the same within 1e-4
+// relative depth and per normal component. A step decides by comparing costs (argmin over
+// candidates, accept if cheaper, view draws against a cumulative sum): where two candidates'
+// costs lie within ~1e-6 rounding picks the other one; measured before the portable math on
+// PoCL: 1 pixel in 3072 in one of the 7 configurations' update steps, so >= 99.5 % the same. A
+// real mismatch between kernel and twin (a missing term, a different draw) moves these shares
 // well below 90 %.
 #include <gtest/gtest.h>
 
@@ -52,25 +54,30 @@ const StepAgreement& Find(const std::vector<StepAgreement>& steps, const std::st
   throw std::runtime_error("no step " + name);
 }
 
-void ExpectAgreement(const std::string& label, const std::vector<StepAgreement>& steps) {
+void ExpectAgreement(const DeviceInfo& device, const std::string& label,
+                     const std::vector<StepAgreement>& steps) {
+  if (device.type == "cpu") {
+    for (const StepAgreement& s : steps) {
+      EXPECT_EQ(s.same, s.pixels) << label << " " << s.step << ": not bit-identical to the twin";
+      EXPECT_EQ(s.max_cost_diff, 0.0) << label << " " << s.step;
+      EXPECT_EQ(s.max_depth_diff, 0.0) << label << " " << s.step;
+      if (s.step == "init" || s.step == "update") EXPECT_EQ(s.same_selected, s.pixels) << label << " " << s.step;
+    }
+    return;
+  }
   for (const StepAgreement& s : steps) {
-    // Wherever both chose the same plane, its cost agrees to 1e-4 at >= 99.9 % of the pixels
-    // and to 1e-3 everywhere (see the header).
     EXPECT_GE(s.CostWithinShare(), 0.999) << label << " " << s.step;
     EXPECT_LE(s.max_cost_diff, 1e-3) << label << " " << s.step;
   }
-  // Init draws planes from the RNG (bit-identical streams): measured 1.0 everywhere.
-  const StepAgreement& init = Find(steps, "init");
+  const StepAgreement& init = Find(steps, "init");  // planes straight from the RNG streams
   EXPECT_GE(init.SameShare(), 0.9999) << label;
   EXPECT_GE(init.SelectedShare(), 0.999) << label;
-  // The domain argmin compares the very same stored floats: exact.
+  // The domain argmin compares the very same stored floats: exact on every device.
   EXPECT_EQ(Find(steps, "domain_argmin").SameShare(), 1.0) << label;
-  // Near-ties in the candidate argmin, the acceptance tests and the view draws: measured
-  // 0.99967 .. 1.0 on PoCL.
   const StepAgreement& update = Find(steps, "update");
   EXPECT_GE(update.SameShare(), 0.995) << label;
   EXPECT_GE(update.SelectedShare(), 0.995) << label;
-  // The median of the same 21 depths (each a few ulps apart) and the export: measured 1.0.
+  // The median of the same 21 depths (each a few ulps apart) and the export.
   EXPECT_GE(Find(steps, "filter").SameShare(), 0.9999) << label;
   EXPECT_GE(Find(steps, "export").SameShare(), 0.9999) << label;
 }
@@ -98,7 +105,7 @@ TEST_F(StepAgreementTest, PhotometricPassEverySwitch) {
       const auto steps = CompareSteps(kernel, twin, problem, 2);
       const std::string label = device.Id() + " " + name;
       Print(label, steps);
-      ExpectAgreement(label, steps);
+      ExpectAgreement(device, label, steps);
     }
   }
 }
@@ -127,7 +134,7 @@ TEST_F(StepAgreementTest, GeometricPassWithMStep) {
       const auto steps = CompareSteps(kernel, twin, problem, 1);
       const std::string label = device.Id() + (base.em == "on" ? " sd-mvs geometric" : " defaults geometric");
       Print(label, steps);
-      ExpectAgreement(label, steps);
+      ExpectAgreement(device, label, steps);
     }
   }
 }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "mvs/reference/math_reference.h"
+
 namespace sdmvs::reference {
 
 namespace {
@@ -70,7 +72,7 @@ RefPatch BuildRefPatch(const Pyramid& ref, const std::vector<std::vector<std::ar
     float sum_w = 0.0f;
     for (size_t k = 0; k < p.ox.size(); ++k) {
       const float val = SampleBilinear(image, L.width, L.height, u + p.ox[k], v + p.oy[k]) - centre;
-      const float wgt = std::exp(-dist[k] * spatial_scale - std::fabs(val) * color_scale);
+      const float wgt = PortableExp(-dist[k] * spatial_scale - std::fabs(val) * color_scale);
       p.value.push_back(val);
       p.weight.push_back(wgt);
       sum_w += wgt;

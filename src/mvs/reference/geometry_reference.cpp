@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "mvs/reference/math_reference.h"
+
 namespace sdmvs::reference {
 
 float Dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
@@ -99,7 +101,8 @@ Vec3 Cross(const Vec3& a, const Vec3& b) {
 }
 
 Vec3 RotateRodrigues(const Vec3& v, const Vec3& k, float theta) {
-  const float c = std::cos(theta), s = std::sin(theta);
+  const SinCos sc = PortableSinCos(theta);
+  const float c = sc.cos, s = sc.sin;
   const Vec3 kv = Cross(k, v);
   const float kd = Dot(k, v) * (1.0f - c);
   return {v.x * c + kv.x * s + k.x * kd, v.y * c + kv.y * s + k.y * kd, v.z * c + kv.z * s + k.z * kd};
@@ -118,9 +121,10 @@ Vec3 PerturbNormal(RandomStream* rng, const Vec3& n, const Vec3& ray, float max_
   const float a1 = (rng->NextUniform() - 0.5f) * max_angle;
   const float a2 = (rng->NextUniform() - 0.5f) * max_angle;
   const float a3 = (rng->NextUniform() - 0.5f) * max_angle;
-  const float s1 = std::sin(a1), c1 = std::cos(a1);
-  const float s2 = std::sin(a2), c2 = std::cos(a2);
-  const float s3 = std::sin(a3), c3 = std::cos(a3);
+  const SinCos sc1 = PortableSinCos(a1), sc2 = PortableSinCos(a2), sc3 = PortableSinCos(a3);
+  const float s1 = sc1.sin, c1 = sc1.cos;
+  const float s2 = sc2.sin, c2 = sc2.cos;
+  const float s3 = sc3.sin, c3 = sc3.cos;
   const float r00 = c2 * c3, r01 = -c2 * s3, r02 = s2;
   const float r10 = c1 * s3 + c3 * s1 * s2, r11 = c1 * c3 - s1 * s2 * s3, r12 = -c2 * s1;
   const float r20 = s1 * s3 - c1 * c3 * s2, r21 = c3 * s1 + c1 * s2 * s3, r22 = c1 * c2;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "mvs/reference/math_reference.h"
 #include "sdmvs/core/error.h"
 
 namespace sdmvs::reference {
@@ -31,7 +32,8 @@ Vec3 RandomPerpendicular(RandomStream* rng, const Vec3& n) {
   const Vec3 helper = std::fabs(n.x) < 0.9f ? Vec3{1.0f, 0.0f, 0.0f} : Vec3{0.0f, 1.0f, 0.0f};
   const Vec3 a = Normalize(Cross(n, helper));
   const Vec3 b = Cross(n, a);
-  const float c = std::cos(phi), s = std::sin(phi);
+  const SinCos sc = PortableSinCos(phi);
+  const float c = sc.cos, s = sc.sin;
   return {a.x * c + b.x * s, a.y * c + b.y * s, a.z * c + b.z * s};
 }
 

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "mvs/reference/math_reference.h"
+
 namespace sdmvs::reference {
 
 float GoodCostThreshold(int iteration) {
-  return 0.8f * std::exp(-static_cast<float>(iteration * iteration) / 90.0f);
+  return 0.8f * PortableExp(-static_cast<float>(iteration * iteration) / 90.0f);
 }
 
 float ViewWeights(const std::vector<float>& cost, const std::vector<float>& prior,
@@ -22,7 +24,7 @@ float ViewWeights(const std::vector<float>& cost, const std::vector<float>& prio
     for (int c = 0; c < kNumCandidates; ++c) {
       const float v = cost[c * num_sources + j];
       if (v < tau) {
-        acc += std::exp(-v * v / 0.18f);
+        acc += PortableExp(-v * v / 0.18f);
         ++good;
       }
       if (v > 1.2f) ++bad;
@@ -31,7 +33,7 @@ float ViewWeights(const std::vector<float>& cost, const std::vector<float>& prio
     if (good > 2 && bad < 3) {
       p = acc / static_cast<float>(good);
     } else if (bad < 3) {
-      p = std::exp(-tau * tau / 0.32f);
+      p = PortableExp(-tau * tau / 0.32f);
     }
     prob[j] = p * prior[j];
     total += prob[j];
