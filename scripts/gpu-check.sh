@@ -12,7 +12,8 @@
 # Exit status: non-zero when the build fails, a pair misses a target (cross_device exit 2) or a
 # test fails; every step still runs.
 set -uo pipefail
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+root="$SDMVS_ROOT"
 build="${BUILD_DIR:-$root/build-gpu}"
 data="${SDMVS_SHARED_DATA:-$root/../shared/data}"
 run_tests=1
@@ -29,7 +30,7 @@ launcher=()
 if command -v ccache >/dev/null 2>&1; then
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 fi
-jobs="$(nproc)"
+jobs="$(sdmvs_build_jobs)"
 stamp "configure + build ($jobs jobs) into $build"
 targets=(cross_device)
 if [ "$run_tests" -eq 1 ]; then targets+=(test_kernels test_xdev); fi

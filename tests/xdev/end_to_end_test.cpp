@@ -94,5 +94,25 @@ TEST(CrossDeviceEndToEnd, SdMvsAgreesWithTheReference) {
   CompareWithReference("sd-mvs", 64, 48, test::SdMvsOptions());
 }
 
+// The CLI takes --device reference: banner line, maps written, no OpenCL device needed.
+TEST(CrossDeviceEndToEnd, CliRunsTheReferenceDevice) {
+  const std::string dir = test::TempDir();
+  test::SmallSyntheticWorkspace(dir, 4, 48, 36);
+  std::string output;
+  const int rc = test::RunCommand(test::BinaryPath("sdmvs") + " depth " + dir +
+                                      " --device reference --PatchMatch.num_iterations 1"
+                                      " --PatchMatch.num_geom_passes 0 --max_src_images 2",
+                                  &output);
+  ASSERT_EQ(rc, 0) << output;
+  EXPECT_NE(output.find("device: reference"), std::string::npos) << output;
+  WorkspaceOptions wo;
+  const Workspace ws = LoadWorkspace(dir, wo);
+  const DenseMap depth = ReadDenseMap(ws.DepthMapPath(0, "photometric"));
+  EXPECT_EQ(depth.width, 48);
+  size_t valid = 0;
+  for (float d : depth.data) valid += d > 0;
+  EXPECT_GT(valid, depth.data.size() / 2);
+}
+
 }  // namespace
 }  // namespace sdmvs
