@@ -6,6 +6,7 @@
 // 2 a usage error (unknown flag, bad value, bad --config line).
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <opencv2/core/utils/logger.hpp>
 
 #include <unistd.h>
 
@@ -19,11 +20,13 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <type_traits>
 #include <vector>
 
 #include "sdmvs/cl/devices.h"
 #include "sdmvs/core/error.h"
+#include "sdmvs/dist/cluster.h"
 #include "sdmvs/eval/cloud_eval.h"
 #include "sdmvs/eval/depth_eval.h"
 #include "sdmvs/geometry/point_cleanup.h"
@@ -34,6 +37,7 @@
 #include "sdmvs/mvs/fusion.h"
 #include "sdmvs/mvs/patch_match_options.h"
 #include "sdmvs/util/atomic_file.h"
+#include "sdmvs/util/byte_size.h"
 #include "sdmvs/util/ini_file.h"
 
 namespace sdmvs {
@@ -127,8 +131,12 @@ struct Settings {
   std::string views;        // --views i:j
   std::string config_path;  // --config
   bool quiet = false;
+  bool mpi = false;         // --mpi: spread the work over the ranks of an MPI job
+  ClusterOptions cluster;   // --mpi_timeout
   bool check_devices = false;
+  bool peak_devices = false;
   std::string help_topic;
+  DeviceInfo device;  // run / depth: the device the banner names
 };
 
 // Which flags a subcommand takes.
@@ -166,11 +174,17 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
                   "INI file with [general], [PatchMatch], [Fusion] sections; flags given on "
                   "the command line win")
       ->group(general);
+  if (flags.depth || flags.fusion) {
+    app->add_flag("--mpi", s.mpi,
+                  "spread the views over the ranks of an MPI job (automatic under mpirun / srun)")
+        ->group(general);
+    AddValue(app, "--mpi_timeout", s.cluster.timeout_seconds,
+             "seconds a busy rank may stay silent before the MPI job is ended", general);
+  }
   if (flags.depth) {
-    AddValue(app, "--device", s.stage.device,
-             "auto | cpu | gpu | <platform>:<device> | reference (scalar C++ twin of the kernels, "
-             "slow: for small images)",
-             general);
+    VisitDepthStageOptions(s.stage, [&](const char* name, auto& value, const char* help) {
+      AddValue(app, std::string("--") + name, value, help, general);
+    });
     app->add_option("--views", s.views,
                     "i:j computes only views i..j-1 (sharding across machines); default all")
         ->group(general);
@@ -184,8 +198,6 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
     VisitSegmentationOptions(s.stage.segmentation, [&](const char* name, auto& value, const char* help) {
       AddValue(app, std::string("--Segmentation.") + name, value, help, "Segmentation");
     });
-    AddValue(app, "--write_previews", s.stage.write_previews,
-             "write stereo/previews/<name>.depth.png (true | false)", general);
     VisitPatchMatchOptions(s.patch_match, [&](const char* name, auto& value, const char* help) {
       CLI::Option* option =
           AddValue(app, std::string("--PatchMatch.") + name, value, help, "PatchMatch");
@@ -351,16 +363,23 @@ bool CoversAllViews(const DepthStageOptions& stage, size_t num_views) {
          (stage.view_end < 0 || stage.view_end >= static_cast<int>(num_views));
 }
 
-void PrintBanner(const Settings& s, bool depth, bool fusion, std::string* device_line) {
+void PrintBanner(Settings& s, bool depth, bool fusion, const Cluster& cluster,
+                 std::string* device_line) {
   if (depth) {
-    *device_line = DescribeDepthDevice(s.stage.device);
+    const std::string spec = DeviceSpecForRank(s.stage.device, cluster.local_rank());
+    s.device = SelectDepthDevice(spec);
+    *device_line = IsReferenceDevice(spec) ? DescribeDepthDevice(spec) : s.device.Describe();
   }
   if (s.quiet) return;
   std::cout << "sdmvs " << SDMVS_VERSION << "\n";
   if (depth) std::cout << "device: " << *device_line << "\n";
+  if (cluster.size() > 1) {
+    std::cout << "MPI: " << cluster.size() << " ranks (rank 0 on " << cluster.host()
+              << "; the report lists every rank's device)\n";
+  }
   // The options as INI sections, so that the banner can be pasted into a --config file.
   std::cout << "[general]\n";
-  if (depth) std::cout << "  device = " << s.stage.device << "\n";
+  if (depth) s.stage.Print();
   WorkspaceOptions workspace_options = s.workspace_options;
   VisitWorkspaceOptions(workspace_options, [](const char* name, const auto& value, const char*) {
     std::cout << "  " << name << " = " << value << "\n";
@@ -421,10 +440,40 @@ Workspace LoadAndDescribe(const Settings& s) {
   return workspace;
 }
 
+// Flushed: whoever watches the log (or a test) knows that fusion starts now.
 void PrintDepthReport(const DepthStageReport& report) {
   std::cout << "depth: " << report.views_computed << " view passes computed, "
-            << report.views_skipped << " skipped (outputs exist) in " << Seconds(report.seconds)
-            << "\n";
+            << report.views_skipped << " skipped (outputs exist) in " << Seconds(report.seconds);
+  if (report.ranks > 1) std::cout << " on " << report.ranks << " ranks";
+  std::cout << std::endl;  // flushed: a log watcher knows the depth stage is over
+}
+
+// The memory estimate, after the workspace is loaded and before any work (part of the banner).
+void PrintMemoryEstimate(const Settings& s, const Workspace& workspace, bool depth, bool fusion) {
+  if (s.quiet) return;
+  if (depth) {
+    const DepthStageMemory memory = EstimateDepthStageMemory(workspace, s.patch_match, s.stage);
+    std::cout << "memory: " << memory.Describe();
+    if (memory.passes > 0) {
+      std::cout << "; device limit " << FormatBytes(s.stage.DeviceMemoryLimit(s.device))
+                << (s.stage.max_device_memory == "auto"
+                        ? std::string(" (its global memory; see --max_device_memory)")
+                        : " (--max_device_memory " + s.stage.max_device_memory + ")");
+    }
+    std::cout << "\n";
+  }
+  if (fusion) {
+    std::cout << "memory: fusion host up to "
+              << FormatBytes(EstimateFusionHostBytes(workspace, s.fusion)) << "\n";
+  }
+  std::cout << std::flush;
+}
+
+// Fusion across the ranks when there are several (same bytes), else the one-pass path, which
+// is faster in one process (no candidate files).
+FusionReport Fuse(const Workspace& workspace, const Settings& s, Cluster& cluster) {
+  return cluster.size() > 1 ? RunFusion(workspace, s.fusion, s.stage.overwrite, cluster)
+                            : RunFusion(workspace, s.fusion, s.stage.overwrite);
 }
 
 void PrintFusionReport(const FusionReport& report) {
@@ -433,22 +482,32 @@ void PrintFusionReport(const FusionReport& report) {
   std::cout << ")\n";
 }
 
-int RunDepth(Settings& s) {
-  std::string device;
-  PrintBanner(s, true, false, &device);
-  const Workspace workspace = LoadAndDescribe(s);
-  CheckViewRange(s.stage, workspace.model.views.size());
-  const DepthStageReport report = RunDepthStage(workspace, s.patch_match, s.stage);
-  PrintDepthReport(report);
+// The banner, the workspace and the --views check, on every rank: they fail alike everywhere
+// (a missing file, a bad option), and then the job ends with one message.
+Workspace Prepare(Settings& s, Cluster& cluster, bool depth, bool fusion) {
+  Workspace workspace;
+  RunOnEveryRank(cluster, [&] {
+    std::string device;
+    PrintBanner(s, depth, fusion, cluster, &device);
+    workspace = LoadAndDescribe(s);
+    if (depth) CheckViewRange(s.stage, workspace.model.views.size());
+    const size_t n = workspace.model.views.size();
+    PrintMemoryEstimate(s, workspace, depth, fusion && (!depth || CoversAllViews(s.stage, n)));
+  });
+  return workspace;
+}
+
+int RunDepth(Settings& s, Cluster& cluster) {
+  const Workspace workspace = Prepare(s, cluster, true, false);
+  const DepthStageReport report = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
+  if (cluster.IsRoot()) PrintDepthReport(report);
   return 0;
 }
 
-int RunFuse(Settings& s) {
-  std::string device;
-  PrintBanner(s, false, true, &device);
-  const Workspace workspace = LoadAndDescribe(s);
-  const FusionReport report = RunFusion(workspace, s.fusion, s.stage.overwrite);
-  PrintFusionReport(report);
+int RunFuse(Settings& s, Cluster& cluster) {
+  const Workspace workspace = Prepare(s, cluster, false, true);
+  const FusionReport report = Fuse(workspace, s, cluster);
+  if (cluster.IsRoot()) PrintFusionReport(report);
   return 0;
 }
 
@@ -560,16 +619,30 @@ int RunExport(ExportSettings& e) {
   return 0;
 }
 
-int RunAll(Settings& s, const std::vector<std::string>& argv) {
-  const auto start = Clock::now();
-  std::string device;
-  PrintBanner(s, true, true, &device);
-  const auto load_start = Clock::now();
-  const Workspace workspace = LoadAndDescribe(s);
-  const double load_seconds = SecondsSince(load_start);
-  CheckViewRange(s.stage, workspace.model.views.size());
+int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace& workspace,
+              const DepthStageReport& depth, const FusionReport* fused, double load_seconds,
+              Clock::time_point start);
 
-  const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage);
+int RunAll(Settings& s, const std::vector<std::string>& argv, Cluster& cluster) {
+  const auto start = Clock::now();
+  const Workspace workspace = Prepare(s, cluster, true, true);
+  const double load_seconds = SecondsSince(start);
+
+  const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
+  if (CoversAllViews(s.stage, workspace.model.views.size())) {
+    const FusionReport fusion = Fuse(workspace, s, cluster);
+    // Cleanup, meshing and the report are rank 0's; the other ranks are done.
+    if (!cluster.IsRoot()) return 0;
+    return FinishRun(s, argv, workspace, depth, &fusion, load_seconds, start);
+  }
+  if (!cluster.IsRoot()) return 0;
+  return FinishRun(s, argv, workspace, depth, nullptr, load_seconds, start);
+}
+
+// Rank 0's end of `run`: the depth and fusion summaries, cleanup, meshing and the report.
+int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace& workspace,
+              const DepthStageReport& depth, const FusionReport* fused, double load_seconds,
+              Clock::time_point start) {
   PrintDepthReport(depth);
 
   nlohmann::json report;
@@ -578,10 +651,13 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
   report["workspace"] = workspace.root;
   report["format"] = workspace.format;
   report["views"] = workspace.model.views.size();
-  report["device"] = depth.device.empty() ? device : depth.device;
+  report["device"] = depth.device;
+  report["ranks"] = depth.rank_devices;
   report["options"]["general"] = ToJson(s.workspace_options, [](auto& o, auto&& v) {
     VisitWorkspaceOptions(o, v);
   });
+  report["options"]["general"].update(
+      ToJson(s.stage, [](auto& o, auto&& v) { VisitDepthStageOptions(o, v); }));
   report["options"]["PatchMatch"] = ToJson(s.patch_match, [](auto& o, auto&& v) {
     VisitPatchMatchOptions(o, v);
   });
@@ -599,17 +675,30 @@ int RunAll(Settings& s, const std::vector<std::string>& argv) {
                      {"views_skipped", depth.views_skipped},
                      {"view_seconds", depth.view_seconds},
                      {"evaluations", depth.evaluations},
-                     {"peak_device_bytes", depth.peak_device_bytes}};
+                     {"peak_device_bytes", depth.peak_device_bytes},
+                     {"estimated_device_bytes", depth.memory.device_bytes},
+                     {"estimated_host_bytes", depth.memory.host_bytes}};
+  report["depth"]["computed"] = nlohmann::json::array();
+  for (const ViewPassRecord& r : depth.computed) {
+    report["depth"]["computed"].push_back(
+        {{"view", r.view}, {"pass", r.pass}, {"rank", r.rank}, {"seconds", r.seconds},
+         {"evaluations", r.evaluations}});
+  }
+  report["depth"]["skipped"] = nlohmann::json::array();
+  for (const ViewPassRecord& r : depth.skipped) {
+    report["depth"]["skipped"].push_back({{"view", r.view}, {"pass", r.pass}});
+  }
   report["depth"]["weights"] = nlohmann::json::array();
   for (const PassWeights& w : depth.weights) {
     report["depth"]["weights"].push_back({{"view", w.view}, {"pass", w.pass}, {"w_ms", w.w_ms},
                                           {"w_rp", w.w_rp}, {"w_pc", w.w_pc}, {"em", w.em_log}});
   }
 
-  if (CoversAllViews(s.stage, workspace.model.views.size())) {
-    const FusionReport fusion = RunFusion(workspace, s.fusion, s.stage.overwrite);
+  if (fused != nullptr) {
+    const FusionReport& fusion = *fused;
     PrintFusionReport(fusion);
     report["seconds"]["fusion"] = fusion.seconds;
+    report["estimated_fusion_host_bytes"] = EstimateFusionHostBytes(workspace, s.fusion);
     report["points"] = fusion.num_points;
     report["fused_path"] = fusion.path;
     // Clean and mesh; an output newer than its input is kept unless --overwrite.
@@ -662,6 +751,17 @@ int RunDevices(const Settings& s) {
   int failures = 0;
   for (const DeviceInfo& device : devices) {
     std::cout << device.Describe() << "\n" << std::flush;
+    if (s.peak_devices) {
+      try {
+        const DevicePeak peak = MeasurePeakGflops(device);
+        std::printf("  peak: %.1f GFLOP/s fp32 multiply-add (%.3g flop in %.3f s)\n", peak.gflops,
+                    peak.flops, peak.seconds);
+        std::fflush(stdout);
+      } catch (const std::exception& e) {
+        std::cout << "  peak FAILED: " << e.what() << "\n" << std::flush;
+        ++failures;
+      }
+    }
     if (!s.check_devices) continue;
     try {
       std::cout << "  check: " << CheckDevice(device) << "\n" << std::flush;
@@ -676,6 +776,60 @@ int RunDevices(const Settings& s) {
     return 1;
   }
   return 0;
+}
+
+// Subcommands that do not spread over ranks refuse a multi-rank launch instead of every rank
+// doing the same work into the same files.
+void RequireOneProcess(const std::string& subcommand) {
+  const int ranks = LaunchedRanks();
+  if (ranks > 1) {
+    throw UsageError("sdmvs " + subcommand + " runs in one process, but it was launched as " +
+                     std::to_string(ranks) + " ranks: start it without mpirun / srun (only run, "
+                     "depth and fuse spread over ranks)");
+  }
+}
+
+// Runs `stage` on a cluster: MPI when --mpi is given or a launcher started this process, else
+// this process alone. In an MPI job an error every rank agreed on (JobError) is printed by rank
+// 0 and MPI shuts down cleanly; any other error was seen by this rank alone, possibly while the
+// others wait for it, so it is printed and the whole job is aborted.
+int RunOnCluster(Settings& s, const std::function<int(Cluster&)>& stage) {
+  const bool mpi = s.mpi || LaunchedRanks() > 1 || (LaunchedRanks() == 1 && MpiBuilt());
+  if (!mpi) {
+    std::unique_ptr<Cluster> single = MakeSingleProcessCluster();
+    return stage(*single);
+  }
+  if (!MpiBuilt()) {
+    std::string how = "--mpi";
+    if (LaunchedRanks() > 1) how = std::to_string(LaunchedRanks()) + " ranks (mpirun / srun)";
+    throw UsageError(how + ": this sdmvs was built without MPI (SDMVS_WITH_MPI=OFF); install "
+                     "libopenmpi-dev and rebuild, or run one process (--views i:j shards "
+                     "without MPI)");
+  }
+  std::unique_ptr<Cluster> cluster = StartMpiCluster(s.cluster);
+  if (!cluster->IsRoot()) {
+    s.quiet = true;  // rank 0 prints for the job
+    s.stage.quiet = true;
+  }
+  try {
+    return stage(*cluster);
+  } catch (const JobError& e) {
+    std::cout << std::flush;
+    if (cluster->IsRoot()) std::cerr << std::string("error: ") + e.what() + "\n" << std::flush;
+    return 1;
+  } catch (const std::exception& e) {
+    std::cout << std::flush;
+    if (cluster->size() == 1) throw;
+    // When every rank fails alike (a missing workspace, say), rank 0 aborts first and its line
+    // is the only one; a rank that fails alone speaks after this short wait.
+    if (!cluster->IsRoot()) std::this_thread::sleep_for(std::chrono::seconds(2));
+    // One write: mpirun forwards stderr in pieces, and a split line gets interleaved.
+    const std::string line = "error: rank " + std::to_string(cluster->rank()) + " (" +
+                             cluster->host() + "): " + e.what() + "\n";
+    std::cerr << line << std::flush;
+    cluster->Abort(1);
+  }
+  return 1;  // not reached: Abort ends the process
 }
 
 int Main(int argc, char** argv) {
@@ -752,6 +906,7 @@ int Main(int argc, char** argv) {
 
   CLI::App* devices = app.add_subcommand("devices", "list the OpenCL devices (--device ids)");
   devices->add_flag("--check", s.check_devices, "build and run a small kernel on each device");
+  devices->add_flag("--peak", s.peak_devices, "measure each device's fp32 multiply-add rate (GFLOP/s)");
   CLI::App* version = app.add_subcommand("version", "print the version");
   CLI::App* help = app.add_subcommand("help", "help for sdmvs or for one subcommand");
   help->add_option("subcommand", s.help_topic,
@@ -777,7 +932,9 @@ int Main(int argc, char** argv) {
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
     std::string where = "sdmvs";
     for (CLI::App* sub : app.get_subcommands()) where += " " + sub->get_name();
-    std::cerr << "error: " << e.what() << " (see '" << where << " --help')\n";
+    if (LaunchedRank() == 0) {
+      std::cerr << "error: " << e.what() << " (see '" << where << " --help')\n";
+    }
     return 2;
   }
 
@@ -802,8 +959,14 @@ int Main(int argc, char** argv) {
     return 0;
   }
   if (*devices) return RunDevices(s);
-  if (*eval) return RunEval(eval_settings);
-  if (*export_depth) return RunExport(export_settings);
+  if (*eval) {
+    RequireOneProcess("eval");
+    return RunEval(eval_settings);
+  }
+  if (*export_depth) {
+    RequireOneProcess("export-depth");
+    return RunExport(export_settings);
+  }
 
   CLI::App* active = *run ? run : (*depth ? depth : (*clean ? clean : (*mesh ? mesh : fuse)));
   ConfigOrigins origins;
@@ -818,7 +981,10 @@ int Main(int argc, char** argv) {
   }
   try {
     s.workspace_options.Check();
-    if (active == run || active == depth) s.patch_match.Check();
+    if (active == run || active == depth) {
+      s.patch_match.Check();
+      s.stage.Check();
+    }
     if (active == run || active == fuse) s.fusion.Check();
     if (active == run || active == clean) s.cleanup.Check();
     if (active == run || active == mesh) s.mesh.Check();
@@ -828,22 +994,36 @@ int Main(int argc, char** argv) {
     RethrowWithOrigin(e, origins);
   }
 
-  if (active == run) return RunAll(s, std::vector<std::string>(argv, argv + argc));
-  if (active == depth) return RunDepth(s);
-  if (active == clean) return RunClean(s);
-  if (active == mesh) return RunMesh(s);
-  return RunFuse(s);
+  if (active == clean || active == mesh) {
+    RequireOneProcess(active->get_name());
+    return active == clean ? RunClean(s) : RunMesh(s);
+  }
+  try {
+    s.cluster.Check();
+  } catch (const Error& e) {
+    RethrowWithOrigin(e, origins);
+  }
+  const std::vector<std::string> args(argv, argv + argc);
+  return RunOnCluster(s, [&](Cluster& cluster) {
+    if (active == run) return RunAll(s, args, cluster);
+    if (active == depth) return RunDepth(s, cluster);
+    return RunFuse(s, cluster);
+  });
 }
 
 }  // namespace
 }  // namespace sdmvs
 
 int main(int argc, char** argv) {
+  // Every problem reaches the user as our one-line error; OpenCV's own log lines would only
+  // repeat it (or confuse it).
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   try {
     return sdmvs::Main(argc, argv);
   } catch (const sdmvs::UsageError& e) {
     std::cout << std::flush;
-    std::cerr << "error: " << e.what() << "\n";
+    // Every rank of a launch parses the same command line: one line is enough.
+    if (sdmvs::LaunchedRank() == 0) std::cerr << "error: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
     std::cout << std::flush;

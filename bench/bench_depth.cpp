@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -21,7 +22,9 @@
 
 #include "sdmvs/core/error.h"
 #include "sdmvs/io/workspace.h"
+#include "sdmvs/cl/devices.h"
 #include "sdmvs/mvs/depth_stage.h"
+#include "sdmvs/mvs/patch_match.h"
 #include "sdmvs/mvs/patch_match_options.h"
 
 namespace {
@@ -47,7 +50,8 @@ int Run(int argc, char** argv) {
   sdmvs::WorkspaceOptions workspace_options;
   sdmvs::PatchMatchOptions options;
   sdmvs::DepthStageOptions stage;
-  bool keep = false;
+  bool keep = false, peak = false;
+  std::string method = "baseline";
   app.add_option("workspace", workspace_path, "workspace folder")->required();
   app.add_option("--views", views, "i:j, views i..j-1 (default: all)");
   app.add_option("--max_image_size", workspace_options.max_image_size, "pixels; 0 = full")
@@ -65,12 +69,26 @@ int Run(int argc, char** argv) {
   app.add_option("--seed", options.seed, "RNG seed")->capture_default_str();
   app.add_option("--output_path", output_path, "scratch folder for the maps");
   app.add_flag("--keep", keep, "keep the scratch folder");
+  app.add_option("--method", method, "baseline (the ACMMP-class defaults) | sdmvs (every SD-MVS part on)")
+      ->capture_default_str();
+  app.add_flag("--peak", peak, "also measure the device's fp32 peak and report the cost kernel's share");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
 
+  if (method == "sdmvs") {
+    options.cost_patch = "deformed";
+    options.cost_scales = 3;
+    options.propagation = "deformed";
+    options.prop_scales = 3;
+    options.refine = "spherical";
+    options.em = "on";
+    options.weight_pc = 0.2f;
+  } else if (method != "baseline") {
+    throw sdmvs::Error("--method '" + method + "': expected baseline or sdmvs");
+  }
   if (!views.empty()) {
     const size_t colon = views.find(':');
     sdmvs::Require(colon != std::string::npos, "--views '" + views + "': expected i:j");
@@ -147,7 +165,33 @@ int Run(int argc, char** argv) {
   json["evaluations_per_second"] = compute_seconds > 0 ? report.evaluations / compute_seconds : 0.0;
   json["peak_host_rss_bytes"] = PeakRssBytes();
   json["peak_device_bytes"] = report.peak_device_bytes;
+  // Device time per kernel; the cost-evaluating kernels' flop from the evaluation count.
+  const double cost_flops = report.evaluations * sdmvs::CostFlopsPerEvaluation(options);
+  double cost_kernel_seconds = 0;
+  nlohmann::json kernels = nlohmann::json::object();
+  for (const auto& [name, k] : report.kernels) {
+    kernels[name] = {{"launches", k.launches}, {"seconds", k.seconds}};
+    if (name == "CheckerboardUpdate" || name == "InitHypotheses") cost_kernel_seconds += k.seconds;
+  }
+  json["method"] = method;
+  json["kernels"] = kernels;
+  json["cost_flops_per_evaluation"] = sdmvs::CostFlopsPerEvaluation(options);
+  json["cost_kernel_gflops"] = cost_kernel_seconds > 0 ? cost_flops / cost_kernel_seconds * 1e-9 : 0.0;
+  double peak_gflops = 0;
+  if (peak) {
+    peak_gflops = sdmvs::MeasurePeakGflops(sdmvs::SelectDevice(stage.device)).gflops;
+    json["device_peak_gflops"] = peak_gflops;
+    json["cost_kernel_share_of_peak"] = peak_gflops > 0 ? json["cost_kernel_gflops"].get<double>() / peak_gflops : 0.0;
+  }
   std::cout << json.dump() << std::endl;
+  std::fprintf(stderr, "%-28s %9s %10s\n", "kernel", "launches", "seconds");
+  for (const auto& [name, k] : report.kernels) {
+    std::fprintf(stderr, "%-28s %9lld %10.3f\n", name.c_str(), static_cast<long long>(k.launches), k.seconds);
+  }
+  std::fprintf(stderr, "cost kernels: %.2f GFLOP/s (%.0f flop per evaluation)", json["cost_kernel_gflops"].get<double>(),
+               sdmvs::CostFlopsPerEvaluation(options));
+  if (peak) std::fprintf(stderr, ", device peak %.1f GFLOP/s = %.1f %%", peak_gflops, 100.0 * json["cost_kernel_share_of_peak"].get<double>());
+  std::fprintf(stderr, "\n");
 
   if (own_output && !keep) {
     std::error_code ignored;

@@ -196,9 +196,8 @@ std::vector<PassSteps> KernelAgreement(StepFactory& factory, const DeviceRun& a,
                                        const PatchMatchOptions& options, int view) {
   std::vector<PassSteps> result;
   sdmvs::PassInputs inputs(a.ws, options, sdmvs::SegmentationOptions{});
-  sdmvs::PassMapCache previous(a.ws, 0);
   for (int pass = 0; pass <= std::min(1, options.num_geom_passes); ++pass) {
-    const sdmvs::PatchMatchInput in = inputs.Input(view, pass, &previous);
+    const sdmvs::PatchMatchInput in = inputs.Input(view, pass);
     const sdmvs::PackedProblem problem = sdmvs::PackProblem(in, options);
     auto sa = factory.Make(a.device, options, problem);
     auto sb = factory.Make(b.device, options, problem);

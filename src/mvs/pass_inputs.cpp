@@ -17,43 +17,63 @@ std::string IntermediateMapPath(const Workspace& ws, int view, int pass) {
       .string();
 }
 
-const Image& ImageCache::Get(int view) {
-  auto it = images_.find(view);
-  if (it != images_.end()) return it->second;
-  const View& v = ws_.model.views[view];
+Image LoadViewImage(const Workspace& ws, int view) {
+  const View& v = ws.model.views[view];
   Image image = LoadImage(v.path);
   if (image.width != v.camera.width || image.height != v.camera.height) {
     image = ResizeImage(image, v.camera.width, v.camera.height);
   }
-  return images_.emplace(view, std::move(image)).first->second;
+  return image;
 }
 
-const DenseMap& PassMapCache::Get(int view) {
-  auto it = maps_.find(view);
-  if (it != maps_.end()) return it->second;
-  const std::string path = IntermediateMapPath(ws_, view, pass_);
+DenseMap LoadPassMaps(const Workspace& ws, int view, int pass) {
+  const std::string path = IntermediateMapPath(ws, view, pass);
   if (!fs::exists(path)) {
-    throw Error("view '" + ws_.model.views[view].name + "' has no pass-" + std::to_string(pass_) +
-                " maps (" + path + "); when sharding with --views, run every shard's earlier passes first");
+    throw Error("view '" + ws.model.views[view].name + "' has no pass-" + std::to_string(pass) +
+                " maps (" + path +
+                "); when sharding with --views, run every shard's earlier passes first");
   }
   DenseMap map = ReadDenseMap(path);
-  const Camera& c = ws_.model.views[view].camera;
+  const Camera& c = ws.model.views[view].camera;
   Require(map.width == c.width && map.height == c.height && map.channels == 5,
-          "'" + path + "' does not match view '" + ws_.model.views[view].name +
+          "'" + path + "' does not match view '" + ws.model.views[view].name +
               "' (stale output from another --max_image_size? use --overwrite)");
-  return maps_.emplace(view, std::move(map)).first->second;
+  return map;
+}
+
+size_t CacheCapacity(const Workspace& ws) {
+  size_t max_sources = 0;
+  for (const Problem& problem : ws.problems) {
+    max_sources = std::max(max_sources, problem.srcs.size());
+  }
+  return 2 * (max_sources + 1);
 }
 
 PassInputs::PassInputs(const Workspace& ws, const PatchMatchOptions& options,
                        const SegmentationOptions& segmentation)
-    : ws_(ws), options_(options), segmentation_(segmentation), images_(ws) {
+    : ws_(ws),
+      options_(options),
+      segmentation_(segmentation),
+      images_(CacheCapacity(ws), [&ws](int view) { return LoadViewImage(ws, view); }),
+      labels_(CacheCapacity(ws), [this](int view) {
+        return InstanceMaskForView(ws_.root, ws_.model.views[view], images_.Get(view),
+                                   segmentation_);
+      }) {
   if (options.UsesInstanceMasks()) {
     segmentation_.Check();
     segmentation_.method = ResolveSegmentationMethod(ws.root, ws.model.views, segmentation_);
   }
 }
 
-PatchMatchInput PassInputs::Input(int view, int pass, PassMapCache* previous) {
+void PassInputs::StartPass(int pass) {
+  const Workspace& ws = ws_;
+  pass_ = pass;
+  previous_ = std::make_unique<RecentViews<DenseMap>>(
+      CacheCapacity(ws), [&ws, pass](int view) { return LoadPassMaps(ws, view, pass - 1); });
+}
+
+PatchMatchInput PassInputs::Input(int view, int pass) {
+  if (pass != pass_ || !previous_) StartPass(pass);
   const View& v = ws_.model.views[view];
   const Problem& problem = ws_.problems[view];
   PatchMatchInput in;
@@ -64,14 +84,8 @@ PatchMatchInput PassInputs::Input(int view, int pass, PassMapCache* previous) {
   in.depth_max = problem.depth_max;
   in.ref.camera = v.camera;
   in.ref.gray = images_.Get(view).gray.data();
-  if (options_.UsesInstanceMasks()) {
-    auto it = labels_.find(view);
-    if (it == labels_.end()) {
-      it = labels_.emplace(view, InstanceMaskForView(ws_.root, v, images_.Get(view), segmentation_)).first;
-    }
-    in.labels = &it->second;
-  }
-  if (pass > 0) in.init = &previous->Get(view);
+  if (options_.UsesInstanceMasks()) in.labels = &labels_.Get(view);
+  if (pass > 0) in.init = &previous_->Get(view);
   if (options_.em == "on" && pass > 0) {
     auto it = em_pixels_.find(view);
     if (it == em_pixels_.end()) {
@@ -83,7 +97,9 @@ PatchMatchInput PassInputs::Input(int view, int pass, PassMapCache* previous) {
       }
       EmOptions em;
       em.eta = options_.em_eta;
-      it = em_pixels_.emplace(view, ReliablePixels(images_.Get(view), v.camera, src_images, src_cams, em)).first;
+      it = em_pixels_
+               .emplace(view, ReliablePixels(images_.Get(view), v.camera, src_images, src_cams, em))
+               .first;
     }
     in.em_pixels = &it->second;
   }
@@ -91,7 +107,7 @@ PatchMatchInput PassInputs::Input(int view, int pass, PassMapCache* previous) {
     PatchMatchView src;
     src.camera = ws_.model.views[s].camera;
     src.gray = images_.Get(s).gray.data();
-    if (pass > 0) src.depth = &previous->Get(s);
+    if (pass > 0) src.depth = &previous_->Get(s);
     in.sources.push_back(src);
   }
   return in;

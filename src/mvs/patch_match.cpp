@@ -1,5 +1,6 @@
 // Host side of PatchMatch: the kernels' program options and the domain kernel's binding (shared
-// with the benches and tests), the device-memory estimate, and Run: pack the problem
+// with the benches and tests), the device-memory plan (PatchMatchBuffers, which the OpenCL
+// steps allocate from), and Run: pack the problem
 // (problem_packing.h), run the pass schedule on the OpenCL steps (patch_match_kernels.h) and
 // return the maps (DESIGN §3, §3.1, §3.10).
 #include "sdmvs/mvs/patch_match.h"
@@ -14,6 +15,8 @@
 #include "mvs/patch_match_programs.h"
 #include "mvs/patch_match_steps.h"
 #include "mvs/problem_packing.h"
+#include "mvs/pyramid.h"
+#include "mvs/source_params.h"
 
 namespace sdmvs {
 
@@ -107,26 +110,117 @@ PatchMatch::~PatchMatch() = default;
 const DeviceInfo& PatchMatch::device() const { return impl_->context.info(); }
 uint64_t PatchMatch::peak_device_bytes() const { return impl_->peak_bytes; }
 
+PatchMatchPassShape PatchMatchPassShape::For(int width, int height,
+                                             const std::vector<std::array<int, 2>>& sources,
+                                             int pass, const PatchMatchOptions& options) {
+  PatchMatchPassShape shape;
+  shape.width = width;
+  shape.height = height;
+  shape.sources = sources;
+  shape.geometric = pass > 0;
+  shape.use_init = pass > 0;
+  shape.em_step = pass > 0 && options.em == "on";
+  shape.laplacians = options.weight_pc > 0 || shape.em_step;
+  return shape;
+}
+
+PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
+                                         const PatchMatchOptions& options) {
+  const uint64_t n = static_cast<uint64_t>(shape.width) * shape.height;
+  const uint64_t num_sources = shape.sources.size();
+  const int levels = options.cost_scales;
+  uint64_t image_floats = PyramidFloats(shape.width, shape.height, levels);
+  uint64_t depth_floats = 0;
+  for (const auto& size : shape.sources) {
+    image_floats += PyramidFloats(size[0], size[1], levels);
+    if (shape.geometric) depth_floats += static_cast<uint64_t>(size[0]) * size[1];
+  }
+  const int boundary_levels = BoundaryLevels(options);
+  const uint64_t label_count =
+      boundary_levels > 0
+          ? PyramidFloats(shape.width, shape.height, std::max(boundary_levels, options.prop_scales))
+          : 1;
+  // + 1: the finite tail float that keeps SampleBilinear8's paired right-neighbour read of the
+  // last pixel inside the buffer (kernels/common.cl).
+  image_floats += 1;
+  PatchMatchBuffers b;
+  b.images = image_floats * sizeof(float);
+  b.params = num_sources * kSourceParamStride * sizeof(float);
+  b.info = (1 + num_sources) * kViewInfoStride * sizeof(int);
+  b.depths = std::max<uint64_t>(depth_floats, 1) * sizeof(float);
+  b.laplacians = (shape.laplacians ? image_floats : 1) * sizeof(float);
+  b.planes = n * sizeof(cl_float4);
+  b.costs = n * sizeof(float);
+  b.selected = n * sizeof(cl_uint);
+  b.evals = n * sizeof(cl_uint);
+  b.winners = 8 * n * sizeof(cl_int);
+  b.labels = label_count * sizeof(cl_ushort);
+  b.boundaries = label_count * sizeof(cl_uchar4);
+  b.init_depth = (shape.use_init ? n : 1) * sizeof(float);
+  b.init_normal = (shape.use_init ? 3 * n : 3) * sizeof(float);
+  b.out_depth = n * sizeof(float);
+  b.out_normal = 3 * n * sizeof(float);
+  b.out_cost = n * sizeof(float);
+  b.terms = shape.em_step ? 3 * n * sizeof(float) : 0;
+  return b;
+}
+
+uint64_t PatchMatchBuffers::Total() const {
+  return images + params + info + depths + laplacians + planes + costs + selected + evals +
+         winners + labels + boundaries + init_depth + init_normal + out_depth + out_normal +
+         out_cost + terms;
+}
+
+uint64_t PatchMatchBuffers::Largest() const {
+  return std::max({images, params, info, depths, laplacians, planes, costs, selected, evals,
+                   winners, labels, boundaries, init_depth, init_normal, out_depth, out_normal,
+                   out_cost, terms});
+}
+
+std::string PatchMatchBuffers::Describe() const {
+  const auto mib = [](uint64_t bytes) {
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.1f", static_cast<double>(bytes) / (1024.0 * 1024.0));
+    return std::string(text);
+  };
+  std::string text = "image pyramids " + mib(images);
+  if (laplacians > sizeof(float)) text += ", Laplacians " + mib(laplacians);
+  text += ", hypotheses and costs " + mib(planes + costs + selected + evals + winners);
+  if (depths > sizeof(float)) text += ", source depth maps " + mib(depths);
+  if (init_depth > sizeof(float)) text += ", previous pass " + mib(init_depth + init_normal);
+  if (labels > sizeof(cl_ushort)) text += ", labels and boundaries " + mib(labels + boundaries);
+  text += ", outputs " + mib(out_depth + out_normal + out_cost);
+  if (terms > 0) text += ", EM terms " + mib(terms);
+  return text + " MiB";
+}
+
 uint64_t PatchMatch::EstimateDeviceBytes(int width, int height, int num_sources,
                                          const PatchMatchOptions& options) {
-  const uint64_t n = static_cast<uint64_t>(width) * height;
-  const double pyramid = options.cost_scales == 1 ? 1.0 : options.cost_scales == 2 ? 1.25 : 1.3125;
-  const uint64_t images = static_cast<uint64_t>(n * (1 + num_sources) * pyramid) * sizeof(float);
-  const uint64_t hypotheses = n * (4 + 1 + 1 + 1 + 8) * sizeof(float);  // plane, cost, views, count, winners
-  const uint64_t masks = BoundaryLevels(options) > 0 ? n * 2 + static_cast<uint64_t>(n * 1.3125) * 4 : 0;
-  const uint64_t source_depths = n * num_sources * sizeof(float);
-  const uint64_t init_and_outputs = n * (4 + 5) * sizeof(float);
-  return images + hypotheses + masks + source_depths + init_and_outputs;
+  const std::vector<std::array<int, 2>> sources(num_sources, {width, height});
+  return PatchMatchBuffers::For(PatchMatchPassShape::For(width, height, sources, 1, options), options)
+      .Total();
+}
+
+double CostFlopsPerEvaluation(const PatchMatchOptions& options) {
+  const int per_axis = (2 * options.window_radius) / options.window_step + 1;
+  const int lanes = (per_axis * per_axis + 7) / 8 * 8;
+  return options.cost_scales * (40.0 * lanes + 90.0);
 }
 
 PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   const auto start = std::chrono::steady_clock::now();
+  ocl::ClContext& ctx = impl_->context;
+  ctx.TakeKernelTimes();  // the per-kernel times of out.kernels are this pass's alone
   const PackedProblem problem = PackProblem(in, impl_->options);
-  KernelSteps steps(impl_->context, impl_->options, problem);
-  impl_->peak_bytes = std::max(impl_->peak_bytes, impl_->context.peak_bytes_allocated());
   PatchMatchOutput out;
-  RunPatchMatchSchedule(steps, problem, impl_->options, in.em_pixels, &out);
-  out.device_bytes = steps.device_bytes();
+  {
+    KernelSteps steps(ctx, impl_->options, problem);
+    RunPatchMatchSchedule(steps, problem, impl_->options, in.em_pixels, &out);
+    // Everything this pass holds is still allocated here (released with the steps).
+    out.device_bytes = steps.device_bytes();
+    impl_->peak_bytes = std::max(impl_->peak_bytes, ctx.peak_bytes_allocated());
+  }
+  for (const auto& [name, t] : ctx.TakeKernelTimes()) out.kernels[name] = {t.launches, t.seconds};
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }

@@ -44,25 +44,41 @@ KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, 
   cl::Program& domain_program = ctx.Program(kDomainFiles, DomainProgramOptions(options, ctx.info().type) + exact);
   domain_ = ctx.Kernel(domain_program, "DomainArgmin");
 
-  const uint64_t bytes_before = ctx.bytes_allocated();
-  images_ = Make(Bytes(p.images), "image pyramids");
-  params_ = Make(Bytes(p.params), "camera parameters");
-  info_ = Make(Bytes(p.info), "view table");
-  depths_ = Make(Bytes(p.depths), "source depth maps");
-  laplacians_ = Make(Bytes(p.laplacians), "Laplacian images");
-  planes_ = Make(N * sizeof(cl_float4), "plane hypotheses");
-  costs_ = Make(N * sizeof(float), "costs");
-  selected_ = Make(N * sizeof(cl_uint), "selected views");
-  evals_ = Make(N * sizeof(cl_uint), "evaluation counters");
-  winners_ = Make(8 * N * sizeof(cl_int), "domain winners");
-  labels_ = Make(Bytes(p.labels), "instance labels");
-  boundaries_ = Make(p.labels.size() * sizeof(cl_uchar4), "boundary distances");
-  init_depth_ = Make(Bytes(p.init_depth), "initial depths");
-  init_normal_ = Make(Bytes(p.init_normal), "initial normals");
-  out_depth_ = Make(N * sizeof(float), "output depths");
-  out_normal_ = Make(3 * N * sizeof(float), "output normals");
-  out_cost_ = Make(N * sizeof(float), "output costs");
-  device_bytes_ = ctx.bytes_allocated() - bytes_before;
+  // Allocation sizes come from PatchMatchBuffers, the function the depth stage's memory
+  // estimate uses; the packed host arrays must agree with it.
+  plan_ = PatchMatchBuffers::For(PassShape(p), options);
+  const auto agrees = [&](uint64_t planned, size_t actual, const char* what) {
+    Require(planned == actual, p.view + ": internal error: the memory plan has " +
+                                   std::to_string(planned) + " bytes for " + what + ", the host " +
+                                   std::to_string(actual));
+  };
+  agrees(plan_.images, Bytes(p.images), "image pyramids");
+  agrees(plan_.params, Bytes(p.params), "camera parameters");
+  agrees(plan_.info, Bytes(p.info), "the view table");
+  agrees(plan_.depths, Bytes(p.depths), "source depth maps");
+  agrees(plan_.laplacians, Bytes(p.laplacians), "Laplacian images");
+  agrees(plan_.labels, Bytes(p.labels), "instance labels");
+  agrees(plan_.init_depth, Bytes(p.init_depth), "initial depths");
+  agrees(plan_.init_normal, Bytes(p.init_normal), "initial normals");
+
+  bytes_before_ = ctx.bytes_allocated();
+  images_ = Make(plan_.images, "image pyramids");
+  params_ = Make(plan_.params, "camera parameters");
+  info_ = Make(plan_.info, "view table");
+  depths_ = Make(plan_.depths, "source depth maps");
+  laplacians_ = Make(plan_.laplacians, "Laplacian images");
+  planes_ = Make(plan_.planes, "plane hypotheses");
+  costs_ = Make(plan_.costs, "costs");
+  selected_ = Make(plan_.selected, "selected views");
+  evals_ = Make(plan_.evals, "evaluation counters");
+  winners_ = Make(plan_.winners, "domain winners");
+  labels_ = Make(plan_.labels, "instance labels");
+  boundaries_ = Make(plan_.boundaries, "boundary distances");
+  init_depth_ = Make(plan_.init_depth, "initial depths");
+  init_normal_ = Make(plan_.init_normal, "initial normals");
+  out_depth_ = Make(plan_.out_depth, "output depths");
+  out_normal_ = Make(plan_.out_normal, "output normals");
+  out_cost_ = Make(plan_.out_cost, "output costs");
 
   cl::CommandQueue& q = ctx.queue();
   try {
@@ -91,10 +107,26 @@ KernelSteps::~KernelSteps() {
   for (auto& b : owned_) ctx_.Release(b.second);
 }
 
-cl::Buffer KernelSteps::Make(size_t bytes, const std::string& what) {
-  cl::Buffer b = ctx_.Allocate(bytes, what + " of " + p_.view);
-  owned_.emplace_back(b, bytes);
+cl::Buffer KernelSteps::Make(uint64_t bytes, const std::string& what) {
+  cl::Buffer b = ctx_.Allocate(static_cast<size_t>(bytes), what + " of " + p_.view);
+  owned_.emplace_back(b, static_cast<size_t>(bytes));
   return b;
+}
+
+uint64_t KernelSteps::device_bytes() const { return ctx_.bytes_allocated() - bytes_before_; }
+
+PatchMatchPassShape KernelSteps::PassShape(const PackedProblem& p) {
+  PatchMatchPassShape shape;
+  shape.width = p.width;
+  shape.height = p.height;
+  for (int j = 1; j <= p.num_sources; ++j) {
+    shape.sources.push_back({p.info[j * kViewInfoStride], p.info[j * kViewInfoStride + 1]});
+  }
+  shape.geometric = p.geometric;
+  shape.use_init = p.use_init;
+  shape.laplacians = p.need_laplacians;
+  shape.em_step = p.m_step;
+  return shape;
 }
 
 std::string KernelSteps::Name() const { return ctx_.info().Id() + " " + ctx_.info().name; }
@@ -148,8 +180,11 @@ void KernelSteps::Init() {
 
 std::vector<float> KernelSteps::CostTerms() {
   const size_t N = p_.num_pixels();
-  // Allocated on first use only: most passes have no M-step.
-  if (terms_buffer_() == nullptr) terms_buffer_ = Make(3 * N * sizeof(float), "cost terms");
+  // Allocated on first use only: most passes have no M-step. The plan has it for an M-step
+  // pass; the cross-device suite may also ask for the terms of another pass.
+  if (terms_buffer_() == nullptr) {
+    terms_buffer_ = Make(plan_.terms > 0 ? plan_.terms : 3 * N * sizeof(float), "cost terms");
+  }
   terms_.setArg(kFirst + 0, planes_);
   terms_.setArg(kFirst + 1, selected_);
   terms_.setArg(kFirst + 2, terms_buffer_);

@@ -1,7 +1,8 @@
 // KernelSteps: the PatchMatch steps as OpenCL kernels on one device (kernels/*.cl). The
 // constructor builds (or takes from the cache) the programs for the options and the problem's
-// source count, allocates the device buffers through the context's accounting, uploads the
-// packed problem and computes the reference's boundary distances on the device.
+// source count, allocates the device buffers through the context's accounting (sizes from
+// PatchMatchBuffers::For, checked against the packed arrays), uploads the packed problem and
+// computes the reference's boundary distances on the device.
 #pragma once
 #include <string>
 #include <utility>
@@ -33,18 +34,21 @@ class KernelSteps : public PatchMatchSteps {
   std::vector<int> ReadWinners() override;
   void WriteWinners(const std::vector<int>& winners) override;
 
-  // Device bytes of the buffers allocated by the constructor.
-  uint64_t device_bytes() const { return device_bytes_; }
+  // Device bytes of the buffers this object holds now (the cost-terms buffer from its first use).
+  uint64_t device_bytes() const;
+  // The buffer sizes PatchMatchBuffers::For plans for `problem`.
+  static PatchMatchPassShape PassShape(const PackedProblem& problem);
 
  private:
-  cl::Buffer Make(size_t bytes, const std::string& what);
+  cl::Buffer Make(uint64_t bytes, const std::string& what);
   void SetProblemArgs(cl::Kernel& kernel);
 
   ocl::ClContext& ctx_;
   const PatchMatchOptions options_;
   const PackedProblem& p_;
   float w_ms_ = 1, w_rp_ = 0, w_pc_ = 0;
-  uint64_t device_bytes_ = 0;
+  PatchMatchBuffers plan_;        // allocation sizes
+  uint64_t bytes_before_ = 0;     // the context's allocated bytes before this object's buffers
   std::vector<std::pair<cl::Buffer, size_t>> owned_;
   cl::Kernel init_, update_, filter_, export_, terms_, domain_;
   cl::Buffer images_, params_, info_, depths_, laplacians_, planes_, costs_, selected_, evals_,

@@ -44,7 +44,7 @@ struct PackedProblem {
   // [3l + 1] height, [3l + 2] offset into `images`; [9] a source's offset into `depths`, and
   // in the reference's block [9 + l] the offset of level l's labels / boundary distances.
   std::vector<int> info;
-  std::vector<float> images;      // every level of every view, back to back
+  std::vector<float> images;      // every level of every view, back to back, + 1 tail float
   std::vector<float> params;      // num_sources blocks of kSourceParamStride
   std::vector<float> depths;      // sources' depth maps (geometric passes), >= 1 float
   bool need_laplacians = false;   // w_pc > 0 or an M-step

@@ -98,7 +98,7 @@ TEST_F(StepAgreementTest, PhotometricPassEverySwitch) {
     ocl::ClContext ctx(device);
     for (const auto& [name, options] : test::SwitchConfigurations()) {
       PassInputs inputs(ws, options, SegmentationOptions{});
-      const PatchMatchInput in = inputs.Input(1, 0, nullptr);
+      const PatchMatchInput in = inputs.Input(1, 0);
       const PackedProblem problem = PackProblem(in, options);
       KernelSteps kernel(ctx, options, problem);
       reference::ReferenceSteps twin(options, problem);
@@ -125,8 +125,7 @@ TEST_F(StepAgreementTest, GeometricPassWithMStep) {
       RunDepthStage(ws, photometric, stage);
       ocl::ClContext ctx(device);
       PassInputs inputs(ws, base, SegmentationOptions{});
-      PassMapCache previous(ws, 0);
-      const PatchMatchInput in = inputs.Input(1, 1, &previous);
+      const PatchMatchInput in = inputs.Input(1, 1);
       const PackedProblem problem = PackProblem(in, base);
       EXPECT_EQ(problem.m_step, base.em == "on");
       KernelSteps kernel(ctx, base, problem);

@@ -30,7 +30,8 @@ struct DeviceInfo {
 // Every device of every platform; empty when no OpenCL platform is installed.
 std::vector<DeviceInfo> ListDevices();
 
-// `spec` is auto | cpu | gpu | <platform>:<device>. auto prefers a GPU, then any device.
+// `spec` is auto | cpu | gpu | gpu:<n> | cpu:<n> | <platform>:<device>. auto prefers a GPU,
+// then any device; gpu:<n> is the n-th GPU over all platforms, counting from 0.
 // Throws Error("--device <spec>: ...") listing the devices present when nothing matches, and
 // Error("no OpenCL platform found: install pocl-opencl-icd ...") when there is none.
 DeviceInfo SelectDevice(const std::string& spec);
@@ -44,5 +45,14 @@ std::vector<DeviceInfo> DevicesFromEnvironment();
 // ("saxpy and block_sum correct, program built in 0.81 s"); throws Error on any mismatch or
 // OpenCL failure.
 std::string CheckDevice(const DeviceInfo& device);
+
+// Attainable fp32 rate of a device (`sdmvs devices --peak`): wide multiply-add chains
+// (kernels/peak.cl), the launch grown to >= 0.2 s, best of three.
+struct DevicePeak {
+  double gflops = 0.0;   // 1e9 flop per second
+  double flops = 0.0;    // flop in the timed launch
+  double seconds = 0.0;  // wall time of the best timed launch
+};
+DevicePeak MeasurePeakGflops(const DeviceInfo& device);
 
 }  // namespace sdmvs

@@ -47,7 +47,20 @@ struct FusionReport {
   std::string path;
 };
 
-// Reads the workspace's maps, fuses, writes <output>/fused.ply and fused.ply.vis (atomic).
+// Host bytes RunFusion needs at most: it holds every view's depth, normal and colour maps and
+// the growing cloud in memory (the cloud bounded by pixels / (min_consistent + 1) points).
+uint64_t EstimateFusionHostBytes(const Workspace& workspace, const FusionOptions& options);
+
+// Reads the workspace's maps, fuses, writes <output>/fused.ply and fused.ply.vis (atomic; the
+// .vis first, so a fused.ply whose .vis has the same point count is complete: resume skips it).
 FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options, bool overwrite);
+
+class Cluster;
+// The same across the ranks of `cluster` (sdmvs/dist/cluster.h), byte-identical: the
+// candidates of each reference view (fusion_candidates.h) are found on any rank and handed over
+// through <output>/stereo/fusion/; rank 0 merges them in view order and writes the cloud. Every
+// rank must call it with the same arguments; the report is rank 0's.
+FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options, bool overwrite,
+                       Cluster& cluster);
 
 }  // namespace sdmvs

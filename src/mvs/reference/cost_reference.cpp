@@ -9,7 +9,7 @@ namespace sdmvs::reference {
 
 namespace {
 constexpr float kMinVariance = 1e-5f;
-}
+}  // namespace
 
 void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,
                   std::vector<float>* ox, std::vector<float>* oy, std::vector<float>* dist) {
@@ -90,6 +90,42 @@ RefPatch BuildRefPatch(const Pyramid& ref, const std::vector<std::vector<std::ar
   return patch;
 }
 
+namespace {
+
+// The kernel's source half runs SAMPLE_LANES samples at a time (kernels/cost.cl, float8): lane
+// k of chunk c takes sample 8c + k, samples past the window's count are zero-weight entries at
+// offset 0, and each lane keeps its own sums, reduced at the end by HorizontalSum8. Float
+// addition does not associate, so the twin keeps the same lanes, order and reduction.
+constexpr int kSampleLanes = 8;
+using Lanes = std::array<float, kSampleLanes>;
+
+// kernels/common.cl HorizontalSum8: (a.lo + a.hi), then (.lo + .hi), then x + y.
+float HorizontalSum8(const Lanes& a) {
+  const float b0 = a[0] + a[4], b1 = a[1] + a[5], b2 = a[2] + a[6], b3 = a[3] + a[7];
+  const float c0 = b0 + b2, c1 = b1 + b3;
+  return c0 + c1;
+}
+
+// One lane of kernels/common.cl SampleBilinear8. OpenCL's clamp is fmin(fmax(x, lo), hi), so a
+// NaN coordinate samples the first column/row, as on the device. The right-hand neighbour is
+// read at x0 + 1 only where x0 + 1 is inside the row, which gives the same value as the kernel's
+// paired load: at the last column ax is exactly 0 and the neighbour is weighted by 0.
+float SampleBilinearLane(const float* image, int width, int height, float u, float v) {
+  const float px = std::fmin(std::fmax(u - 0.5f, 0.0f), static_cast<float>(width - 1));
+  const float py = std::fmin(std::fmax(v - 0.5f, 0.0f), static_cast<float>(height - 1));
+  const int x0 = std::min(static_cast<int>(px), width - 1);
+  const int y0 = std::min(static_cast<int>(py), height - 1);
+  const int x1 = std::min(x0 + 1, width - 1);
+  const int y1 = std::min(y0 + 1, height - 1);
+  const float ax = px - static_cast<float>(x0);
+  const float ay = py - static_cast<float>(y0);
+  const float top = image[y0 * width + x0] * (1.0f - ax) + image[y0 * width + x1] * ax;
+  const float bottom = image[y1 * width + x0] * (1.0f - ax) + image[y1 * width + x1] * ax;
+  return top * (1.0f - ay) + bottom * ay;
+}
+
+}  // namespace
+
 float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat3& h,
                        const float* src, int src_width, int src_height, float min_ref_variance) {
   const float up = static_cast<float>(1 << level), down = 1.0f / up;
@@ -101,17 +137,30 @@ float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat
   }
   const RefPatchLevel& p = patch[level];
   const float u = (static_cast<float>(x) + 0.5f) * down, v = (static_cast<float>(y) + 0.5f) * down;
-  float shift = 0.0f, mean = 0.0f, sq = 0.0f, cross = 0.0f;
-  for (size_t k = 0; k < p.ox.size(); ++k) {
-    const Vec3 q = ApplyHomography(h, (u + p.ox[k]) * up, (v + p.oy[k]) * up);
-    float s = SampleBilinear(src, src_width, src_height, q.x * down, q.y * down);
-    if (k == 0) shift = s;
-    s -= shift;
-    const float w = p.weight[k];
-    mean += w * s;
-    sq += w * s * s;
-    cross += w * s * p.value[k];
+  const int count = static_cast<int>(p.ox.size());
+  const int chunks = (count + kSampleLanes - 1) / kSampleLanes;
+  Lanes sum_mean{}, sum_sq{}, sum_cross{};
+  float shift = 0.0f;
+  for (int chunk = 0; chunk < chunks; ++chunk) {
+    for (int lane = 0; lane < kSampleLanes; ++lane) {
+      const int k = chunk * kSampleLanes + lane;
+      const bool sample = k < count;  // else a zero-weight padding entry at offset 0
+      const float ox = sample ? p.ox[k] : 0.0f, oy = sample ? p.oy[k] : 0.0f;
+      const float w = sample ? p.weight[k] : 0.0f, value = sample ? p.value[k] : 0.0f;
+      const float pu = (u + ox) * up, pv = (v + oy) * up;
+      const float iw = down / (h[6] * pu + h[7] * pv + h[8]);
+      float s = SampleBilinearLane(src, src_width, src_height, (h[0] * pu + h[1] * pv + h[2]) * iw,
+                                   (h[3] * pu + h[4] * pv + h[5]) * iw);
+      if (k == 0) shift = s;  // shifting by a constant keeps the float sums well conditioned
+      s -= shift;
+      const float ws = w * s;
+      sum_mean[lane] += ws;
+      sum_sq[lane] += ws * s;
+      sum_cross[lane] += ws * value;
+    }
   }
+  const float mean = HorizontalSum8(sum_mean), sq = HorizontalSum8(sum_sq),
+              cross = HorizontalSum8(sum_cross);
   const float var = sq - mean * mean;
   if (p.var < std::max(min_ref_variance, kMinVariance) || var < kMinVariance) return kCostMax;
   const float cov = cross - mean * p.mean;
