@@ -32,6 +32,8 @@
 // The source half runs 8 samples at a time (float8), so PoCL emits wide code instead of a
 // scalar loop; the sample arrays are padded to a multiple of 8 with zero-weight entries at
 // offset 0 (the pixel itself, always a valid position), which add exactly 0 to every sum.
+// The C++ twin (src/mvs/reference/cost_reference.cpp) keeps the same lanes, chunk order and
+// HorizontalSum8 reduction, so both still compute the same bits.
 #define SAMPLE_LANES 8
 #define NUM_SAMPLES_PADDED (((NUM_SAMPLES + SAMPLE_LANES - 1) / SAMPLE_LANES) * SAMPLE_LANES)
 #define MIN_VARIANCE 1e-5f
