@@ -66,6 +66,10 @@ target_compile_definitions(sdmvs PUBLIC SDMVS_VERSION="${PROJECT_VERSION}"
 target_link_libraries(sdmvs PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
   Threads::Threads PRIVATE OpenCL::OpenCL CGAL::CGAL CGAL::Eigen3_support nanoflann::nanoflann)
 target_compile_options(sdmvs PRIVATE -Wall -Wextra)
+# The scalar twins of the kernels round every product and sum on its own, like the kernels
+# (kernels/common.cl: FP_CONTRACT OFF), whatever -march a build picks.
+file(GLOB SDMVS_REFERENCE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/mvs/reference/*.cpp)
+set_source_files_properties(${SDMVS_REFERENCE_SOURCES} PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 if(SDMVS_WITH_MPI)
   # MPI's headers and flags only where MPI is used, so that every other object compiles (and
   # hits ccache) exactly as in a build without MPI. The C API only: OMPI_SKIP_MPICXX keeps

@@ -366,8 +366,9 @@ bool CoversAllViews(const DepthStageOptions& stage, size_t num_views) {
 void PrintBanner(Settings& s, bool depth, bool fusion, const Cluster& cluster,
                  std::string* device_line) {
   if (depth) {
-    s.device = SelectDevice(DeviceSpecForRank(s.stage.device, cluster.local_rank()));
-    *device_line = s.device.Describe();
+    const std::string spec = DeviceSpecForRank(s.stage.device, cluster.local_rank());
+    s.device = SelectDepthDevice(spec);
+    *device_line = IsReferenceDevice(spec) ? DescribeDepthDevice(spec) : s.device.Describe();
   }
   if (s.quiet) return;
   std::cout << "sdmvs " << SDMVS_VERSION << "\n";

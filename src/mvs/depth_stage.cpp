@@ -12,11 +12,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <functional>
-#include <list>
 #include <map>
 #include <memory>
 #include <mutex>
+
+#include <unistd.h>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -27,8 +27,9 @@
 #include "sdmvs/core/image.h"
 #include "sdmvs/dist/cluster.h"
 #include "sdmvs/io/dense_map_io.h"
+#include "mvs/pass_inputs.h"
+#include "mvs/reference/patch_match_reference.h"
 #include "sdmvs/mvs/patch_match.h"
-#include "sdmvs/mvs/reliable_pixels.h"
 #include "sdmvs/util/atomic_file.h"
 #include "sdmvs/util/byte_size.h"
 #include "sdmvs/util/progress.h"
@@ -38,77 +39,6 @@ namespace fs = std::filesystem;
 namespace sdmvs {
 
 namespace {
-
-std::string IntermediatePath(const Workspace& ws, int view, int pass) {
-  return (fs::path(ws.output_root) / "stereo" / "intermediate" /
-          (ws.model.views[view].name + ".pass" + std::to_string(pass) + ".bin"))
-      .string();
-}
-
-// The `capacity` most recently used values, by view index, loaded on demand. One view's input
-// needs its reference and its sources at once (1 + max sources entries, the least capacity);
-// beyond the capacity the least recently used entry goes. That bounds a rank's host memory
-// however many views it computes (an unbounded cache would end up holding every image and map
-// of a 1000-view job); a reload gives the same bytes.
-template <typename Value>
-class RecentViews {
- public:
-  RecentViews(size_t capacity, std::function<Value(int)> load)
-      : capacity_(std::max<size_t>(1, capacity)), load_(std::move(load)) {}
-
-  const Value& Get(int view) {
-    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
-      if (it->first == view) {
-        entries_.splice(entries_.begin(), entries_, it);
-        return entries_.front().second;
-      }
-    }
-    entries_.emplace_front(view, load_(view));
-    if (entries_.size() > capacity_) entries_.pop_back();
-    return entries_.front().second;
-  }
-
- private:
-  size_t capacity_;
-  std::function<Value(int)> load_;
-  std::list<std::pair<int, Value>> entries_;  // most recent first
-};
-
-// Entries a cache keeps: two views' worth of reference + sources, so that neighbouring views
-// (which share sources) reuse loads.
-size_t CacheCapacity(const Workspace& ws) {
-  size_t max_sources = 0;
-  for (const Problem& problem : ws.problems) {
-    max_sources = std::max(max_sources, problem.srcs.size());
-  }
-  return 2 * (max_sources + 1);
-}
-
-// Images at the working resolution.
-Image LoadViewImage(const Workspace& ws, int view) {
-  const View& v = ws.model.views[view];
-  Image image = LoadImage(v.path);
-  if (image.width != v.camera.width || image.height != v.camera.height) {
-    image = ResizeImage(image, v.camera.width, v.camera.height);
-  }
-  return image;
-}
-
-// A view's maps of pass `pass` (5 channels: depth, normal, cost).
-DenseMap LoadPassMaps(const Workspace& ws, int view, int pass) {
-  const std::string path = IntermediatePath(ws, view, pass);
-  if (!fs::exists(path)) {
-    throw Error("view '" + ws.model.views[view].name + "' has no pass-" + std::to_string(pass) +
-                " maps (" + path +
-                "); when sharding with --views, run every shard's earlier passes first");
-  }
-  DenseMap map = ReadDenseMap(path);
-  const Camera& c = ws.model.views[view].camera;
-  Require(map.width == c.width && map.height == c.height && map.channels == 5,
-          "'" + path + "' does not match view '" + ws.model.views[view].name +
-              "' (stale output from another --max_image_size? use --overwrite)");
-  return map;
-}
 
 DenseMap PackPassMaps(const PatchMatchOutput& out) {
   const int W = out.depth.width, H = out.depth.height;
@@ -180,7 +110,7 @@ bool UserMapsValid(const Workspace& ws, int view, const std::string& kind) {
 // but a missing preview alone is no reason to recompute a pass.)
 bool PassDone(const Workspace& ws, int view, int pass, int last_pass) {
   const Camera& c = ws.model.views[view].camera;
-  if (!IsValidDenseMap(IntermediatePath(ws, view, pass), c.width, c.height, 5)) return false;
+  if (!IsValidDenseMap(IntermediateMapPath(ws, view, pass), c.width, c.height, 5)) return false;
   if (pass == 0 && !UserMapsValid(ws, view, "photometric")) return false;
   if (pass == last_pass && pass > 0 && !UserMapsValid(ws, view, "geometric")) return false;
   return true;
@@ -290,74 +220,30 @@ struct ViewPassResult {
   }
 };
 
-// Everything one rank keeps between the view passes it computes.
+// Everything one rank keeps between the view passes it computes: the inputs' caches and the
+// device (an OpenCL PatchMatch, or the scalar reference for --device reference).
 class ViewPassRunner {
  public:
   ViewPassRunner(const Workspace& ws, const PatchMatchOptions& options,
-                 const DepthStageOptions& stage, const DeviceInfo& device)
-      : ws_(ws), options_(options), stage_(stage), device_(device),
-        images_(CacheCapacity(ws), [&ws](int view) { return LoadViewImage(ws, view); }),
-        labels_(CacheCapacity(ws), [this](int view) {
-          return InstanceMaskForView(ws_.root, ws_.model.views[view], images_.Get(view),
-                                     segmentation_);
-        }) {
-    segmentation_ = stage.segmentation;
-    if (options.UsesInstanceMasks()) {
-      segmentation_.Check();
-      segmentation_.method = ResolveSegmentationMethod(ws.root, ws.model.views, segmentation_);
-    }
-  }
+                 const DepthStageOptions& stage, const std::string& device_spec,
+                 const DeviceInfo& device)
+      : ws_(ws), options_(options), stage_(stage), use_reference_(IsReferenceDevice(device_spec)),
+        device_(device), inputs_(ws, options, stage.segmentation) {}
 
   // A new pass: the previous pass's maps are read afresh (they were all written by now).
-  void StartPass(int pass) {
-    const Workspace& ws = ws_;
-    previous_ = std::make_unique<RecentViews<DenseMap>>(
-        CacheCapacity(ws), [&ws, pass](int view) { return LoadPassMaps(ws, view, pass - 1); });
-  }
+  void StartPass(int pass) { inputs_.StartPass(pass); }
 
   ViewPassResult Run(int view, int pass) {
     const int last_pass = options_.num_geom_passes;
-    const View& v = ws_.model.views[view];
     // Created on first use: a fully resumed run (or an idle rank) needs no device.
-    if (!patch_match_) patch_match_ = std::make_unique<PatchMatch>(device_, options_);
+    if (use_reference_ && !reference_) {
+      reference_ = std::make_unique<reference::PatchMatchReference>(options_);
+    } else if (!use_reference_ && !patch_match_) {
+      patch_match_ = std::make_unique<PatchMatch>(device_, options_);
+    }
     const Problem& problem = ws_.problems[view];
-    PatchMatchInput in;
-    in.view_id = static_cast<uint32_t>(view);
-    in.pass = pass;
-    in.geometric = pass > 0;
-    in.depth_min = problem.depth_min;
-    in.depth_max = problem.depth_max;
-    in.ref.camera = v.camera;
-    in.ref.gray = images_.Get(view).gray.data();
-    if (options_.UsesInstanceMasks()) {
-      in.labels = &labels_.Get(view);
-    }
-    if (pass > 0) in.init = &previous_->Get(view);
-    if (options_.em == "on" && pass > 0) {
-      auto it = em_pixels_.find(view);
-      if (it == em_pixels_.end()) {
-        std::vector<const Image*> src_images;
-        std::vector<Camera> src_cams;
-        for (int s : problem.srcs) {
-          src_images.push_back(&images_.Get(s));
-          src_cams.push_back(ws_.model.views[s].camera);
-        }
-        EmOptions em;
-        em.eta = options_.em_eta;
-        it = em_pixels_
-                 .emplace(view, ReliablePixels(images_.Get(view), v.camera, src_images, src_cams, em))
-                 .first;
-      }
-      in.em_pixels = &it->second;
-    }
-    for (int s : problem.srcs) {
-      PatchMatchView src;
-      src.camera = ws_.model.views[s].camera;
-      src.gray = images_.Get(s).gray.data();
-      if (pass > 0) src.depth = &previous_->Get(s);
-      in.sources.push_back(src);
-    }
-    const PatchMatchOutput out = patch_match_->Run(in);
+    const PatchMatchInput in = inputs_.Input(view, pass);
+    const PatchMatchOutput out = use_reference_ ? reference_->Run(in) : patch_match_->Run(in);
     if (pass == 0) WriteUserMaps(ws_, view, "photometric", out, problem, options_.max_output_cost);
     if (pass == last_pass) {
       if (pass > 0) WriteUserMaps(ws_, view, "geometric", out, problem, options_.max_output_cost);
@@ -365,14 +251,14 @@ class ViewPassRunner {
         WriteDepthPreview(ws_, view, out, problem, options_.max_output_cost);
       }
     }
-    WriteDenseMap(IntermediatePath(ws_, view, pass), PackPassMaps(out));  // the commit record
+    WriteDenseMap(IntermediateMapPath(ws_, view, pass), PackPassMaps(out));  // the commit record
 
     ViewPassResult result;
     result.view = view;
     result.pass = pass;
     result.seconds = out.seconds;
     result.evaluations = out.evaluations;
-    result.peak_device_bytes = patch_match_->peak_device_bytes();
+    result.peak_device_bytes = patch_match_ ? patch_match_->peak_device_bytes() : 0;
     result.weights = out.weights;
     result.em_log = out.em_log;
     result.kernels = out.kernels;
@@ -383,19 +269,39 @@ class ViewPassRunner {
   const Workspace& ws_;
   const PatchMatchOptions& options_;
   const DepthStageOptions& stage_;
+  const bool use_reference_;
   DeviceInfo device_;
+  PassInputs inputs_;
   std::unique_ptr<PatchMatch> patch_match_;
-  RecentViews<Image> images_;
-  SegmentationOptions segmentation_;
-  RecentViews<LabelMap> labels_;                          // reference views' instance masks
-  std::map<int, std::vector<Eigen::Vector2i>> em_pixels_;  // reliable pixels per view (EM)
-  std::unique_ptr<RecentViews<DenseMap>> previous_;  // the previous pass's maps
+  std::unique_ptr<reference::PatchMatchReference> reference_;
 };
 
 }  // namespace
 
+bool IsReferenceDevice(const std::string& spec) { return spec == reference::kReferenceDeviceName; }
+
+DeviceInfo SelectDepthDevice(const std::string& spec) {
+  if (!IsReferenceDevice(spec)) return SelectDevice(spec);
+  DeviceInfo host;
+  host.name = reference::kReferenceDeviceName;
+  host.type = "cpu";
+  const long pages = sysconf(_SC_PHYS_PAGES), page_size = sysconf(_SC_PAGE_SIZE);
+  if (pages > 0 && page_size > 0) {
+    host.global_memory = static_cast<uint64_t>(pages) * static_cast<uint64_t>(page_size);
+  }
+  host.max_allocation = host.global_memory;
+  host.compute_units = 1;
+  return host;
+}
+
+std::string DescribeDepthDevice(const std::string& spec) {
+  return IsReferenceDevice(spec) ? reference::DescribeReferenceDevice()
+                                 : SelectDevice(spec).Describe();
+}
+
 void DepthStageOptions::Check() const {
-  Require(!device.empty(), "--device must not be empty (auto | cpu | gpu | <platform>:<device>)");
+  Require(!device.empty(),
+          "--device must not be empty (auto | cpu | gpu | <platform>:<device> | reference)");
   if (max_device_memory != "auto") {
     Require(ParseByteSize(max_device_memory, "--max_device_memory") > 0,
             "--max_device_memory '" + max_device_memory + "': must be positive (or auto)");
@@ -556,8 +462,10 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
   report.ranks = cluster.size();
   std::unique_ptr<ViewPassRunner> runner;
   RunOnEveryRank(cluster, [&] {
-    const DeviceInfo device = SelectDevice(DeviceSpecForRank(stage.device, cluster.local_rank()));
-    report.device = device.Describe();
+    // --device reference runs the scalar C++ twin of the kernels instead of an OpenCL device.
+    const std::string spec = DeviceSpecForRank(stage.device, cluster.local_rank());
+    const DeviceInfo device = SelectDepthDevice(spec);
+    report.device = IsReferenceDevice(spec) ? reference::DescribeReferenceDevice() : device.Describe();
     // Before any work: the memory it needs fits, the output folder takes files, the masks fit.
     report.memory = EstimateDepthStageMemory(ws, options, stage);
     CheckDepthStageMemory(report.memory, ws, options, stage, device);
@@ -569,7 +477,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
         for (int view = begin; view < end; ++view) CheckInstanceMask(ws.root, ws.model.views[view], true);
       }
     }
-    runner = std::make_unique<ViewPassRunner>(ws, options, stage, device);
+    runner = std::make_unique<ViewPassRunner>(ws, options, stage, spec, device);
   });
   const std::vector<std::string> devices = cluster.Gather(cluster.host() + ": " + report.device);
   if (root) report.rank_devices = devices;

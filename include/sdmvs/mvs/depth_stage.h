@@ -1,7 +1,8 @@
 // The depth stage of a reconstruction: for every view of a Workspace, PatchMatch on the chosen
-// OpenCL device (photometric pass, then geometric passes that read the other views' latest
-// maps), written as COLMAP depth/normal/cost maps under <output>/stereo/. With a Cluster, the
-// views of each pass are spread over the ranks of an MPI job (results stay byte-identical).
+// OpenCL device or the scalar C++ reference (photometric pass, then geometric passes that read
+// the other views' latest maps), written as COLMAP depth/normal/cost maps under
+// <output>/stereo/. With a Cluster, the views of each pass are spread over the ranks of an MPI
+// job (results stay byte-identical).
 #pragma once
 #include <map>
 #include <cstdint>
@@ -19,12 +20,15 @@ namespace sdmvs {
 class Cluster;
 
 struct DepthStageOptions {
-  // auto | cpu | gpu | gpu:<n> | <platform>:<device>, or a comma-separated list of those:
-  // the node-local rank r of an MPI job takes entry r mod count (one rank per device).
+  // auto | cpu | gpu | gpu:<n> | <platform>:<device> | reference, or a comma-separated list
+  // of those: the node-local rank r of an MPI job takes entry r mod count (one rank per
+  // device). reference is the scalar C++ twin of the kernels, single-threaded and slow: for
+  // cross-device checks on small images.
   std::string device = "auto";
   // Bytes of device memory one view pass may use: a count with an optional K/M/G/T suffix
-  // (powers of 1024, e.g. "2G"), or "auto" = the device's global memory. The stage refuses to
-  // start when its estimate (EstimateDepthStageMemory) exceeds it.
+  // (powers of 1024, e.g. "2G"), or "auto" = the device's global memory (the host's memory
+  // for reference). The stage refuses to start when its estimate (EstimateDepthStageMemory)
+  // exceeds it.
   std::string max_device_memory = "auto";
   bool overwrite = false;       // recompute views whose outputs already exist and are valid
   int view_begin = 0;           // first view index of this shard (--views i:j)
@@ -44,8 +48,9 @@ struct DepthStageOptions {
 template <typename Options, typename Visitor>
 void VisitDepthStageOptions(Options& o, Visitor&& visit) {
   visit("device", o.device,
-        "auto | cpu | gpu | gpu:<n> | <platform>:<device>, or a comma-separated list: rank r "
-        "of a node takes entry r mod count (e.g. gpu:0,gpu:1)");
+        "auto | cpu | gpu | gpu:<n> | <platform>:<device> | reference (scalar C++ twin of the "
+        "kernels, slow: for small images), or a comma-separated list: rank r of a node takes "
+        "entry r mod count (e.g. gpu:0,gpu:1)");
   visit("max_device_memory", o.max_device_memory,
         "device memory one view pass may use: bytes, or with a K/M/G suffix (2G); auto = the "
         "device's global memory. The run stops before any work when its estimate exceeds it");
@@ -116,6 +121,15 @@ struct DepthStageReport {
   int ranks = 1;                         // processes of the job
   std::vector<std::string> rank_devices;  // per rank: "<host>: <device>"
 };
+
+// True for --device reference (one entry of a device list, see DeviceSpecForRank).
+bool IsReferenceDevice(const std::string& spec);
+// The device one entry `spec` names: SelectDevice(spec), or for reference the host as the
+// memory checks see it (name "reference", global memory = the host's physical memory).
+DeviceInfo SelectDepthDevice(const std::string& spec);
+// The banner line of the depth stage's device: DeviceInfo::Describe() of the OpenCL device
+// `spec` selects, or the reference's description.
+std::string DescribeDepthDevice(const std::string& spec);
 
 DepthStageReport RunDepthStage(const Workspace& workspace, const PatchMatchOptions& options,
                                const DepthStageOptions& stage);

@@ -1,6 +1,7 @@
 // Scalar C++ twins of kernels/cost.cl: the reference half of the bilateral NCC window at every
 // pyramid level (square or deformed by the boundary distances), the multi-scale bilateral NCC
-// cost C_ms of one plane against one source, and the geometric (reprojection) cost.
+// cost C_ms of one plane against one source (its source half in the kernel's 8 lanes and
+// reduction order), and the geometric (reprojection) cost.
 #pragma once
 #include <array>
 #include <cstdint>

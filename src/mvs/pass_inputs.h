@@ -1,0 +1,96 @@
+// What one PatchMatch pass of one view reads from a workspace (DESIGN §3.8): the gray images at
+// the working resolution, the reference's instance masks (deformed patch / propagation), the
+// reliable pixels of the EM M-step, and the previous pass's maps of the view and its sources.
+// Loaded on demand into caches bounded by view count, so that a rank's host memory stays
+// bounded however many views it computes. The depth stage builds every pass's input here (one
+// PassInputs per rank); the cross-device suite uses the same inputs to run single kernels on
+// two devices.
+#pragma once
+#include <algorithm>
+#include <functional>
+#include <list>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sdmvs/core/image.h"
+#include "sdmvs/io/workspace.h"
+#include "sdmvs/mvs/patch_match.h"
+#include "sdmvs/seg/instance_masks.h"
+
+namespace sdmvs {
+
+// <output>/stereo/intermediate/<name>.pass<p>.bin: the 5-channel maps (depth, normal, cost)
+// of pass p.
+std::string IntermediateMapPath(const Workspace& ws, int view, int pass);
+
+// The image of `view` at the working resolution (its camera's size).
+Image LoadViewImage(const Workspace& ws, int view);
+
+// The 5-channel maps of `view` from pass `pass`; throws Error naming the missing or
+// mismatched file.
+DenseMap LoadPassMaps(const Workspace& ws, int view, int pass);
+
+// The `capacity` most recently used values, by view index, loaded on demand. One view's input
+// needs its reference and its sources at once (1 + max sources entries, the least capacity);
+// beyond the capacity the least recently used entry goes. That bounds a rank's host memory
+// however many views it computes (an unbounded cache would end up holding every image and map
+// of a 1000-view job); a reload gives the same bytes.
+template <typename Value>
+class RecentViews {
+ public:
+  RecentViews(size_t capacity, std::function<Value(int)> load)
+      : capacity_(std::max<size_t>(1, capacity)), load_(std::move(load)) {}
+
+  const Value& Get(int view) {
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (it->first == view) {
+        entries_.splice(entries_.begin(), entries_, it);
+        return entries_.front().second;
+      }
+    }
+    entries_.emplace_front(view, load_(view));
+    if (entries_.size() > capacity_) entries_.pop_back();
+    return entries_.front().second;
+  }
+
+ private:
+  size_t capacity_;
+  std::function<Value(int)> load_;
+  std::list<std::pair<int, Value>> entries_;  // most recent first
+};
+
+// Entries a cache keeps: two views' worth of reference + sources, so that neighbouring views
+// (which share sources) reuse loads.
+size_t CacheCapacity(const Workspace& ws);
+
+class PassInputs {
+ public:
+  // `segmentation.method` is resolved here when the options use instance masks.
+  PassInputs(const Workspace& ws, const PatchMatchOptions& options,
+             const SegmentationOptions& segmentation);
+
+  // A new pass: the previous pass's maps are read afresh (they were all written by now).
+  // Input() starts its pass itself when it differs from the current one.
+  void StartPass(int pass);
+
+  // The input of `view` in `pass` (pass > 0 reads the pass - 1 maps of the view and its
+  // sources). It points into this object's caches: use it before the next Input().
+  PatchMatchInput Input(int view, int pass);
+
+ private:
+  const Workspace& ws_;
+  const PatchMatchOptions options_;
+  SegmentationOptions segmentation_;
+  RecentViews<Image> images_;
+  RecentViews<LabelMap> labels_;                           // reference views' instance masks
+  std::map<int, std::vector<Eigen::Vector2i>> em_pixels_;  // reliable pixels per view (EM)
+  int pass_ = -1;                                          // the pass `previous_` serves
+  std::unique_ptr<RecentViews<DenseMap>> previous_;        // the previous pass's maps
+};
+
+}  // namespace sdmvs
