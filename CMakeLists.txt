@@ -42,6 +42,23 @@ set(SDMVS_DEV_EXCLUDE "" CACHE STRING "src/ subfolders to leave out (development
 foreach(dir ${SDMVS_DEV_EXCLUDE})
   list(FILTER SDMVS_SOURCES EXCLUDE REGEX "/src/${dir}/")
 endforeach()
+# Sanitizer builds (preset asan) compile the sources that include CGAL with ASan but without
+# UBSan: UBSan makes such a unit about 3x slower to build (poisson_surface.cpp: 56 s CPU with
+# ASan alone, 168 s with ASan + UBSan, 28 s plain), these units are thin wrappers whose code is
+# CGAL's templates, and the one UBSan report in them is inside CGAL 5.5's headers
+# (Poisson_reconstruction_function.h:265 binds a reference to *nullptr in Cell_hint::get()).
+option(SDMVS_CGAL_UNITS_WITHOUT_UBSAN "Compile the sources that include CGAL with -fno-sanitize=undefined" OFF)
+function(sdmvs_cgal_units_without_ubsan)
+  if(SDMVS_CGAL_UNITS_WITHOUT_UBSAN)
+    foreach(src ${ARGN})
+      file(STRINGS ${src} cgal_include REGEX "^#include <CGAL/" LIMIT_COUNT 1)
+      if(cgal_include)
+        set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS -fno-sanitize=undefined)
+      endif()
+    endforeach()
+  endif()
+endfunction()
+sdmvs_cgal_units_without_ubsan(${SDMVS_SOURCES})
 add_library(sdmvs STATIC ${SDMVS_SOURCES} ${SDMVS_EMBEDDED_KERNELS})
 target_include_directories(sdmvs PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_compile_definitions(sdmvs PUBLIC SDMVS_VERSION="${PROJECT_VERSION}"
@@ -99,6 +116,7 @@ if(SDMVS_BUILD_TESTS)
       if(srcs)
         get_filename_component(group ${dir} NAME)
         add_executable(test_${group} ${srcs})
+        sdmvs_cgal_units_without_ubsan(${srcs})
         target_link_libraries(test_${group} PRIVATE sdmvs_test_support)
         # Some tests run the command-line programs.
         foreach(app sdmvs_cli sdmvs-synth)

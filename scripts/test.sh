@@ -1,10 +1,28 @@
 #!/usr/bin/env bash
 # Installs the packages (skipped when present), builds sdmvs with its tests (Release, into
-# build/) and runs the whole test suite.
+# build/) and runs the whole test suite. Then builds the tests again with AddressSanitizer +
+# UndefinedBehaviorSanitizer (preset asan of CMakePresets.json, gcc, into build-asan/) and runs
+# them under the sanitizers, kernels on PoCL included. SDMVS_ASAN=0 skips the second pass.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 sdmvs_install_packages
 sdmvs_build -DSDMVS_BUILD_TESTS=ON -DSDMVS_BUILD_BENCH=ON
-cd "$SDMVS_BUILD"
-ctest --output-on-failure
+(cd "$SDMVS_BUILD" && ctest --output-on-failure)
+
+if [ "${SDMVS_ASAN:-1}" = 0 ]; then
+  echo "asan: skipped (SDMVS_ASAN=0)"
+  exit 0
+fi
+# The sanitizer options live in the test preset (CMakePresets.json cannot hold comments, so
+# here is why):
+# - UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1: undefined behaviour fails the test that
+#   hits it, with a stack, instead of a warning in the log.
+# - ASAN_OPTIONS=abort_on_error=1: a finding ends the test process at once (ctest reports the
+#   test as failed); detect_leaks stays on.
+# - LSAN_OPTIONS=suppressions=scripts/lsan.supp: PoCL and its LLVM never free their compiler
+#   state; the file suppresses leaks allocated inside libpocl / libLLVM only (see there).
+cd "$SDMVS_ROOT"
+cmake --preset asan
+cmake --build --preset asan -j"$(sdmvs_build_jobs)"
+ctest --preset asan

@@ -25,13 +25,24 @@ namespace fs = std::filesystem;
 // Every input here is a few KiB; a reader bounded by its input's size never asks for this.
 constexpr size_t kMaxAllocationBytes = size_t{256} << 20;
 
+// Every replaceable form except the over-aligned ones (which keep the runtime's own pair), so
+// that each new is freed by the matching delete (ASan checks that).
+void* CappedAllocate(size_t size) noexcept {
+  return size > kMaxAllocationBytes ? nullptr : std::malloc(size ? size : 1);
+}
 void* operator new(size_t size) {
-  if (size > kMaxAllocationBytes) throw std::bad_alloc();
-  if (void* p = std::malloc(size ? size : 1)) return p;
+  if (void* p = CappedAllocate(size)) return p;
   throw std::bad_alloc();
 }
+void* operator new[](size_t size) { return operator new(size); }
+void* operator new(size_t size, const std::nothrow_t&) noexcept { return CappedAllocate(size); }
+void* operator new[](size_t size, const std::nothrow_t&) noexcept { return CappedAllocate(size); }
 void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, size_t) noexcept { std::free(p); }
+void operator delete[](void* p, size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 namespace sdmvs {
 namespace {

@@ -278,6 +278,8 @@ TEST(SynthScene, ImagesShowTheSurfaceColourAtEachProjection) {
       int x0, y0;
       double wx, wy;
       if (depth <= 0 || !BilinearCell(v, xy, scene.surface_labels[k], &x0, &y0, &wx, &wy)) continue;
+      // LocalGrayRange below reads the 3 x 3 pixels around (x0, y0) and (x0 + 1, y0 + 1).
+      if (x0 < 1 || y0 < 1 || x0 + 2 >= v.camera.width || y0 + 2 >= v.camera.height) continue;
       const double gt = InterpolatedDepth(v, xy, scene.surface_labels[k]);
       if (std::abs(gt - depth) > 1e-3 * depth) continue;
       if (LocalGrayRange(v, x0, y0) > 24 || LocalGrayRange(v, x0 + 1, y0 + 1) > 24) continue;
