@@ -22,6 +22,11 @@ fi
 #   test as failed); detect_leaks stays on.
 # - LSAN_OPTIONS=suppressions=scripts/lsan.supp: PoCL and its LLVM never free their compiler
 #   state; the file suppresses leaks allocated inside libpocl / libLLVM only (see there).
+# - -O1 and no UBSan in the units that include CGAL (SDMVS_CGAL_UNITS_WITHOUT_UBSAN, see
+#   CMakeLists.txt) keep the build affordable: measured on the 2-core project VM, a cold build
+#   (no ccache) took 17 min of CPU (19.5 min wall at load average 4-5, shared machine) and the
+#   223 tests 7.6 min of CPU (6.6 min wall at load 1.5-2.7), every test included. With -O2 and
+#   UBSan everywhere the build took 31 min of CPU.
 cd "$SDMVS_ROOT"
 cmake --preset asan
 cmake --build --preset asan -j"$(sdmvs_build_jobs)"
