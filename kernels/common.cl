@@ -212,31 +212,44 @@ inline float SampleBilinear(__global const float* image, int width, int height, 
   return top * (1.0f - ay) + bottom * ay;
 }
 
-// SampleBilinear at 8 positions at once: the same arithmetic lane by lane, with each row's two
-// neighbours fetched by one vload2 per lane (there is no vector gather in OpenCL C). At the
-// last column x1 = x0 and ax = 0, so reading x0 + 1 instead changes nothing (v * 0 = 0 for the
-// finite images); the host pads the image buffer by one float so that read stays inside it.
-inline void GatherPairs8(__global const float* image, int8 i, float8* left, float8* right) {
-  const float2 p0 = vload2(0, image + i.s0), p1 = vload2(0, image + i.s1);
-  const float2 p2 = vload2(0, image + i.s2), p3 = vload2(0, image + i.s3);
-  const float2 p4 = vload2(0, image + i.s4), p5 = vload2(0, image + i.s5);
-  const float2 p6 = vload2(0, image + i.s6), p7 = vload2(0, image + i.s7);
-  *left = (float8)(p0.x, p1.x, p2.x, p3.x, p4.x, p5.x, p6.x, p7.x);
-  *right = (float8)(p0.y, p1.y, p2.y, p3.y, p4.y, p5.y, p6.y, p7.y);
+// SampleBilinear at 8 positions at once: the same value lane by lane, with the 2 x 2
+// neighbourhood of each lane read by two vload2 from one base index (there is no vector gather
+// in OpenCL C, so every lane's index has to be moved to a scalar register: one per lane, not one
+// per row and lane). The top-left corner (x0, y0) stops one short of the last column and row, so
+// the right and lower neighbours are always x0 + 1 and y0 + 1: at px = width - 1 exactly this
+// gives ax = 1 and top = a * 0 + b * 1 = b = I(width - 1), the same bits as the corner at
+// width - 1 with ax = 0 (a * 1 + b * 0) for finite non-negative images; likewise for rows. A
+// 1-pixel-wide level keeps x0 = 0 and ax = 0 (the neighbour read is weighted by 0; the host
+// pads the image buffer by one finite float so it stays inside), a 1-pixel-high one reads row
+// y0 twice.
+inline void GatherQuads8(__global const float* image, int8 i, int row, float8* a, float8* b,
+                         float8* c, float8* d) {
+  __global const float* p0 = image + i.s0; __global const float* p1 = image + i.s1;
+  __global const float* p2 = image + i.s2; __global const float* p3 = image + i.s3;
+  __global const float* p4 = image + i.s4; __global const float* p5 = image + i.s5;
+  __global const float* p6 = image + i.s6; __global const float* p7 = image + i.s7;
+  const float2 t0 = vload2(0, p0), t1 = vload2(0, p1), t2 = vload2(0, p2), t3 = vload2(0, p3);
+  const float2 t4 = vload2(0, p4), t5 = vload2(0, p5), t6 = vload2(0, p6), t7 = vload2(0, p7);
+  const float2 b0 = vload2(0, p0 + row), b1 = vload2(0, p1 + row), b2 = vload2(0, p2 + row),
+               b3 = vload2(0, p3 + row);
+  const float2 b4 = vload2(0, p4 + row), b5 = vload2(0, p5 + row), b6 = vload2(0, p6 + row),
+               b7 = vload2(0, p7 + row);
+  *a = (float8)(t0.x, t1.x, t2.x, t3.x, t4.x, t5.x, t6.x, t7.x);
+  *b = (float8)(t0.y, t1.y, t2.y, t3.y, t4.y, t5.y, t6.y, t7.y);
+  *c = (float8)(b0.x, b1.x, b2.x, b3.x, b4.x, b5.x, b6.x, b7.x);
+  *d = (float8)(b0.y, b1.y, b2.y, b3.y, b4.y, b5.y, b6.y, b7.y);
 }
 
 inline float8 SampleBilinear8(__global const float* image, int width, int height, float8 u,
                               float8 v) {
   const float8 px = clamp(u - 0.5f, 0.0f, (float)(width - 1));
   const float8 py = clamp(v - 0.5f, 0.0f, (float)(height - 1));
-  const int8 x0 = min(convert_int8(px), (int8)(width - 1));
-  const int8 y0 = min(convert_int8(py), (int8)(height - 1));
-  const int8 y1 = min(y0 + 1, (int8)(height - 1));
+  const int8 x0 = min(convert_int8(px), (int8)(max(width - 2, 0)));
+  const int8 y0 = min(convert_int8(py), (int8)(max(height - 2, 0)));
   const float8 ax = px - convert_float8(x0);
   const float8 ay = py - convert_float8(y0);
   float8 a, b, c, d;
-  GatherPairs8(image, y0 * width + x0, &a, &b);
-  GatherPairs8(image, y1 * width + x0, &c, &d);
+  GatherQuads8(image, y0 * width + x0, height > 1 ? width : 0, &a, &b, &c, &d);
   const float8 top = a * (1.0f - ax) + b * ax;
   const float8 bottom = c * (1.0f - ax) + d * ax;
   return top * (1.0f - ay) + bottom * ay;

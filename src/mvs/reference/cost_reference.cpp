@@ -107,14 +107,16 @@ float HorizontalSum8(const Lanes& a) {
 }
 
 // One lane of kernels/common.cl SampleBilinear8. OpenCL's clamp is fmin(fmax(x, lo), hi), so a
-// NaN coordinate samples the first column/row, as on the device. The right-hand neighbour is
-// read at x0 + 1 only where x0 + 1 is inside the row, which gives the same value as the kernel's
-// paired load: at the last column ax is exactly 0 and the neighbour is weighted by 0.
+// NaN coordinate samples the first column/row, as on the device. The corner stops one short of
+// the last column and row as in the kernel (at the last one ax or ay is exactly 1). The
+// right-hand neighbour is read at x0 + 1 only where x0 + 1 is inside the row, which gives the
+// same value as the kernel's paired load: on a 1-pixel-wide level ax is exactly 0 and the
+// neighbour is weighted by 0.
 float SampleBilinearLane(const float* image, int width, int height, float u, float v) {
   const float px = std::fmin(std::fmax(u - 0.5f, 0.0f), static_cast<float>(width - 1));
   const float py = std::fmin(std::fmax(v - 0.5f, 0.0f), static_cast<float>(height - 1));
-  const int x0 = std::min(static_cast<int>(px), width - 1);
-  const int y0 = std::min(static_cast<int>(py), height - 1);
+  const int x0 = std::min(static_cast<int>(px), std::max(width - 2, 0));
+  const int y0 = std::min(static_cast<int>(py), std::max(height - 2, 0));
   const int x1 = std::min(x0 + 1, width - 1);
   const int y1 = std::min(y0 + 1, height - 1);
   const float ax = px - static_cast<float>(x0);
