@@ -36,6 +36,7 @@
 #include "sdmvs/mvs/depth_stage.h"
 #include "sdmvs/mvs/fusion.h"
 #include "sdmvs/mvs/patch_match_options.h"
+#include "sdmvs/mvs/preset_options.h"
 #include "sdmvs/util/atomic_file.h"
 #include "sdmvs/util/byte_size.h"
 #include "sdmvs/util/ini_file.h"
@@ -130,6 +131,7 @@ struct Settings {
   std::string output_file;  // clean / mesh: --output (default in the workspace)
   std::string views;        // --views i:j
   std::string config_path;  // --config
+  std::string preset = "default";  // --preset: fast | default | high (run, depth)
   bool quiet = false;
   bool mpi = false;         // --mpi: spread the work over the ranks of an MPI job
   ClusterOptions cluster;   // --mpi_timeout
@@ -182,6 +184,12 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
              "seconds a busy rank may stay silent before the MPI job is ended", general);
   }
   if (flags.depth) {
+    app->add_option("--preset", s.preset,
+                    "speed/quality preset: fast | default | high; sets --max_image_size, "
+                    "--max_src_images, --PatchMatch.cost_scales, num_iterations, num_geom_passes, "
+                    "num_geom_iterations (see README \"Presets\"); flags given explicitly win")
+        ->group(general)
+        ->capture_default_str();
     VisitDepthStageOptions(s.stage, [&](const char* name, auto& value, const char* help) {
       AddValue(app, std::string("--") + name, value, help, general);
     });
@@ -311,6 +319,22 @@ ConfigOrigins ApplyConfig(CLI::App* app, const std::string& path) {
   return origins;
 }
 
+// Sets the preset's options that neither the command line nor --config set (both win).
+void ApplyPreset(CLI::App* app, const std::string& name) {
+  PresetOptions preset;
+  try {
+    preset = PresetNamed(name);
+  } catch (const Error& e) {
+    throw UsageError(e.what());
+  }
+  for (const auto& [flag, value] : preset.Flags()) {
+    CLI::Option* option = app->get_option_no_throw(flag);
+    if (option == nullptr || option->count() > 0) continue;
+    option->add_result(value);
+    option->run_callback();
+  }
+}
+
 // Re-throws an option-check error with the config line that set the option, if one did.
 [[noreturn]] void RethrowWithOrigin(const Error& e, const ConfigOrigins& origins) {
   const std::string message = e.what();
@@ -379,6 +403,7 @@ void PrintBanner(Settings& s, bool depth, bool fusion, const Cluster& cluster,
   }
   // The options as INI sections, so that the banner can be pasted into a --config file.
   std::cout << "[general]\n";
+  if (depth) std::cout << "  preset = " << s.preset << "\n";
   if (depth) s.stage.Print();
   WorkspaceOptions workspace_options = s.workspace_options;
   VisitWorkspaceOptions(workspace_options, [](const char* name, const auto& value, const char*) {
@@ -972,6 +997,7 @@ int Main(int argc, char** argv) {
   CLI::App* active = *run ? run : (*depth ? depth : (*clean ? clean : (*mesh ? mesh : fuse)));
   ConfigOrigins origins;
   if (!s.config_path.empty()) origins = ApplyConfig(active, s.config_path);
+  if (active == run || active == depth) ApplyPreset(active, s.preset);
   ParseViews(s.views, &s.stage);
   s.stage.quiet = s.quiet;
   s.fusion.max_image_size = s.workspace_options.max_image_size;

@@ -1,0 +1,75 @@
+#include "sdmvs/mvs/preset_options.h"
+
+#include <iostream>
+
+#include "sdmvs/core/error.h"
+
+namespace sdmvs {
+
+PresetOptions PresetNamed(const std::string& name) {
+  PresetOptions p;  // the in-class defaults are the `default` preset
+  p.name = name;
+  if (name == "default") return p;
+  if (name == "fast") {
+    // Temple (16 x 640x480) in about a minute on a 2-vCPU VM (README "Presets"): fewer pixels
+    // (0.56x), half the sources and one geometric pass of two sweeps instead of two.
+    p.max_image_size = 480;
+    p.max_src_images = 5;
+    p.num_iterations = 3;
+    p.num_geom_passes = 1;
+    p.num_geom_iterations = 2;
+    return p;
+  }
+  if (name == "high") {
+    // More sweeps so that slow-converging (weakly textured) regions settle; same sources and
+    // resolution as default.
+    p.num_iterations = 6;
+    p.num_geom_passes = 3;
+    p.num_geom_iterations = 3;
+    return p;
+  }
+  throw Error("--preset '" + name + "': expected " + PresetNames());
+}
+
+std::string PresetNames() { return "fast | default | high"; }
+
+void PresetOptions::Check() const {
+  if (name != "fast" && name != "default" && name != "high") {
+    throw Error("--preset '" + name + "': expected " + PresetNames());
+  }
+  if (max_image_size < 0) throw Error("--preset " + name + ": max_image_size must be >= 0");
+  if (max_src_images < 1 || max_src_images > 32) {
+    throw Error("--preset " + name + ": max_src_images must be in 1..32");
+  }
+  if (cost_scales < 1 || cost_scales > 3) throw Error("--preset " + name + ": cost_scales must be in 1..3");
+  if (num_iterations < 1) throw Error("--preset " + name + ": num_iterations must be >= 1");
+  if (num_geom_passes < 0 || num_geom_passes > 5) {
+    throw Error("--preset " + name + ": num_geom_passes must be in 0..5");
+  }
+  if (num_geom_iterations < 1) throw Error("--preset " + name + ": num_geom_iterations must be >= 1");
+}
+
+void PresetOptions::Print() const {
+  std::cout << "  preset = " << name << "\n";
+  for (const auto& [flag, value] : Flags()) std::cout << "  " << flag.substr(2) << " = " << value << "\n";
+}
+
+std::vector<std::pair<std::string, std::string>> PresetOptions::Flags() const {
+  return {{"--max_image_size", std::to_string(max_image_size)},
+          {"--max_src_images", std::to_string(max_src_images)},
+          {"--PatchMatch.cost_scales", std::to_string(cost_scales)},
+          {"--PatchMatch.num_iterations", std::to_string(num_iterations)},
+          {"--PatchMatch.num_geom_passes", std::to_string(num_geom_passes)},
+          {"--PatchMatch.num_geom_iterations", std::to_string(num_geom_iterations)}};
+}
+
+void PresetOptions::Apply(WorkspaceOptions* workspace, PatchMatchOptions* patch_match) const {
+  workspace->max_image_size = max_image_size;
+  workspace->max_src_images = max_src_images;
+  patch_match->cost_scales = cost_scales;
+  patch_match->num_iterations = num_iterations;
+  patch_match->num_geom_passes = num_geom_passes;
+  patch_match->num_geom_iterations = num_geom_iterations;
+}
+
+}  // namespace sdmvs
