@@ -1,0 +1,102 @@
+#!/usr/bin/env bash
+# The performance benchmark on a machine with an NVIDIA OpenCL device (issue 7): builds
+# bench_suite and cross_device (Release, into build-gpu/), lists the OpenCL devices, runs
+# bench/bench_suite (temple, walnut, 1-megapixel synthetic scene: per stage and per kernel wall
+# and device time, evaluations/s, GFLOP/s against the measured peak, host RSS, device bytes) on
+# the GPU, then bench/cross_device (--configs defaults) on every pair of devices present, like
+# scripts/gpu-check.sh (which also runs the sd-mvs configuration and the kernel tests).
+# Meant to finish in under 8 minutes on a 16-core H100 machine; not yet run on one (no GPU was
+# lent when it was written): check the stamps of the first run.
+#
+#   scripts/gpu-bench.sh [--small] [--device SPEC] [--preset fast|default|high]
+#                        [--method baseline|sdmvs] [--no-cross]
+#
+# --small shrinks every scene (temple and walnut at 160 px, synthetic 192x144 x 5 views,
+#   cross_device at 64 px on the CPU device and the reference only): the dry run for a machine
+#   without a GPU.
+# --device: the bench_suite device, default gpu (the first GPU; `sdmvs devices` lists the ids,
+#   e.g. 1:0), cpu with --small.
+# Environment: SDMVS_SHARED_DATA (default: ../shared/data next to the repository) for the
+# temple and the walnut; BUILD_DIR (default build-gpu). Logs and JSON lines go to
+# $BUILD_DIR/gpu-bench/. Exit status: non-zero when the build or the benchmark fails or a
+# cross_device pair misses its targets (2); every step still runs.
+set -uo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+root="$SDMVS_ROOT"
+build="${BUILD_DIR:-$root/build-gpu}"
+data="${SDMVS_SHARED_DATA:-$root/../shared/data}"
+small=0
+cross=1
+device=""
+preset="default"
+method="baseline"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --small) small=1 ;;
+    --no-cross) cross=0 ;;
+    --device) device="$2"; shift ;;
+    --preset) preset="$2"; shift ;;
+    --method) method="$2"; shift ;;
+    *) echo "gpu-bench.sh: unknown argument '$1' (see the comment at the top)" >&2; exit 2 ;;
+  esac
+  shift
+done
+if [ -z "$device" ]; then
+  if [ "$small" -eq 1 ]; then device=cpu; else device=gpu; fi
+fi
+log="$build/gpu-bench"
+mkdir -p "$log"
+start=$(date +%s)
+stamp() { echo "[gpu-bench $(( $(date +%s) - start )) s] $*"; }
+
+launcher=()
+if command -v ccache >/dev/null 2>&1; then
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+fi
+jobs="$(sdmvs_build_jobs)"
+stamp "configure + build ($jobs jobs) into $build"
+if ! cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DSDMVS_BUILD_TESTS=ON \
+      -DSDMVS_BUILD_BENCH=ON "${launcher[@]}" > "$log/configure.log" 2>&1 ||
+   ! cmake --build "$build" --target bench_suite cross_device -j"$jobs" > "$log/build.log" 2>&1; then
+  tail -30 "$log/configure.log" "$log/build.log" 2>/dev/null
+  stamp "build FAILED (logs in $log)"
+  exit 1
+fi
+stamp "built"
+
+export POCL_CACHE_DIR="$build/pocl-cache" SDMVS_CACHE_DIR="$build/kernel-cache"
+if command -v clinfo >/dev/null 2>&1; then clinfo -l 2>&1 | tee "$log/clinfo.txt"; fi
+
+status=0
+suite_args=(--device "$device" --preset "$preset" --method "$method" --warmup --scratch "$log/scratch")
+if [ -d "$data" ]; then suite_args+=(--data "$data"); else stamp "no $data: temple and walnut skipped"; fi
+if [ "$small" -eq 1 ]; then
+  suite_args+=(--temple_size 160 --walnut_size 160 --synth_width 192 --synth_height 144 --synth_views 5)
+else
+  # Walnut at its full 1280x1024; the synthetic scene 1152x864 (~1 megapixel) x 8 views.
+  suite_args+=(--walnut_size 0 --synth_width 1152 --synth_height 864 --synth_views 8)
+fi
+stamp "bench_suite ${suite_args[*]}"
+"$build/bench_suite" "${suite_args[@]}" > "$log/suite.jsonl" 2> "$log/suite_table.txt"
+rc=$?
+cat "$log/suite_table.txt"
+if [ "$rc" -ne 0 ]; then status=$rc; stamp "bench_suite exit $rc"; fi
+rm -rf "$log/scratch"
+
+if [ "$cross" -eq 1 ]; then
+  cross_args=(--output "$log/cross_scratch" --configs defaults)
+  if [ -d "$data" ]; then cross_args+=(--data "$data"); fi
+  if [ "$small" -eq 1 ]; then
+    cross_args+=(--devices cpu,reference --max_image_size 64
+                 --synth_width 64 --synth_height 48 --synth_views 3)
+  fi
+  stamp "cross_device ${cross_args[*]}"
+  "$build/cross_device" "${cross_args[@]}" > "$log/cross_device.log" 2>&1
+  rc=$?
+  grep '^{' "$log/cross_device.log" > "$log/cross_device.jsonl" || true
+  grep -v '^{' "$log/cross_device.log" | tail -40
+  if [ "$rc" -ne 0 ]; then status=$rc; stamp "cross_device exit $rc (2 = a pair missed a target)"; fi
+  rm -rf "$log/cross_scratch"
+fi
+stamp "done, exit $status (JSON lines: $log/suite.jsonl, $log/cross_device.jsonl)"
+exit "$status"
