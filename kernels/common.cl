@@ -255,6 +255,29 @@ inline float8 SampleBilinear8(__global const float* image, int width, int height
   return top * (1.0f - ay) + bottom * ay;
 }
 
+// SampleBilinear8 on 4 positions (the last, half-full chunk of a window, see cost.cl).
+inline float4 SampleBilinear4(__global const float* image, int width, int height, float4 u,
+                              float4 v) {
+  const float4 px = clamp(u - 0.5f, 0.0f, (float)(width - 1));
+  const float4 py = clamp(v - 0.5f, 0.0f, (float)(height - 1));
+  const int4 x0 = min(convert_int4(px), (int4)(max(width - 2, 0)));
+  const int4 y0 = min(convert_int4(py), (int4)(max(height - 2, 0)));
+  const float4 ax = px - convert_float4(x0);
+  const float4 ay = py - convert_float4(y0);
+  const int4 i = y0 * width + x0;
+  const int row = height > 1 ? width : 0;
+  __global const float* p0 = image + i.s0; __global const float* p1 = image + i.s1;
+  __global const float* p2 = image + i.s2; __global const float* p3 = image + i.s3;
+  const float2 t0 = vload2(0, p0), t1 = vload2(0, p1), t2 = vload2(0, p2), t3 = vload2(0, p3);
+  const float2 b0 = vload2(0, p0 + row), b1 = vload2(0, p1 + row), b2 = vload2(0, p2 + row),
+               b3 = vload2(0, p3 + row);
+  const float4 a = (float4)(t0.x, t1.x, t2.x, t3.x), b = (float4)(t0.y, t1.y, t2.y, t3.y);
+  const float4 c = (float4)(b0.x, b1.x, b2.x, b3.x), d = (float4)(b0.y, b1.y, b2.y, b3.y);
+  const float4 top = a * (1.0f - ax) + b * ax;
+  const float4 bottom = c * (1.0f - ax) + d * ax;
+  return top * (1.0f - ay) + bottom * ay;
+}
+
 inline float HorizontalSum8(float8 a) {
   const float4 b = a.lo + a.hi;
   const float2 c = b.lo + b.hi;

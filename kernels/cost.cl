@@ -160,10 +160,17 @@ inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, co
     return COST_MAX;
   }
   const float u = ((float)x + 0.5f) * down, v = ((float)y + 0.5f) * down;
-  const int chunks = (patch->count[level] + SAMPLE_LANES - 1) / SAMPLE_LANES;
+  // Whole chunks of 8 samples, then the rest: a rest of at most 4 samples runs as float4 on
+  // lanes 0..3 only. Lanes 4..7 of such a chunk are zero-weight padding, which would add exactly
+  // +-0 to sums that are never -0, so skipping them gives the same bits (the C++ twin still
+  // computes them).
+  const int count = patch->count[level];
+  const int chunks = (count + SAMPLE_LANES - 1) / SAMPLE_LANES;
+  const bool half_tail = count - (chunks - 1) * SAMPLE_LANES <= SAMPLE_LANES / 2;
+  const int full_chunks = half_tail ? chunks - 1 : chunks;
   float8 sum_mean = (float8)(0.0f), sum_sq = (float8)(0.0f), sum_cross = (float8)(0.0f);
   float shift = 0.0f;
-  for (int c = 0; c < chunks; ++c) {
+  for (int c = 0; c < full_chunks; ++c) {
     const float8 pu = (u + vload8(c, patch->ox[level])) * up;
     const float8 pv = (v + vload8(c, patch->oy[level])) * up;
     const float8 iw = down / (h[6] * pu + h[7] * pv + h[8]);
@@ -176,6 +183,21 @@ inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, co
     sum_mean += ws;
     sum_sq += ws * s;
     sum_cross += ws * vload8(c, patch->value[level]);
+  }
+  if (half_tail) {
+    const int c = chunks - 1;
+    const float4 pu = (u + vload4(2 * c, patch->ox[level])) * up;
+    const float4 pv = (v + vload4(2 * c, patch->oy[level])) * up;
+    const float4 iw = down / (h[6] * pu + h[7] * pv + h[8]);
+    float4 s = SampleBilinear4(src, src_width, src_height, (h[0] * pu + h[1] * pv + h[2]) * iw,
+                               (h[3] * pu + h[4] * pv + h[5]) * iw);
+    if (c == 0) shift = s.s0;
+    s -= shift;
+    const float4 w = vload4(2 * c, patch->weight[level]);
+    const float4 ws = w * s;
+    sum_mean.lo += ws;
+    sum_sq.lo += ws * s;
+    sum_cross.lo += ws * vload4(2 * c, patch->value[level]);
   }
   const float mean = HorizontalSum8(sum_mean), sq = HorizontalSum8(sum_sq),
               cross = HorizontalSum8(sum_cross);

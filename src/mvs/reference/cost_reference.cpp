@@ -95,7 +95,9 @@ namespace {
 // The kernel's source half runs SAMPLE_LANES samples at a time (kernels/cost.cl, float8): lane
 // k of chunk c takes sample 8c + k, samples past the window's count are zero-weight entries at
 // offset 0, and each lane keeps its own sums, reduced at the end by HorizontalSum8. Float
-// addition does not associate, so the twin keeps the same lanes, order and reduction.
+// addition does not associate, so the twin keeps the same lanes, order and reduction. The kernel
+// runs a last chunk holding at most 4 samples as float4 (lanes 4..7 skipped); the twin still
+// computes those padding lanes, which add exactly +-0 to sums that are never -0: same bits.
 constexpr int kSampleLanes = 8;
 using Lanes = std::array<float, kSampleLanes>;
 
