@@ -140,9 +140,13 @@ if(SDMVS_BUILD_TESTS)
     SDMVS_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SDMVS_BINARY_DIR="${CMAKE_BINARY_DIR}"
     CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS)
   target_link_libraries(sdmvs_test_support PUBLIC sdmvs OpenCL::OpenCL GTest::gtest_main)
+  # The sanitizer preset leaves out the groups that drive the command-line binary end to end
+  # (they repeat what the unit tests cover under the sanitizers, at several minutes of CI).
+  set(SDMVS_TEST_GROUPS_EXCLUDE "" CACHE STRING "test groups (tests/<group>/) not to build, ;-separated")
   file(GLOB SDMVS_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*)
   foreach(dir ${SDMVS_TEST_DIRS})
-    if(IS_DIRECTORY ${dir})
+    get_filename_component(group_name ${dir} NAME)
+    if(IS_DIRECTORY ${dir} AND NOT group_name IN_LIST SDMVS_TEST_GROUPS_EXCLUDE)
       file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${dir}/*_test.cpp)
       if(srcs)
         get_filename_component(group ${dir} NAME)

@@ -22,6 +22,9 @@ fi
 #   test as failed); detect_leaks stays on.
 # - LSAN_OPTIONS=suppressions=scripts/lsan.supp: PoCL and its LLVM never free their compiler
 #   state; the file suppresses leaks allocated inside libpocl / libLLVM only (see there).
+# - The unit tests only: the groups that drive the sdmvs binary end to end (cli, dist, errors,
+#   pipeline; SDMVS_TEST_GROUPS_EXCLUDE in the preset) are left out. They took 245 s of the
+#   normal suite's 490 s on the project VM and exercise the same library code.
 # - -O1 and no UBSan in the units that include CGAL (SDMVS_CGAL_UNITS_WITHOUT_UBSAN, see
 #   CMakeLists.txt) keep the build affordable: measured on the 2-core project VM, a cold build
 #   (no ccache) took 17 min of CPU (19.5 min wall at load average 4-5, shared machine) and the

@@ -1,5 +1,7 @@
 #include "test_support.h"
 
+#include <Eigen/Geometry>
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -7,6 +9,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <sys/wait.h>
+
+#include "sdmvs/synth/synthetic_scene.h"
 
 namespace fs = std::filesystem;
 
@@ -55,6 +59,41 @@ int RunCommand(const std::string& command, std::string* output) {
   const int status = pclose(pipe);
   if (output) *output = text;
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+Model TinyModel(const std::string& image_extension) {
+  Model model;
+  for (int i = 0; i < 3; ++i) {
+    View v;
+    v.name = "v" + std::to_string(i) + image_extension;
+    v.camera.width = 32;
+    v.camera.height = 24;
+    v.camera.K << 30, 0, 16, 0, 30, 12, 0, 0, 1;
+    v.camera.R = Eigen::AngleAxisd(-0.1 * (i - 1), Eigen::Vector3d::UnitY()).toRotationMatrix();
+    v.camera.t = -v.camera.R * Eigen::Vector3d(0.4 * (i - 1), 0, 0);
+    model.views.push_back(v);
+  }
+  for (int j = 0; j < 12; ++j) {
+    SparsePoint p;
+    p.xyz = Eigen::Vector3d(0.1 * (j % 4) - 0.15, 0.1 * (j / 4) - 0.1, 4 + 0.05 * j);
+    p.views = {0, 1, 2};
+    model.points.push_back(p);
+  }
+  return model;
+}
+
+std::string WriteTinySyntheticScene(const std::string& dir, const std::string& name, int views,
+                                    int width, int height) {
+  SynthOptions synth;
+  synth.num_views = views;
+  synth.width = width;
+  synth.height = height;
+  synth.supersample = 1;
+  synth.gt_surface_points = 100;
+  synth.num_sparse_points = 300;
+  const std::string root = (fs::path(dir) / name).string();
+  WriteSyntheticScene(RenderSyntheticScene(synth), root);
+  return root;
 }
 
 }  // namespace sdmvs::test

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "sdmvs/cl/devices.h"
+#include "sdmvs/core/model.h"
 
 namespace sdmvs::test {
 
@@ -19,5 +20,12 @@ std::vector<DeviceInfo> TestDevices();
 std::string BinaryPath(const std::string& name);
 // Runs a shell command, returns its exit status; stdout+stderr captured into *output.
 int RunCommand(const std::string& command, std::string* output);
+// Three 32x24 views 0.4 apart on a line, looking at 12 sparse points around (0, 0, 4) that all
+// three see: the smallest model the readers, the workspace checks and view selection accept.
+Model TinyModel(const std::string& image_extension = ".png");
+// Renders a small synthetic scene (no supersampling, 100 GT surface points, 300 sparse points)
+// into dir/name and returns that folder: enough for the depth stage to run in seconds.
+std::string WriteTinySyntheticScene(const std::string& dir, const std::string& name, int views,
+                                    int width, int height);
 
 }  // namespace sdmvs::test

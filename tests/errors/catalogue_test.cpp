@@ -72,33 +72,12 @@ void ExpectCliError(const std::string& dir, const std::vector<std::string>& args
 
 // ---- a small COLMAP workspace (load-time errors need no device) -----------------------------
 
-Model SmallModel(const std::string& extension) {
-  Model model;
-  for (int i = 0; i < 3; ++i) {
-    View v;
-    v.name = "v" + std::to_string(i) + extension;
-    v.camera.width = 32;
-    v.camera.height = 24;
-    v.camera.K << 30, 0, 16, 0, 30, 12, 0, 0, 1;
-    v.camera.R = Eigen::AngleAxisd(-0.1 * (i - 1), Eigen::Vector3d::UnitY()).toRotationMatrix();
-    v.camera.t = -v.camera.R * Eigen::Vector3d(0.4 * (i - 1), 0, 0);
-    model.views.push_back(v);
-  }
-  for (int j = 0; j < 12; ++j) {
-    SparsePoint p;
-    p.xyz = Eigen::Vector3d(0.1 * (j % 4) - 0.15, 0.1 * (j / 4) - 0.1, 4 + 0.05 * j);
-    p.views = {0, 1, 2};
-    model.points.push_back(p);
-  }
-  return model;
-}
-
 // <dir>/<name>: images (noise, so that JPEG files are not tiny) and a text or binary model.
 std::string MakeColmap(const std::string& dir, const std::string& name, bool binary,
                        const std::string& extension = ".png") {
   const std::string root = dir + "/" + name;
   fs::remove_all(root);
-  const Model model = SmallModel(extension);
+  const Model model = test::TinyModel(extension);
   fs::create_directories(root + "/images");
   for (const View& v : model.views) {
     cv::Mat image(24, 32, CV_8UC3);
@@ -315,19 +294,6 @@ TEST_F(ErrorCatalogue, PairFileNamingUnknownViews) {
 
 // ---- runtime errors on a tiny synthetic scene -----------------------------------------------
 
-std::string MakeSynth(const std::string& dir, int views = 3, int width = 64, int height = 48) {
-  SynthOptions synth;
-  synth.num_views = views;
-  synth.width = width;
-  synth.height = height;
-  synth.supersample = 1;
-  synth.gt_surface_points = 100;
-  synth.num_sparse_points = 300;
-  const std::string root = dir + "/synth";
-  WriteSyntheticScene(RenderSyntheticScene(synth), root);
-  return root;
-}
-
 const std::vector<std::string> kFast = {"--PatchMatch.num_iterations", "1",
                                         "--PatchMatch.num_geom_passes", "0"};
 
@@ -338,7 +304,7 @@ std::vector<std::string> Args(std::vector<std::string> args, const std::vector<s
 
 TEST_F(ErrorCatalogue, MaskOfTheWrongSize) {
   if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
-  const std::string ws = MakeSynth(dir_);
+  const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
   const std::string mask = ws + "/masks/view_01.png.png";
   ASSERT_TRUE(fs::exists(mask));
   ASSERT_TRUE(cv::imwrite(mask, cv::Mat(50, 50, CV_16UC1, cv::Scalar(3))));
@@ -357,7 +323,7 @@ TEST_F(ErrorCatalogue, MaskOfTheWrongSize) {
 
 TEST_F(ErrorCatalogue, UnwritableOutputFolder) {
   if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
-  const std::string ws = MakeSynth(dir_);
+  const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
   // A regular file where a folder should be: fails for root as well.
   test::WriteFileText(dir_ + "/a_file", "x");
   ExpectCliError(dir_, Args({"run", ws, "--output_path", "a_file/out", "--quiet"}),
@@ -386,7 +352,7 @@ void InstallGroundTruthMaps(const std::string& ws, const std::string& out) {
 }
 
 TEST_F(ErrorCatalogue, DiskFullDuringFusion) {
-  const std::string ws = MakeSynth(dir_);
+  const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
   InstallGroundTruthMaps(ws, dir_ + "/out");
   const size_t map_files = test::FilesUnder(dir_ + "/out").size();
   test::ChildOptions small;
@@ -407,7 +373,7 @@ TEST_F(ErrorCatalogue, DiskFullDuringFusion) {
 
 TEST_F(ErrorCatalogue, DiskFullDuringTheDepthStage) {
   if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
-  const std::string ws = MakeSynth(dir_);
+  const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
   // Warm the kernel caches (PoCL writes compiled kernels to disk, over any file-size limit).
   test::ChildOptions plain;
   plain.cwd = dir_;
@@ -428,7 +394,7 @@ TEST_F(ErrorCatalogue, DiskFullDuringTheDepthStage) {
 }
 
 TEST_F(ErrorCatalogue, NoOpenClPlatform) {
-  const std::string ws = MakeSynth(dir_);
+  const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
   fs::create_directories(dir_ + "/no_vendors");
   test::ChildOptions none;
   none.env["OCL_ICD_VENDORS"] = dir_ + "/no_vendors";
@@ -441,7 +407,7 @@ TEST_F(ErrorCatalogue, NoOpenClPlatform) {
 
 TEST_F(ErrorCatalogue, DeviceProblems) {
   if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
-  const std::string ws = MakeSynth(dir_);
+  const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
   ExpectCliError(dir_, Args({"run", ws, "--output_path", "out", "--quiet", "--device", "9:9"}),
                  {{"--device 9:9: no such OpenCL device", "found 0:0"}}, "out");
   // A kernel that does not build: WINDOW_RADIUS redefined to an undeclared name.

@@ -19,19 +19,6 @@ namespace fs = std::filesystem;
 namespace sdmvs {
 namespace {
 
-std::string MakeScene(const std::string& dir, int views, int width, int height) {
-  SynthOptions synth;
-  synth.num_views = views;
-  synth.width = width;
-  synth.height = height;
-  synth.supersample = 1;
-  synth.gt_surface_points = 100;
-  synth.num_sparse_points = 300;
-  const std::string root = dir + "/scene";
-  WriteSyntheticScene(RenderSyntheticScene(synth), root);
-  return root;
-}
-
 TEST(MemoryEstimate, PyramidAndBufferSizesByHand) {
   // 64x48, 2 sources of 64x48 and 32x24, 3 levels, a geometric pass with deformed patches.
   PatchMatchOptions options;
@@ -62,7 +49,7 @@ TEST(MemoryEstimate, CoversWhatTheAllocatorHandsOut) {
   const std::vector<DeviceInfo> devices = test::TestDevices();
   if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
   const std::string dir = test::TempDir();
-  const std::string root = MakeScene(dir, 3, 64, 48);
+  const std::string root = test::WriteTinySyntheticScene(dir, "scene", 3, 64, 48);
   struct Variant {
     const char* name;
     std::function<void(PatchMatchOptions*)> set;
@@ -118,7 +105,7 @@ TEST(MemoryEstimate, CoversWhatTheAllocatorHandsOut) {
 // device (no OpenCL needed).
 TEST(MemoryEstimate, CheckNamesTheKnobsAndWhatFits) {
   const std::string dir = test::TempDir();
-  const std::string root = MakeScene(dir, 3, 96, 72);
+  const std::string root = test::WriteTinySyntheticScene(dir, "scene", 3, 96, 72);
   WorkspaceOptions wo;
   wo.output_path = dir + "/out";
   const Workspace ws = LoadWorkspace(root, wo);
@@ -189,7 +176,7 @@ TEST(MemoryEstimate, SmallLimitFailsEarlyWithAdviceThatWorks) {
   const std::vector<DeviceInfo> devices = test::TestDevices();
   if (devices.empty() || !fs::exists(test::BinaryPath("sdmvs"))) GTEST_SKIP() << "no device or binary";
   const std::string dir = test::TempDir();
-  const std::string root = MakeScene(dir, 3, 96, 72);
+  const std::string root = test::WriteTinySyntheticScene(dir, "scene", 3, 96, 72);
   PatchMatchOptions options;
   options.num_geom_passes = 0;
   DepthStageOptions stage;

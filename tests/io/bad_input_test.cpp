@@ -19,31 +19,9 @@ namespace fs = std::filesystem;
 namespace sdmvs {
 namespace {
 
-// A COLMAP workspace of three 32x24 views looking at points around (0, 0, 4).
-Model SmallModel() {
-  Model model;
-  for (int i = 0; i < 3; ++i) {
-    View v;
-    v.name = "v" + std::to_string(i) + ".png";
-    v.camera.width = 32;
-    v.camera.height = 24;
-    v.camera.K << 30, 0, 16, 0, 30, 12, 0, 0, 1;
-    v.camera.R = Eigen::AngleAxisd(-0.1 * (i - 1), Eigen::Vector3d::UnitY()).toRotationMatrix();
-    v.camera.t = -v.camera.R * Eigen::Vector3d(0.4 * (i - 1), 0, 0);
-    model.views.push_back(v);
-  }
-  for (int j = 0; j < 12; ++j) {
-    SparsePoint p;
-    p.xyz = Eigen::Vector3d(0.1 * (j % 4) - 0.15, 0.1 * (j / 4) - 0.1, 4 + 0.05 * j);
-    p.views = {0, 1, 2};
-    model.points.push_back(p);
-  }
-  return model;
-}
-
 std::string MakeWorkspace(bool binary = false) {
   const std::string root = test::TempDir();
-  const Model model = SmallModel();
+  const Model model = test::TinyModel();
   fs::create_directories(root + "/images");
   for (const View& v : model.views) {
     EXPECT_TRUE(cv::imwrite(root + "/images/" + v.name, cv::Mat(24, 32, CV_8UC1, cv::Scalar(9))));
@@ -177,7 +155,7 @@ TEST(BadInput, ImageProblems) {
 
 TEST(BadInput, EmptyModelNeedsDepthRange) {
   const std::string root = MakeWorkspace();
-  Model model = SmallModel();
+  Model model = test::TinyModel();
   model.points.clear();
   WriteColmapModelText(model, root + "/sparse");
   ExpectLoadError(root, {"--depth_min", "--depth_max", "v0.png"});
@@ -271,7 +249,7 @@ TEST(BadInput, MissingFilesAndFolders) {
   ExpectLoadError(root, {"--input_format", "pmvs"}, options);
   // A single view is not enough for multi-view stereo.
   root = MakeWorkspace();
-  Model one = SmallModel();
+  Model one = test::TinyModel();
   one.views.resize(1);
   one.points.clear();
   WriteColmapModelText(one, root + "/sparse");
