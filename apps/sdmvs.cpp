@@ -36,6 +36,7 @@
 #include "sdmvs/mvs/depth_stage.h"
 #include "sdmvs/mvs/fusion.h"
 #include "sdmvs/mvs/patch_match_options.h"
+#include "sdmvs/mvs/full_method.h"
 #include "sdmvs/mvs/preset_options.h"
 #include "sdmvs/util/atomic_file.h"
 #include "sdmvs/util/byte_size.h"
@@ -132,6 +133,7 @@ struct Settings {
   std::string views;        // --views i:j
   std::string config_path;  // --config
   std::string preset = "default";  // --preset: fast | default | high (run, depth)
+  std::string method = "acmmp";    // --method: acmmp | sdmvs (run, depth)
   bool quiet = false;
   bool mpi = false;         // --mpi: spread the work over the ranks of an MPI job
   ClusterOptions cluster;   // --mpi_timeout
@@ -184,6 +186,13 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
              "seconds a busy rank may stay silent before the MPI job is ended", general);
   }
   if (flags.depth) {
+    app->add_option("--method", s.method,
+                    "acmmp (the ACMMP-class baseline, the --PatchMatch defaults) | sdmvs (every "
+                    "SD-MVS part: deformed patches and propagation, 3 cost and propagation "
+                    "scales, spherical refinement, EM; see README \"Methods\"); flags given "
+                    "explicitly win, and the method's values win over the preset's")
+        ->group(general)
+        ->capture_default_str();
     app->add_option("--preset", s.preset,
                     "speed/quality preset: fast | default | high; sets --max_image_size, "
                     "--max_src_images, --PatchMatch.cost_scales, num_iterations, num_geom_passes, "
@@ -319,19 +328,24 @@ ConfigOrigins ApplyConfig(CLI::App* app, const std::string& path) {
   return origins;
 }
 
-// Sets the preset's options that neither the command line nor --config set (both win).
-void ApplyPreset(CLI::App* app, const std::string& name) {
-  PresetOptions preset;
-  try {
-    preset = PresetNamed(name);
-  } catch (const Error& e) {
-    throw UsageError(e.what());
-  }
-  for (const auto& [flag, value] : preset.Flags()) {
+// Sets the flags that neither the command line, nor --config, nor an earlier call set.
+void SetUnsetFlags(CLI::App* app, const std::vector<std::pair<std::string, std::string>>& flags) {
+  for (const auto& [flag, value] : flags) {
     CLI::Option* option = app->get_option_no_throw(flag);
     if (option == nullptr || option->count() > 0) continue;
     option->add_result(value);
     option->run_callback();
+  }
+}
+
+// The method first, then the preset: an explicit flag beats both, and the method's switches
+// (e.g. sdmvs's 3 cost scales) beat the preset's speed settings.
+void ApplyMethodAndPreset(CLI::App* app, const std::string& method, const std::string& preset) {
+  try {
+    SetUnsetFlags(app, MethodFlags(method));
+    SetUnsetFlags(app, PresetNamed(preset).Flags());
+  } catch (const Error& e) {
+    throw UsageError(e.what());
   }
 }
 
@@ -403,7 +417,7 @@ void PrintBanner(Settings& s, bool depth, bool fusion, const Cluster& cluster,
   }
   // The options as INI sections, so that the banner can be pasted into a --config file.
   std::cout << "[general]\n";
-  if (depth) std::cout << "  preset = " << s.preset << "\n";
+  if (depth) std::cout << "  method = " << s.method << "\n  preset = " << s.preset << "\n";
   if (depth) s.stage.Print();
   WorkspaceOptions workspace_options = s.workspace_options;
   VisitWorkspaceOptions(workspace_options, [](const char* name, const auto& value, const char*) {
@@ -997,7 +1011,7 @@ int Main(int argc, char** argv) {
   CLI::App* active = *run ? run : (*depth ? depth : (*clean ? clean : (*mesh ? mesh : fuse)));
   ConfigOrigins origins;
   if (!s.config_path.empty()) origins = ApplyConfig(active, s.config_path);
-  if (active == run || active == depth) ApplyPreset(active, s.preset);
+  if (active == run || active == depth) ApplyMethodAndPreset(active, s.method, s.preset);
   ParseViews(s.views, &s.stage);
   s.stage.quiet = s.quiet;
   s.fusion.max_image_size = s.workspace_options.max_image_size;

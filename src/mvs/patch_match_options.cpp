@@ -105,4 +105,31 @@ PatchMatchOptions FullSdMvsOptions() {
   return o;
 }
 
+PatchMatchOptions MethodOptions(const std::string& method) {
+  if (method == "acmmp") return PatchMatchOptions();
+  if (method == "sdmvs") return FullSdMvsOptions();
+  throw Error("--method '" + method + "': expected " + MethodNames());
+}
+
+std::vector<std::pair<std::string, std::string>> MethodFlags(const std::string& method) {
+  const PatchMatchOptions chosen = MethodOptions(method);
+  std::vector<std::string> defaults;
+  const PatchMatchOptions baseline;
+  VisitPatchMatchOptions(baseline, [&](const char*, const auto& value, const char*) {
+    std::ostringstream out;
+    out << std::boolalpha << value;
+    defaults.push_back(out.str());
+  });
+  std::vector<std::pair<std::string, std::string>> flags;
+  size_t i = 0;
+  VisitPatchMatchOptions(chosen, [&](const char* name, const auto& value, const char*) {
+    std::ostringstream out;
+    out << std::boolalpha << value;
+    if (out.str() != defaults[i++]) flags.emplace_back(std::string("--PatchMatch.") + name, out.str());
+  });
+  return flags;
+}
+
+std::string MethodNames() { return "acmmp | sdmvs"; }
+
 }  // namespace sdmvs

@@ -1,6 +1,11 @@
 // The full SD-MVS configuration of the switches (DESIGN §3.9), kept next to the defaults it
-// departs from, so the ablation, the benchmarks and the tests start from one definition.
+// departs from, so the CLI (`--method sdmvs`), the ablation, the benchmarks and the tests start
+// from one definition.
 #pragma once
+#include <string>
+#include <utility>
+#include <vector>
+
 #include "sdmvs/mvs/patch_match_options.h"
 
 namespace sdmvs {
@@ -9,5 +14,16 @@ namespace sdmvs {
 // propagation over 3 levels, spherical refinement, EM, initial weights (1, 0.2, 0.2). The
 // PatchMatchOptions defaults are the ACMMP-class baseline.
 PatchMatchOptions FullSdMvsOptions();
+
+// The options of a named method: "acmmp" (the PatchMatchOptions defaults) or "sdmvs"
+// (FullSdMvsOptions()). Throws Error("--method '<name>': ...") for any other name.
+PatchMatchOptions MethodOptions(const std::string& method);
+
+// The fields where `method` departs from the defaults, as (--PatchMatch.<field>, value) pairs in
+// the CLI's spelling, so the CLI can set exactly those the user did not give.
+std::vector<std::pair<std::string, std::string>> MethodFlags(const std::string& method);
+
+// "acmmp | sdmvs", for help texts.
+std::string MethodNames();
 
 }  // namespace sdmvs
