@@ -63,6 +63,7 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
   float cost = 0.0f;
   for (int i = 0; i < k; ++i) cost += sorted[i];
   cost /= (float)k;
+  cost = PriorAdjustedCost(&pb, &patch, x, y, plane, cost);
   uint bits = 0u;
   if (valid > 0) {
     for (int j = 0; j < NUM_SOURCES; ++j) {

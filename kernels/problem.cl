@@ -7,7 +7,11 @@
 // truncated Laplacian difference at the window centre), and WeightedCost =
 // sum_j v_j C_ag,j / sum_j v_j over the sources with view weight v_j > 0.
 //
-// Defines: NUM_SOURCES.
+// With PLANAR_PRIOR (ACMP's planar prior, --PatchMatch.planar_prior): every aggregated cost
+// (WeightedCost, the propagation candidates, the init cost) goes through PriorAdjustedCost,
+// see PlanarPriorCost below.
+//
+// Defines: NUM_SOURCES; PLANAR_PRIOR (optional).
 
 #define PHOTO_CONSISTENCY_CAP 2.0f
 
@@ -26,6 +30,7 @@ typedef struct {
   float w_pc;                        // weight of the Laplacian photo-consistency term
   float geom_max_cost;               // pixels
   float depth_min, depth_max;        // scene units
+  __global const float4* priors;     // PLANAR_PRIOR: per pixel (n, depth), depth 0 = no prior
 } Problem;
 
 inline float SourceGeometricCost(const Problem* pb, int x, int y, float4 plane, int j) {
@@ -54,6 +59,73 @@ inline float ExtraCost(const Problem* pb, int x, int y, float4 plane, int j) {
   return extra;
 }
 
+// ACMP's planar prior (Xu & Tao, AAAI 2020), our formulation. A pixel with a prior plane
+// (n_p, d_p) scores hypothesis (n, d) as
+//   C' = C + PRIOR_WEIGHT * g(C) * (1 - exp(-E)),
+//   E  = ((d - d_p) / d_p)^2 / (2 PRIOR_SIGMA_DEPTH^2) + (1 - n . n_p) / PRIOR_SIGMA_NORMAL^2,
+//   g(C) = min(C / PRIOR_FLAT_COST, 1),
+// i.e. 1 - (prior likelihood), a Gaussian in relative depth and in the angle between the
+// normals (1 - cos t ~ t^2 / 2, so the second term is t^2 / (2 sigma_n^2) without an acos).
+// g makes the prior act where the photometric cost is poor: a confident match (C ~ 0.1) is
+// barely biased, a poor one (C >= PRIOR_FLAT_COST) gets the full pull; C' stays increasing in
+// both C and E, so better photometry or closer agreement with the prior always wins.
+// A flat reference window (weighted variance below MIN_REF_VARIANCE at any level, `flat`)
+// has C_ms = COST_MAX for every hypothesis: there the photometric term carries no
+// information and is replaced by PRIOR_FLAT_COST, so the prior alone ranks the hypotheses and
+// one that agrees with it gets a finite cost below --PatchMatch.max_output_cost (1.2).
+// Without a prior (d_p <= 0) C is returned unchanged.
+// Constants:
+//  * PRIOR_SIGMA_DEPTH 1 %: the prior planes come from reliable pixels (cost < 0.1, the plane
+//    of a vertex is accurate to well under 1 % on the synthetic scenes), and 1 % is the
+//    accuracy the depth maps are judged by; a hypothesis 2 % off pays 86 % of the penalty.
+//  * PRIOR_SIGMA_NORMAL 10 deg (0.1745 rad): a triangle's normal comes from three depths a few
+//    cells apart and is much noisier than its depth; 1 / sigma^2 = 32.83.
+//  * PRIOR_WEIGHT 0.4: a textured pixel whose true plane scores 0.2 keeps it against a wrong
+//    prior plane scoring >= 0.3 better photometrically (0.2 + 0.4 * 0.25 < 0.3 + 0); at a flat
+//    pixel the cost spans [0.8, 1.2): a hypothesis far from the prior ends at ~1.2, i.e. is
+//    not written, one that found the prior costs 0.8.
+//  * PRIOR_FLAT_COST 0.8: above a typical good NCC cost (so fusion and the geometric passes
+//    still see these depths as weak) and below the output threshold 1.2.
+// C++ twin: reference::PlanarPriorCost (src/mvs/reference/problem_reference.cpp).
+#define PRIOR_DEPTH_SCALE 5000.0f   // 1 / (2 PRIOR_SIGMA_DEPTH^2), PRIOR_SIGMA_DEPTH = 0.01
+#define PRIOR_NORMAL_SCALE 32.83f   // 1 / PRIOR_SIGMA_NORMAL^2, PRIOR_SIGMA_NORMAL = 0.1745 rad
+#define PRIOR_WEIGHT 0.4f
+#define PRIOR_FLAT_COST 0.8f
+
+inline float PlanarPriorCost(float cost, int flat, float w_ms, float4 K, float u, float v,
+                             float4 plane, float4 prior) {
+  if (!(prior.w > 0.0f)) return cost;
+  if (flat) cost -= w_ms * (COST_MAX - PRIOR_FLAT_COST);
+  const float depth = DepthFromPlane(K, plane, u, v);
+  const float rel = (depth - prior.w) / prior.w;
+  const float3 n = (float3)(plane.x, plane.y, plane.z);
+  const float3 np = (float3)(prior.x, prior.y, prior.z);
+  const float e = rel * rel * PRIOR_DEPTH_SCALE + fmax(1.0f - Dot3(n, np), 0.0f) * PRIOR_NORMAL_SCALE;
+  const float penalty = 1.0f - PortableExp(-e);
+  const float gate = fmin(fmax(cost, 0.0f) * (1.0f / PRIOR_FLAT_COST), 1.0f);
+  return cost + PRIOR_WEIGHT * gate * penalty;
+}
+
+// True when the reference window is too flat to be matched at some level (C_ms = COST_MAX).
+inline int FlatRefPatch(const RefPatch* patch) {
+  int flat = 0;
+  for (int level = 0; level < COST_SCALES; ++level) flat |= patch->var[level] < MIN_REF_VARIANCE;
+  return flat;
+}
+
+// The aggregated cost `cost` of `plane` at (x, y) with the pixel's planar prior applied
+// (PLANAR_PRIOR), else `cost` itself.
+inline float PriorAdjustedCost(const Problem* pb, const RefPatch* patch, int x, int y,
+                               float4 plane, float cost) {
+#ifdef PLANAR_PRIOR
+  return PlanarPriorCost(cost, FlatRefPatch(patch), pb->w_ms, pb->K, (float)x + 0.5f,
+                         (float)y + 0.5f, plane, pb->priors[y * pb->width + x]);
+#else
+  (void)pb; (void)patch; (void)x; (void)y; (void)plane;
+  return cost;
+#endif
+}
+
 inline float WeightedCost(const Problem* pb, const RefPatch* patch, int x, int y, float4 plane,
                           const float* weights, float weight_sum, uint* evals) {
   float acc = 0.0f;
@@ -65,7 +137,7 @@ inline float WeightedCost(const Problem* pb, const RefPatch* patch, int x, int y
       *evals += 1u;
     }
   }
-  return acc / weight_sum;
+  return PriorAdjustedCost(pb, patch, x, y, plane, acc / weight_sum);
 }
 
 inline bool DepthInRange(const Problem* pb, float depth) {
@@ -78,7 +150,8 @@ inline bool DepthInRange(const Problem* pb, float depth) {
       __global const uchar4 *boundaries, __global const float *src_depths,              \
       __global const float *laplacians, int geometric, float w_ms, float geom_weight,   \
       float w_pc,                                                                        \
-      float geom_max_cost, float depth_min, float depth_max
+      float geom_max_cost, float depth_min, float depth_max,                           \
+      __global const float4 *priors
 
 #define MAKE_PROBLEM(pb)                                                                 \
   Problem pb;                                                                            \
@@ -87,4 +160,4 @@ inline bool DepthInRange(const Problem* pb, float depth) {
   pb.src_depths = src_depths; pb.laplacians = laplacians;                                \
   pb.geometric = geometric; pb.w_ms = w_ms; pb.geom_weight = geom_weight; pb.w_pc = w_pc; \
   pb.geom_max_cost = geom_max_cost;                                                      \
-  pb.depth_min = depth_min; pb.depth_max = depth_max
+  pb.depth_min = depth_min; pb.depth_max = depth_max; pb.priors = priors

@@ -73,6 +73,7 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
       }
     }
     acc /= weight_sum;
+    acc = PriorAdjustedCost(&pb, &patch, x, y, planes[winner[d]], acc);
     if (acc < best_cost) {
       best_cost = acc;
       best = d;

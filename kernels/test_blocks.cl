@@ -84,3 +84,12 @@ __kernel void TestNormals(float4 K, uint seed_lo, uint seed_hi, __global const f
   o[0] = a.x; o[1] = a.y; o[2] = a.z;
   o[3] = b.x; o[4] = b.y; o[5] = b.z;
 }
+
+// problem.cl PlanarPriorCost of item i: (cost, flat) against planes[i] at uv[i] with priors[i].
+__kernel void TestPlanarPriorCost(float4 K, float w_ms, __global const float* costs,
+                                  __global const int* flat, __global const float2* uv,
+                                  __global const float4* planes, __global const float4* priors,
+                                  __global float* out) {
+  const int i = get_global_id(0);
+  out[i] = PlanarPriorCost(costs[i], flat[i], w_ms, K, uv[i].x, uv[i].y, planes[i], priors[i]);
+}

@@ -30,6 +30,7 @@
 #include "mvs/pass_inputs.h"
 #include "mvs/reference/patch_match_reference.h"
 #include "sdmvs/mvs/patch_match.h"
+#include "sdmvs/mvs/planar_prior.h"
 #include "sdmvs/util/atomic_file.h"
 #include "sdmvs/util/byte_size.h"
 #include "sdmvs/util/progress.h"
@@ -39,6 +40,11 @@ namespace fs = std::filesystem;
 namespace sdmvs {
 
 namespace {
+
+// Planar prior: first-run pixels at or above this cost start the run with the prior from the
+// prior plane instead (kernels/problem.cl PRIOR_FLAT_COST: what a flat window costs there; a
+// poorer hypothesis is no better than a guess).
+constexpr float kPriorInitMinCost = 0.8f;
 
 DenseMap PackPassMaps(const PatchMatchOutput& out) {
   const int W = out.depth.width, H = out.depth.height;
@@ -108,9 +114,11 @@ bool UserMapsValid(const Workspace& ws, int view, const std::string& kind) {
 // A pass is done when its intermediate file (written last) and the maps it makes exist, are
 // complete and have the view's size. (The preview is written before the intermediate file too,
 // but a missing preview alone is no reason to recompute a pass.)
-bool PassDone(const Workspace& ws, int view, int pass, int last_pass) {
+bool PassDone(const Workspace& ws, int view, int pass, int last_pass, bool planar_prior) {
   const Camera& c = ws.model.views[view].camera;
   if (!IsValidDenseMap(IntermediateMapPath(ws, view, pass), c.width, c.height, 5)) return false;
+  // The later passes need the prior the photometric pass wrote before its maps.
+  if (planar_prior && !IsValidDenseMap(PriorMapPath(ws, view), c.width, c.height, 4)) return false;
   if (pass == 0 && !UserMapsValid(ws, view, "photometric")) return false;
   if (pass == last_pass && pass > 0 && !UserMapsValid(ws, view, "geometric")) return false;
   return true;
@@ -118,11 +126,12 @@ bool PassDone(const Workspace& ws, int view, int pass, int last_pass) {
 
 // The view passes still to do, in the order the stage runs them.
 std::vector<std::pair<int, int>> PendingPasses(const Workspace& ws, int begin, int end,
-                                               int last_pass, const DepthStageOptions& stage) {
+                                               int last_pass, const DepthStageOptions& stage,
+                                               bool planar_prior) {
   std::vector<std::pair<int, int>> pending;
   for (int pass = 0; pass <= last_pass; ++pass) {
     for (int view = begin; view < end; ++view) {
-      if (stage.overwrite || !PassDone(ws, view, pass, last_pass)) {
+      if (stage.overwrite || !PassDone(ws, view, pass, last_pass, planar_prior)) {
         pending.emplace_back(view, pass);
       }
     }
@@ -242,8 +251,32 @@ class ViewPassRunner {
       patch_match_ = std::make_unique<PatchMatch>(device_, options_);
     }
     const Problem& problem = ws_.problems[view];
-    const PatchMatchInput in = inputs_.Input(view, pass);
-    const PatchMatchOutput out = use_reference_ ? reference_->Run(in) : patch_match_->Run(in);
+    PatchMatchInput in = inputs_.Input(view, pass);
+    const auto run = [&](const PatchMatchInput& input) {
+      return use_reference_ ? reference_->Run(input) : patch_match_->Run(input);
+    };
+    PatchMatchOutput out;
+    if (options_.planar_prior && pass == 0) {
+      // ACMP: a plain photometric run, the prior from its reliable pixels, then the run with
+      // the prior starting from the first run's hypotheses (the prior plane where those are
+      // poor). The prior depends only on this view's first run, and is written before the
+      // pass's commit record, so a resumed stage finds it for the geometric passes.
+      const PatchMatchOutput first = run(in);
+      PlanarPrior prior = BuildPlanarPrior(first, in.ref.camera);
+      WriteDenseMap(PriorMapPath(ws_, view), prior.map);
+      const DenseMap init = PriorInitialisedMaps(PackPassMaps(first), prior, kPriorInitMinCost);
+      in.init = &init;
+      in.prior = &prior.map;
+      out = run(in);
+      out.seconds += first.seconds;
+      out.evaluations += first.evaluations;
+      for (const auto& [name, k] : first.kernels) {
+        out.kernels[name].launches += k.launches;
+        out.kernels[name].seconds += k.seconds;
+      }
+    } else {
+      out = run(in);
+    }
     if (pass == 0) WriteUserMaps(ws_, view, "photometric", out, problem, options_.max_output_cost);
     if (pass == last_pass) {
       if (pass > 0) WriteUserMaps(ws_, view, "geometric", out, problem, options_.max_output_cost);
@@ -343,7 +376,7 @@ DepthStageMemory EstimateDepthStageMemory(const Workspace& ws, const PatchMatchO
   const int begin = std::max(0, stage.view_begin);
   const int end = stage.view_end < 0 ? num_views : std::min(stage.view_end, num_views);
   const std::vector<std::pair<int, int>> pending =
-      PendingPasses(ws, begin, end, options.num_geom_passes, stage);
+      PendingPasses(ws, begin, end, options.num_geom_passes, stage, options.planar_prior);
   DepthStageMemory memory;
   memory.passes = static_cast<int>(pending.size());
   const PassBytes largest = LargestPass(ws, options, pending, 0, 0);
@@ -388,7 +421,7 @@ void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& ws,
   const int begin = std::max(0, stage.view_begin);
   const int end = stage.view_end < 0 ? num_views : std::min(stage.view_end, num_views);
   const std::vector<std::pair<int, int>> pending =
-      PendingPasses(ws, begin, end, options.num_geom_passes, stage);
+      PendingPasses(ws, begin, end, options.num_geom_passes, stage, options.planar_prior);
   const auto fits = [&](int side_cap, int src_cap) {
     const PassBytes p = LargestPass(ws, options, pending, side_cap, src_cap);
     return p.total <= limit && p.largest <= max_allocation;
@@ -491,7 +524,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
     if (root) {
       for (int view = begin; view < end; ++view) {
         const std::string label = ws.model.views[view].name + " (" + PassLabel(pass) + ")";
-        if (!stage.overwrite && PassDone(ws, view, pass, last_pass)) {
+        if (!stage.overwrite && PassDone(ws, view, pass, last_pass, options.planar_prior)) {
           report.skipped.push_back({ws.model.views[view].name, pass, 0, 0.0, 0.0});
           progress.Done(label, 0.0, "skipped: outputs exist");
           continue;

@@ -17,6 +17,24 @@ std::string IntermediateMapPath(const Workspace& ws, int view, int pass) {
       .string();
 }
 
+std::string PriorMapPath(const Workspace& ws, int view) {
+  return (fs::path(ws.output_root) / "stereo" / "intermediate" / (ws.model.views[view].name + ".prior.bin"))
+      .string();
+}
+
+DenseMap LoadPriorMap(const Workspace& ws, int view) {
+  const std::string path = PriorMapPath(ws, view);
+  if (!fs::exists(path)) {
+    throw Error("view '" + ws.model.views[view].name + "' has no planar prior (" + path +
+                "); its photometric pass ran without --PatchMatch.planar_prior: use --overwrite");
+  }
+  DenseMap map = ReadDenseMap(path);
+  const Camera& c = ws.model.views[view].camera;
+  Require(map.width == c.width && map.height == c.height && map.channels == 4,
+          "'" + path + "' does not match view '" + ws.model.views[view].name + "' (use --overwrite)");
+  return map;
+}
+
 Image LoadViewImage(const Workspace& ws, int view) {
   const View& v = ws.model.views[view];
   Image image = LoadImage(v.path);
@@ -86,6 +104,10 @@ PatchMatchInput PassInputs::Input(int view, int pass) {
   in.ref.gray = images_.Get(view).gray.data();
   if (options_.UsesInstanceMasks()) in.labels = &labels_.Get(view);
   if (pass > 0) in.init = &previous_->Get(view);
+  if (pass > 0 && options_.planar_prior) {
+    prior_ = LoadPriorMap(ws_, view);
+    in.prior = &prior_;
+  }
   if (options_.em == "on" && pass > 0) {
     auto it = em_pixels_.find(view);
     if (it == em_pixels_.end()) {

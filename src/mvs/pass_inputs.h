@@ -28,6 +28,12 @@ namespace sdmvs {
 // of pass p.
 std::string IntermediateMapPath(const Workspace& ws, int view, int pass);
 
+// <output>/stereo/intermediate/<name>.prior.bin: the planar prior of the view (4 channels
+// depth, nx, ny, nz; --PatchMatch.planar_prior), written by its photometric pass before the
+// pass's maps, read by its geometric passes.
+std::string PriorMapPath(const Workspace& ws, int view);
+DenseMap LoadPriorMap(const Workspace& ws, int view);  // throws Error naming the file
+
 // The image of `view` at the working resolution (its camera's size).
 Image LoadViewImage(const Workspace& ws, int view);
 
@@ -79,7 +85,8 @@ class PassInputs {
   void StartPass(int pass);
 
   // The input of `view` in `pass` (pass > 0 reads the pass - 1 maps of the view and its
-  // sources). It points into this object's caches: use it before the next Input().
+  // sources; with --PatchMatch.planar_prior also the view's prior). It points into this
+  // object's caches: use it before the next Input().
   PatchMatchInput Input(int view, int pass);
 
  private:
@@ -91,6 +98,7 @@ class PassInputs {
   std::map<int, std::vector<Eigen::Vector2i>> em_pixels_;  // reliable pixels per view (EM)
   int pass_ = -1;                                          // the pass `previous_` serves
   std::unique_ptr<RecentViews<DenseMap>> previous_;        // the previous pass's maps
+  DenseMap prior_;  // the planar prior of the latest Input's view (geometric passes)
 };
 
 }  // namespace sdmvs

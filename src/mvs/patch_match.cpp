@@ -44,6 +44,7 @@ std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_s
   if (options.refine == "none") s << " -DREFINE_NONE";
   if (options.refine == "gipuma") s << " -DREFINE_GIPUMA";
   if (options.refine == "spherical") s << " -DREFINE_SPHERICAL";
+  if (options.planar_prior) s << " -DPLANAR_PRIOR";
   if (options.min_texture > 0) {
     s << " -DMIN_REF_VARIANCE=" << FloatLiteral(std::max(1e-5f, options.min_texture * options.min_texture));
   }
@@ -118,7 +119,8 @@ PatchMatchPassShape PatchMatchPassShape::For(int width, int height,
   shape.height = height;
   shape.sources = sources;
   shape.geometric = pass > 0;
-  shape.use_init = pass > 0;
+  // The planar prior's second photometric run starts from the first one.
+  shape.use_init = pass > 0 || options.planar_prior;
   shape.em_step = pass > 0 && options.em == "on";
   shape.laplacians = options.weight_pc > 0 || shape.em_step;
   return shape;
@@ -162,19 +164,20 @@ PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
   b.out_normal = 3 * n * sizeof(float);
   b.out_cost = n * sizeof(float);
   b.terms = shape.em_step ? 3 * n * sizeof(float) : 0;
+  b.prior = (options.planar_prior ? 4 * n : 4) * sizeof(float);
   return b;
 }
 
 uint64_t PatchMatchBuffers::Total() const {
   return images + params + info + depths + laplacians + planes + costs + selected + evals +
          winners + labels + boundaries + init_depth + init_normal + out_depth + out_normal +
-         out_cost + terms;
+         out_cost + terms + prior;
 }
 
 uint64_t PatchMatchBuffers::Largest() const {
   return std::max({images, params, info, depths, laplacians, planes, costs, selected, evals,
                    winners, labels, boundaries, init_depth, init_normal, out_depth, out_normal,
-                   out_cost, terms});
+                   out_cost, terms, prior});
 }
 
 std::string PatchMatchBuffers::Describe() const {
@@ -191,6 +194,7 @@ std::string PatchMatchBuffers::Describe() const {
   if (labels > sizeof(cl_ushort)) text += ", labels and boundaries " + mib(labels + boundaries);
   text += ", outputs " + mib(out_depth + out_normal + out_cost);
   if (terms > 0) text += ", EM terms " + mib(terms);
+  if (prior > 4 * sizeof(float)) text += ", planar prior " + mib(prior);
   return text + " MiB";
 }
 

@@ -18,7 +18,7 @@ const std::vector<std::string> kPatchMatchFiles = {
     "common.cl", "cost.cl",      "problem.cl", "view_selection.cl",
     "refine.cl", "propagate.cl", "init.cl",    "filter.cl", "terms.cl"};
 
-constexpr int kFirst = 16;  // first kernel-specific argument after PROBLEM_ARGS
+constexpr int kFirst = 17;  // first kernel-specific argument after PROBLEM_ARGS
 
 size_t RoundUp(size_t value, size_t multiple) { return (value + multiple - 1) / multiple * multiple; }
 
@@ -60,6 +60,7 @@ KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, 
   agrees(plan_.labels, Bytes(p.labels), "instance labels");
   agrees(plan_.init_depth, Bytes(p.init_depth), "initial depths");
   agrees(plan_.init_normal, Bytes(p.init_normal), "initial normals");
+  agrees(plan_.prior, Bytes(p.prior), "planar prior");
 
   bytes_before_ = ctx.bytes_allocated();
   images_ = Make(plan_.images, "image pyramids");
@@ -76,6 +77,7 @@ KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, 
   boundaries_ = Make(plan_.boundaries, "boundary distances");
   init_depth_ = Make(plan_.init_depth, "initial depths");
   init_normal_ = Make(plan_.init_normal, "initial normals");
+  prior_ = Make(plan_.prior, "planar prior");
   out_depth_ = Make(plan_.out_depth, "output depths");
   out_normal_ = Make(plan_.out_normal, "output normals");
   out_cost_ = Make(plan_.out_cost, "output costs");
@@ -89,6 +91,7 @@ KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, 
     q.enqueueWriteBuffer(laplacians_, CL_FALSE, 0, Bytes(p.laplacians), p.laplacians.data());
     q.enqueueWriteBuffer(init_depth_, CL_FALSE, 0, Bytes(p.init_depth), p.init_depth.data());
     q.enqueueWriteBuffer(init_normal_, CL_FALSE, 0, Bytes(p.init_normal), p.init_normal.data());
+    q.enqueueWriteBuffer(prior_, CL_FALSE, 0, Bytes(p.prior), p.prior.data());
     q.enqueueWriteBuffer(labels_, CL_FALSE, 0, Bytes(p.labels), p.labels.data());
     q.enqueueFillBuffer(evals_, cl_uint(0), 0, N * sizeof(cl_uint));
     q.enqueueFillBuffer(winners_, cl_int(-1), 0, 8 * N * sizeof(cl_int));
@@ -131,7 +134,7 @@ PatchMatchPassShape KernelSteps::PassShape(const PackedProblem& p) {
 
 std::string KernelSteps::Name() const { return ctx_.info().Id() + " " + ctx_.info().name; }
 
-// Arguments 0..15 of every PatchMatch kernel (PROBLEM_ARGS in kernels/problem.cl).
+// Arguments 0..16 of every PatchMatch kernel (PROBLEM_ARGS in kernels/problem.cl).
 void KernelSteps::SetProblemArgs(cl::Kernel& k) {
   const cl_float4 K = {{p_.K[0], p_.K[1], p_.K[2], p_.K[3]}};
   k.setArg(0, images_);
@@ -150,6 +153,7 @@ void KernelSteps::SetProblemArgs(cl::Kernel& k) {
   k.setArg(13, options_.geom_max_cost);
   k.setArg(14, p_.depth_min);
   k.setArg(15, p_.depth_max);
+  k.setArg(16, prior_);
 }
 
 void KernelSteps::SetWeights(float w_ms, float w_rp, float w_pc) {

@@ -52,7 +52,7 @@ class KernelSteps : public PatchMatchSteps {
   std::vector<std::pair<cl::Buffer, size_t>> owned_;
   cl::Kernel init_, update_, filter_, export_, terms_, domain_;
   cl::Buffer images_, params_, info_, depths_, laplacians_, planes_, costs_, selected_, evals_,
-      winners_, labels_, boundaries_, init_depth_, init_normal_, out_depth_, out_normal_, out_cost_,
+      winners_, labels_, boundaries_, init_depth_, init_normal_, prior_, out_depth_, out_normal_, out_cost_,
       terms_buffer_;
 };
 

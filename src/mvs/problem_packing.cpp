@@ -1,6 +1,7 @@
 #include "mvs/problem_packing.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "mvs/pyramid.h"
 #include "mvs/source_params.h"
@@ -111,6 +112,19 @@ PackedProblem PackProblem(const PatchMatchInput& in, const PatchMatchOptions& op
             view + ": previous-pass map has the wrong size");
     p.init_depth.assign(in.init->Plane(0), in.init->Plane(0) + N);
     p.init_normal.assign(in.init->Plane(1), in.init->Plane(1) + 3 * N);
+  }
+
+  p.prior.assign(opt.planar_prior ? 4 * N : 4, 0.0f);
+  if (in.prior) {
+    Require(opt.planar_prior, view + ": a planar prior was given but --PatchMatch.planar_prior is off");
+    Require(in.prior->width == W && in.prior->height == H && in.prior->channels == 4,
+            view + ": planar prior map has the wrong size");
+    for (size_t i = 0; i < N; ++i) {
+      const float depth = in.prior->Plane(0)[i];
+      if (!(depth > 0.0f) || !std::isfinite(depth)) continue;
+      for (int c = 0; c < 3; ++c) p.prior[4 * i + c] = in.prior->Plane(1 + c)[i];
+      p.prior[4 * i + 3] = depth;
+    }
   }
 
   // Labels of every level the boundary distances are needed at, back to back; the level-0

@@ -52,6 +52,9 @@ struct PackedProblem {
   bool use_init = false;
   std::vector<float> init_depth;   // width * height when use_init, else 1 float
   std::vector<float> init_normal;  // 3 planes of width * height when use_init, else 3 floats
+  // Planar prior (options.planar_prior): per pixel (nx, ny, nz, depth), depth 0 = none; all
+  // zero when the input has no prior; 4 zeros without the option.
+  std::vector<float> prior;
   // Instance labels of every boundary level back to back (>= 1 element), and their geometry.
   int boundary_levels = 0;
   std::vector<uint16_t> labels;

@@ -43,6 +43,9 @@ struct PatchMatchInput {
   // starts from `init`, the M-step runs on the init hypotheses first (they are the previous
   // pass's E-step result) and this pass then runs with the weights it chose.
   const std::vector<Eigen::Vector2i>* em_pixels = nullptr;
+  // --PatchMatch.planar_prior: the reference's plane prior, 4 channels (depth, nx, ny, nz) at
+  // its resolution, depth 0 = no prior at that pixel (BuildPlanarPrior). nullptr: none.
+  const DenseMap* prior = nullptr;
 };
 
 struct KernelStats {
@@ -105,6 +108,7 @@ struct PatchMatchBuffers {
   uint64_t out_normal = 0;
   uint64_t out_cost = 0;
   uint64_t terms = 0;        // EM M-step cost terms (0 = not allocated)
+  uint64_t prior = 0;        // planar prior, one float4 per pixel (--PatchMatch.planar_prior)
 
   static PatchMatchBuffers For(const PatchMatchPassShape& shape, const PatchMatchOptions& options);
   uint64_t Total() const;

@@ -20,6 +20,10 @@ struct PatchMatchOptions {
   int num_iterations = 3;            // red+black sweeps of the photometric pass
   int num_geom_passes = 2;           // geometric passes after the photometric one
   int num_geom_iterations = 2;       // sweeps per geometric pass
+  // ACMP's planar prior (include/sdmvs/mvs/planar_prior.h): the photometric pass runs twice,
+  // the second time (and every geometric pass) with a per-pixel plane prior triangulated from
+  // the first run's reliable pixels, so that textureless areas inherit their neighbours' planes.
+  bool planar_prior = false;         // true | false
   // Aggregated cost C_ag = w_ms C_ms + w_rp C_rp + w_pc C_pc (§3.5); w_rp only acts in
   // geometric passes. (1, 0.2, 0) is the ACMMP baseline; SD-MVS starts from (1, 0.2, 0.2).
   float weight_ms = 1.0f;            // weight of the (multi-scale) bilateral NCC cost
@@ -69,6 +73,9 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("num_iterations", o.num_iterations, "red+black sweeps of the photometric pass");
   visit("num_geom_passes", o.num_geom_passes, "geometric passes after the photometric one (0..5)");
   visit("num_geom_iterations", o.num_geom_iterations, "sweeps per geometric pass");
+  visit("planar_prior", o.planar_prior,
+        "ACMP planar prior: photometric pass twice, the 2nd and the geometric passes with plane "
+        "priors triangulated from reliable pixels (true | false)");
   visit("weight_ms", o.weight_ms, "w_ms: weight of the bilateral NCC cost C_ms");
   visit("weight_rp", o.weight_rp, "w_rp: weight of the reprojection term (geometric passes)");
   visit("weight_pc", o.weight_pc, "w_pc: weight of the truncated Laplacian difference C_pc");

@@ -53,6 +53,7 @@ InitResult InitHypothesis(const ProblemView& pb, int x, int y, bool use_init, co
   float cost = 0.0f;
   for (int i = 0; i < k; ++i) cost += sorted[i];
   cost /= static_cast<float>(k);
+  cost = PriorAdjustedCost(pb, patch, x, y, r.plane, cost);
   uint32_t bits = 0u;
   if (valid > 0) {
     for (int j = 0; j < S; ++j) {

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "mvs/reference/boundary_reference.h"
+#include "mvs/reference/math_reference.h"
 #include "mvs/source_params.h"
 
 namespace sdmvs::reference {
@@ -73,6 +74,7 @@ ProblemView MakeProblemView(const PackedProblem& p, const PatchMatchOptions& o) 
   pb.geom_max_cost = o.geom_max_cost;
   pb.depth_min = p.depth_min;
   pb.depth_max = p.depth_max;
+  if (o.planar_prior) pb.prior = p.prior.data();
   return pb;
 }
 
@@ -115,11 +117,41 @@ float WeightedCost(const ProblemView& pb, const RefPatch& patch, int x, int y, c
       *evals += 1u;
     }
   }
-  return acc / weight_sum;
+  return PriorAdjustedCost(pb, patch, x, y, plane, acc / weight_sum);
 }
 
 bool DepthInRange(const ProblemView& pb, float depth) {
   return depth >= pb.depth_min && depth <= pb.depth_max;
+}
+
+float PlanarPriorCost(float cost, bool flat, float w_ms, const Intrinsics& K, float u, float v,
+                      const Vec4& plane, const Vec4& prior) {
+  if (!(prior.w > 0.0f)) return cost;
+  if (flat) cost -= w_ms * (kCostMax - kPriorFlatCost);
+  const float depth = DepthFromPlane(K, plane, u, v);
+  const float rel = (depth - prior.w) / prior.w;
+  const Vec3 n = {plane.x, plane.y, plane.z};
+  const Vec3 np = {prior.x, prior.y, prior.z};
+  const float e = rel * rel * kPriorDepthScale + std::fmax(1.0f - Dot(n, np), 0.0f) * kPriorNormalScale;
+  const float penalty = 1.0f - PortableExp(-e);
+  const float gate = std::fmin(std::fmax(cost, 0.0f) * (1.0f / kPriorFlatCost), 1.0f);
+  return cost + kPriorWeight * gate * penalty;
+}
+
+bool FlatRefPatch(const ProblemView& pb, const RefPatch& patch) {
+  bool flat = false;
+  for (int level = 0; level < pb.window.scales; ++level) {
+    flat |= patch[level].var < pb.window.min_ref_variance;
+  }
+  return flat;
+}
+
+float PriorAdjustedCost(const ProblemView& pb, const RefPatch& patch, int x, int y,
+                        const Vec4& plane, float cost) {
+  if (pb.prior == nullptr) return cost;
+  const float* p = pb.prior + 4 * (static_cast<size_t>(y) * pb.width + x);
+  return PlanarPriorCost(cost, FlatRefPatch(pb, patch), pb.w_ms, pb.K, static_cast<float>(x) + 0.5f,
+                         static_cast<float>(y) + 0.5f, plane, Vec4{p[0], p[1], p[2], p[3]});
 }
 
 }  // namespace sdmvs::reference

@@ -33,6 +33,8 @@ struct ProblemView {
   float w_ms = 1, w_rp = 0, w_pc = 0;  // current weights (geom_weight is w_rp)
   float geom_max_cost = 3;             // pixels
   float depth_min = 0, depth_max = 0;
+  // PLANAR_PRIOR (options.planar_prior): per pixel (nx, ny, nz, depth), else nullptr.
+  const float* prior = nullptr;
 
   const float* SourceParams(int j) const;     // kSourceParamStride floats of source j
   const float* SourceDepth(int j) const;      // source j's depth map (geometric passes)
@@ -57,5 +59,19 @@ float ExtraCost(const ProblemView& pb, int x, int y, const Vec4& plane, int j);
 float WeightedCost(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
                    const float* weights, float weight_sum, uint32_t* evals);
 bool DepthInRange(const ProblemView& pb, float depth);
+
+// problem.cl PlanarPriorCost: `cost` with the planar prior (n_p, d_p) = prior applied at the
+// pixel centre (u, v); `flat`: the reference window is too flat to match. Same constants.
+constexpr float kPriorDepthScale = 5000.0f;  // problem.cl PRIOR_DEPTH_SCALE
+constexpr float kPriorNormalScale = 32.83f;  // PRIOR_NORMAL_SCALE
+constexpr float kPriorWeight = 0.4f;         // PRIOR_WEIGHT
+constexpr float kPriorFlatCost = 0.8f;       // PRIOR_FLAT_COST
+float PlanarPriorCost(float cost, bool flat, float w_ms, const Intrinsics& K, float u, float v,
+                      const Vec4& plane, const Vec4& prior);
+// problem.cl FlatRefPatch.
+bool FlatRefPatch(const ProblemView& pb, const RefPatch& patch);
+// problem.cl PriorAdjustedCost: PlanarPriorCost with the pixel's prior, or `cost` without.
+float PriorAdjustedCost(const ProblemView& pb, const RefPatch& patch, int x, int y,
+                        const Vec4& plane, float cost);
 
 }  // namespace sdmvs::reference

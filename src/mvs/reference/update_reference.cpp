@@ -64,6 +64,7 @@ void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settin
       if (weights[j] > 0.0f) acc += weights[j] * (pb.w_ms * photo[d * S + j] + extra[d * S + j]);
     }
     acc /= weight_sum;
+    acc = PriorAdjustedCost(pb, patch, x, y, PlaneAt(h->planes, winner[d]), acc);
     if (acc < best_cost) {
       best_cost = acc;
       best = d;
