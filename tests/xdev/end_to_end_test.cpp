@@ -94,6 +94,14 @@ TEST(CrossDeviceEndToEnd, SdMvsAgreesWithTheReference) {
   CompareWithReference("sd-mvs", 64, 48, test::SdMvsOptions());
 }
 
+// --PatchMatch.planar_prior: two photometric runs, the prior term in every aggregated cost
+// (init, propagation candidates, refinement) and the prior map read by the geometric pass.
+TEST(CrossDeviceEndToEnd, PlanarPriorAgreesWithTheReference) {
+  PatchMatchOptions options = test::FastOptions();
+  options.planar_prior = true;
+  CompareWithReference("planar-prior", 64, 48, options);
+}
+
 // The CLI takes --device reference: banner line, maps written, no OpenCL device needed.
 TEST(CrossDeviceEndToEnd, CliRunsTheReferenceDevice) {
   const std::string dir = test::TempDir();
