@@ -52,8 +52,16 @@ TEST(MemoryEstimate, PyramidAndBufferSizesByHand) {
   EXPECT_EQ(b.terms, 0u);
   EXPECT_EQ(b.Largest(), b.winners);
   const uint64_t n = 64 * 48;
+  EXPECT_EQ(b.prior, 16u);  // one unused float4 without --PatchMatch.planar_prior
   EXPECT_EQ(b.Total(), b.images + b.laplacians + b.depths + b.labels + b.boundaries +
-                           n * (16 + 4 + 4 + 4 + 32 + 4 + 12 + 4 + 12 + 4) + 2 * 16 * 4 + 3 * 12 * 4);
+                           n * (16 + 4 + 4 + 4 + 32 + 4 + 12 + 4 + 12 + 4) + 2 * 16 * 4 + 3 * 12 * 4 + 16);
+  // The planar prior: one float4 per pixel, and the photometric pass's second run has init maps.
+  options.planar_prior = true;
+  const PatchMatchPassShape photometric = PatchMatchPassShape::For(64, 48, {{64, 48}, {32, 24}}, 0, options);
+  EXPECT_TRUE(photometric.use_init && !photometric.geometric);
+  const PatchMatchBuffers p = PatchMatchBuffers::For(photometric, options);
+  EXPECT_EQ(p.prior, n * 16);
+  EXPECT_EQ(p.init_depth, n * 4);
 }
 
 // Estimate (from cameras and options only) against the bytes the allocator counted while the
@@ -82,6 +90,7 @@ TEST(MemoryEstimate, CoversWhatTheAllocatorHandsOut) {
          o->em = "on";
          o->cost_scales = 2;
        }},
+      {"planar prior", [](PatchMatchOptions* o) { o->planar_prior = true; }},
   };
   for (const Variant& variant : variants) {
     SCOPED_TRACE(variant.name);
