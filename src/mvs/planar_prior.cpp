@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <map>
 #include <utility>
 
@@ -64,6 +65,16 @@ void PlanarPriorOptions::Check() const {
   Require(min_view_cosine >= 0 && min_view_cosine < 1, "planar prior: min_view_cosine must be in [0, 1)");
   Require(max_triangle_side >= 0, "planar prior: max_triangle_side must be >= 0");
   Require(border_spacing >= 0, "planar prior: border_spacing must be >= 0");
+}
+
+void PlanarPriorOptions::Print() const {
+  std::cout << "[PlanarPrior]\n  cell_size = " << cell_size << "\n  max_vertex_cost = " << max_vertex_cost
+            << "\n  consistency_step = " << consistency_step
+            << "\n  min_consistent_neighbours = " << min_consistent_neighbours
+            << "\n  max_neighbour_deviation = " << max_neighbour_deviation
+            << "\n  max_vertex_deviation = " << max_vertex_deviation
+            << "\n  min_view_cosine = " << min_view_cosine << "\n  max_triangle_side = " << max_triangle_side
+            << "\n  border_spacing = " << border_spacing << "\n";
 }
 
 PlanarPrior BuildPlanarPrior(const PatchMatchOutput& run, const Camera& camera,

@@ -42,6 +42,7 @@ struct PlanarPriorOptions {
   int border_spacing = 20;
 
   void Check() const;  // throws Error naming the field
+  void Print() const;  // "  name = value" per field
 };
 
 struct PlanarPrior {
