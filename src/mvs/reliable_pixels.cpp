@@ -22,14 +22,39 @@ struct Features {
   cv::Mat descriptors;
 };
 
-Features DetectSift(const Image& image, int max_features) {
+// SIFT's contrast threshold is absolute (0.04 of the full intensity range), so a dark image
+// yields almost no keypoints: the walnut's images (median gray 24, 99th percentile 80) gave 15
+// keypoints per view and 2 reliable pixels per reference view, and the M-step never ran. When
+// the gray range between the 0.5th and 99.5th percentiles spans less than half of 0..255, it is
+// stretched to 0..255 first (measured on the walnut at 320 px: 15 -> 152 keypoints, 8 -> 25
+// ratio-test matches per pair). Images with a wider range are left alone: stretching those
+// only lifts weak, unstable extrema over the threshold.
+cv::Mat StretchedGray(const Image& image) {
+  const size_t n = static_cast<size_t>(image.width) * image.height;
+  std::vector<float> sorted(image.gray.begin(), image.gray.begin() + n);
+  float low = 0, high = 255;
+  if (n > 0) {
+    const size_t k_low = n / 200, k_high = n - 1 - n / 200;
+    std::nth_element(sorted.begin(), sorted.begin() + k_low, sorted.end());
+    low = sorted[k_low];
+    std::nth_element(sorted.begin(), sorted.begin() + k_high, sorted.end());
+    high = sorted[k_high];
+  }
+  const bool stretch = high - low > 1.0f && high - low < 127.5f;
+  const float scale = stretch ? 255.0f / (high - low) : 1.0f, offset = stretch ? low : 0.0f;
   cv::Mat gray(image.height, image.width, CV_8UC1);
   for (int y = 0; y < image.height; ++y) {
     uint8_t* row = gray.ptr<uint8_t>(y);
     for (int x = 0; x < image.width; ++x) {
-      row[x] = cv::saturate_cast<uint8_t>(image.gray[static_cast<size_t>(y) * image.width + x]);
+      const float v = image.gray[static_cast<size_t>(y) * image.width + x];
+      row[x] = cv::saturate_cast<uint8_t>((v - offset) * scale);
     }
   }
+  return gray;
+}
+
+Features DetectSift(const Image& image, int max_features) {
+  const cv::Mat gray = StretchedGray(image);
   Features features;
   cv::Ptr<cv::SIFT> sift = cv::SIFT::create(max_features);
   sift->detectAndCompute(gray, cv::noArray(), features.keypoints, features.descriptors);

@@ -176,6 +176,27 @@ TEST(ReliablePixels, TempleSparseRingPairAgreesWithTheKnownCameras) {
   EXPECT_THROW(ReliablePixels(ref, ref_cam.Resized(320, 240), {&src}, src_cams, options), Error);
 }
 
+// A dark, low-contrast copy of a view (gray * 0.15 + 10, like the walnut's images) must give
+// about as many keypoints as the original: SIFT's contrast threshold is absolute, so without
+// the gray-range stretch the dark copy loses most of them (measured: 15 vs 152 on the walnut).
+TEST(ReliablePixels, DarkImagesKeepTheirKeypoints) {
+  SynthOptions synth;
+  synth.num_views = 2;
+  synth.num_sparse_points = 10;
+  synth.gt_surface_points = 100;
+  synth.supersample = 1;
+  const SynthScene scene = RenderSyntheticScene(synth);
+  const Image bright = FromRgb(synth.width, synth.height, scene.views[0].rgb);
+  Image dark = bright;
+  for (float& g : dark.gray) g = std::round(g * 0.15f + 10.0f);
+  const size_t n_bright = DetectSiftKeypoints(bright, 4000).size();
+  const size_t n_dark = DetectSiftKeypoints(dark, 4000).size();
+  ASSERT_GT(n_bright, 100u);
+  // 8-bit quantisation of the dark copy (39 gray levels) costs some keypoints; 0.6 leaves room
+  // for that while failing the unstretched detector.
+  EXPECT_GT(n_dark, n_bright * 6 / 10) << n_dark << " of " << n_bright;
+}
+
 TEST(ReliablePixels, SyntheticMatchesAgreeWithGroundTruthDepth) {
   SynthOptions synth;
   synth.num_views = 5;
