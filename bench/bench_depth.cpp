@@ -27,23 +27,9 @@
 #include "sdmvs/mvs/full_method.h"
 #include "sdmvs/mvs/patch_match.h"
 #include "sdmvs/mvs/patch_match_options.h"
+#include "sdmvs/util/process_memory.h"
 
 namespace {
-
-// Peak resident set of this process in bytes (VmHWM), 0 when /proc is unavailable.
-uint64_t PeakRssBytes() {
-  std::ifstream status("/proc/self/status");
-  std::string key;
-  while (status >> key) {
-    if (key == "VmHWM:") {
-      uint64_t kib = 0;
-      status >> kib;
-      return kib * 1024;
-    }
-    status.ignore(1 << 20, '\n');
-  }
-  return 0;
-}
 
 int Run(int argc, char** argv) {
   CLI::App app("bench_depth: time the sdmvs depth stage; prints one JSON line", "bench_depth");
@@ -164,7 +150,7 @@ int Run(int argc, char** argv) {
       views_run && iterations_per_view ? compute_seconds / (views_run * iterations_per_view) : 0.0;
   json["evaluations"] = report.evaluations;
   json["evaluations_per_second"] = compute_seconds > 0 ? report.evaluations / compute_seconds : 0.0;
-  json["peak_host_rss_bytes"] = PeakRssBytes();
+  json["peak_host_rss_bytes"] = sdmvs::PeakResidentBytes();
   json["peak_device_bytes"] = report.peak_device_bytes;
   // Device time per kernel; the cost-evaluating kernels' flop from the evaluation count.
   const double cost_flops = report.evaluations * sdmvs::CostFlopsPerEvaluation(options);

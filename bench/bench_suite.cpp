@@ -40,36 +40,13 @@
 #include "sdmvs/mvs/fusion.h"
 #include "sdmvs/mvs/patch_match.h"
 #include "sdmvs/mvs/patch_match_options.h"
+#include "sdmvs/util/process_memory.h"
 #include "sdmvs/mvs/preset_options.h"
 #include "sdmvs/synth/synthetic_scene.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-// Peak resident set of this process in bytes (VmHWM), 0 when /proc is unavailable.
-uint64_t PeakRssBytes() {
-  std::ifstream status("/proc/self/status");
-  std::string key;
-  while (status >> key) {
-    if (key == "VmHWM:") {
-      uint64_t kib = 0;
-      status >> kib;
-      return kib * 1024;
-    }
-    status.ignore(1 << 20, '\n');
-  }
-  return 0;
-}
-
-// Resets VmHWM to the current RSS (Linux >= 4.0), so each scene reports its own peak; when the
-// kernel refuses, the peaks are cumulative (the JSON says so).
-bool ResetPeakRss() {
-  std::ofstream clear("/proc/self/clear_refs");
-  clear << "5";
-  clear.flush();
-  return static_cast<bool>(clear);
-}
 
 struct Scene {
   std::string name;
@@ -212,12 +189,12 @@ int Run(int argc, char** argv) {
       quick.num_geom_iterations = 1;
       sdmvs::RunDepthStage(sdmvs::LoadWorkspace(scene.path, small), quick, stage);
     }
-    const bool rss_reset = ResetPeakRss();
+    const bool rss_reset = sdmvs::ResetPeakResidentBytes();
     const auto load_start = std::chrono::steady_clock::now();
     const sdmvs::Workspace workspace = sdmvs::LoadWorkspace(scene.path, wo);
     const double load_seconds = Seconds(load_start);
     const sdmvs::DepthStageReport depth = sdmvs::RunDepthStage(workspace, options, stage);
-    const uint64_t depth_rss = PeakRssBytes();
+    const uint64_t depth_rss = sdmvs::PeakResidentBytes();
     double pixels = 0, sources = 0, pixel_sources = 0;
     for (size_t v = 0; v < workspace.model.views.size(); ++v) {
       const double p = static_cast<double>(workspace.model.views[v].camera.width) *
@@ -302,7 +279,7 @@ int Run(int argc, char** argv) {
     f["stage"] = "fusion";
     f["wall_seconds"] = fused.seconds;
     f["points"] = fused.num_points;
-    f["peak_host_rss_bytes"] = PeakRssBytes();
+    f["peak_host_rss_bytes"] = sdmvs::PeakResidentBytes();
     std::string note = std::to_string(fused.num_points) + " points";
     if (scene.has_box) {
       const sdmvs::PointCloud cloud = sdmvs::ReadPly(fused.path);

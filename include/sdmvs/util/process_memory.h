@@ -1,0 +1,16 @@
+// Host memory of this process as Linux reports it, for benchmarks and reports.
+#pragma once
+#include <cstdint>
+
+namespace sdmvs {
+
+// Peak resident set of this process in bytes (VmHWM of /proc/self/status); 0 when /proc is
+// unavailable.
+uint64_t PeakResidentBytes();
+
+// Resets the peak to the current resident set (writes "5" to /proc/self/clear_refs, Linux >=
+// 4.0), so that a later PeakResidentBytes() covers only what came after. False when the kernel
+// refuses: the peak then stays cumulative.
+bool ResetPeakResidentBytes();
+
+}  // namespace sdmvs
