@@ -21,10 +21,14 @@ TEST(ProcessMemory, PeakFollowsTouchedMemory) {
     EXPECT_GE(with_block, before + kBytes * 9 / 10);
   }
   if (!ResetPeakResidentBytes()) GTEST_SKIP() << "the kernel refuses clear_refs";
-  // The reset goes down to the current resident set. How far that is below the peak depends on
-  // the allocator (glibc unmaps the block; ASan keeps freed memory in quarantine), so only the
-  // direction is checked.
-  EXPECT_LE(PeakResidentBytes(), with_block);
+#ifdef __SANITIZE_ADDRESS__
+  // ASan keeps freed memory in its quarantine, so the block stays resident and the reset has
+  // nothing to take back (measured: the peak after the reset was 45 KB above the one before).
+  GTEST_SKIP() << "ASan's quarantine keeps the freed block resident";
+#else
+  // glibc returns a block this large to the kernel on delete, so the reset peak drops below it.
+  EXPECT_LT(PeakResidentBytes(), with_block - kBytes / 2);
+#endif
 }
 
 }  // namespace
