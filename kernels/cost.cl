@@ -11,7 +11,7 @@
 // Square patch: side L = 2 WINDOW_RADIUS + 1, samples every WINDOW_STEP pixels (36 for 11/2).
 // Deformed patch (COST_PATCH_DEFORMED): from the boundary distances (d_l, d_r, d_u, d_d) of
 // the pixel at each level, L_h = 2L (d_l + d_r) / S and L_v = 2L (d_u + d_d) / S with
-// S = d_l + d_r + d_u + d_d, each clipped to [3, 4L]; centre offset towards the instance's
+// S = d_l + d_r + d_u + d_d, each clipped to [DEFORMED_MIN_SIDE, 4L]; centre offset towards the instance's
 // interior ((d_r - d_l) / (d_l + d_r) L_h / 2, (d_d - d_u) / (d_u + d_d) L_v / 2), clipped so the
 // pixel stays inside the patch; n_h x n_v samples with n_h n_v <= the square patch's count and
 // n_h / n_v ~ L_h / L_v, spread evenly over the patch. The spatial bilateral distance is taken
@@ -24,7 +24,8 @@
 // sample maps to level 0 by * 2^l, through the level-0 homography, and back by / 2^l.
 //
 // Defines: WINDOW_RADIUS, WINDOW_STEP (pixels), SIGMA_SPATIAL, SIGMA_COLOR (floats);
-//          COST_SCALES (1..3); COST_PATCH_DEFORMED (optional); MIN_REF_VARIANCE (gray levels
+//          COST_SCALES (1..3); COST_PATCH_DEFORMED (optional) with DEFORMED_MIN_SIDE (pixels,
+//          float, default 3); MIN_REF_VARIANCE (gray levels
 //          squared, optional: reference windows flatter than this are not matched).
 
 #define SAMPLES_PER_AXIS ((2 * WINDOW_RADIUS) / WINDOW_STEP + 1)
@@ -42,6 +43,9 @@
 #endif
 #ifndef COST_SCALES
 #define COST_SCALES 1
+#endif
+#ifndef DEFORMED_MIN_SIDE
+#define DEFORMED_MIN_SIDE 3.0f
 #endif
 
 // View-table block of one view (the reference first, then the sources): per level l,
@@ -69,8 +73,8 @@ inline int WindowLayout(uchar4 b, float* ox, float* oy, float* dist) {
   const float dl = b.x, dr = b.y, du = b.z, dd = b.w;
   const float sum = dl + dr + du + dd;
   if (sum > 0.0f) {
-    Lh = clamp(2.0f * L * (dl + dr) / sum, 3.0f, 4.0f * L);
-    Lv = clamp(2.0f * L * (du + dd) / sum, 3.0f, 4.0f * L);
+    Lh = clamp(2.0f * L * (dl + dr) / sum, DEFORMED_MIN_SIDE, 4.0f * L);
+    Lv = clamp(2.0f * L * (du + dd) / sum, DEFORMED_MIN_SIDE, 4.0f * L);
     const float half_h = 0.5f * Lh - 0.5f, half_v = 0.5f * Lv - 0.5f;
     if (dl + dr > 0.0f) cx = clamp((dr - dl) / (dl + dr) * 0.5f * Lh, -half_h, half_h);
     if (du + dd > 0.0f) cy = clamp((dd - du) / (du + dd) * 0.5f * Lv, -half_v, half_v);

@@ -1,5 +1,6 @@
-// The EM M-step: closed-form vertex solution of the linear program over the bounded simplex,
-// and the KKT residual used to verify it.
+// The EM M-step: closed-form vertex solution of the linear program over the auxiliary-weight
+// budget (em_weights.h says why it is not the paper's simplex), and the KKT residual used to
+// verify it.
 #include "sdmvs/mvs/em_weights.h"
 
 #include <algorithm>
@@ -35,13 +36,14 @@ std::string WeightsText(const EmWeights& w) {
 }  // namespace
 
 void EmOptions::Check() const {
-  // eta > 1/3 leaves no feasible weights (three weights >= eta summing to 1).
-  Require(std::isfinite(eta) && eta >= 0 && eta <= 1.0f / 3.0f,
-          "EmOptions.eta " + Text(eta) + ": must be in [0, 1/3]");
   CheckWeight("w_ms", w_ms);
   CheckWeight("w_rp", w_rp);
   CheckWeight("w_pc", w_pc);
-  Require(w_ms + w_rp + w_pc > 0, "EmOptions.w_ms/w_rp/w_pc: at least one weight must be > 0");
+  Require(w_ms > 0, "EmOptions.w_ms " + Text(w_ms) + ": must be > 0 (the M-step keeps it)");
+  // eta > budget / 2 leaves no feasible weights (w_rp, w_pc >= eta summing to the budget).
+  Require(std::isfinite(eta) && eta >= 0 && eta <= 0.5f * Budget(),
+          "EmOptions.eta " + Text(eta) + ": must be in [0, (w_rp + w_pc) / 2 = " +
+              Text(0.5f * Budget()) + "]");
   Require(std::isfinite(sift_ratio) && sift_ratio > 0 && sift_ratio <= 1,
           "EmOptions.sift_ratio " + Text(sift_ratio) + ": must be in (0, 1]");
   Require(std::isfinite(max_sampson_px) && max_sampson_px > 0,
@@ -67,49 +69,53 @@ EmWeights InitialWeights(const EmOptions& options) {
   return EmWeights{options.w_ms, options.w_rp, options.w_pc};
 }
 
-std::array<double, 3> ObjectiveCoefficients(const CostTerms& terms, int* num_used) {
+namespace {
+
+// Sums of the three terms over the pixels whose terms are all finite; returns their number.
+size_t UsableSums(const CostTerms& terms, const char* which, std::array<double, 3>* sums) {
   const size_t n = terms.ms.size();
   Require(terms.rp.size() == n && terms.pc.size() == n,
-          "EM M-step: cost terms differ in length (ms " + Text(terms.ms.size()) + ", rp " +
-              Text(terms.rp.size()) + ", pc " + Text(terms.pc.size()) + ")");
-  const std::vector<float>* columns[3] = {&terms.ms, &terms.rp, &terms.pc};
-  std::vector<char> usable(n, 1);
+          std::string("EM M-step: the ") + which + " cost terms differ in length (ms " +
+              Text(terms.ms.size()) + ", rp " + Text(terms.rp.size()) + ", pc " +
+              Text(terms.pc.size()) + ")");
+  *sums = {0, 0, 0};
+  size_t used = 0;
   for (size_t p = 0; p < n; ++p) {
-    for (const auto* column : columns) usable[p] &= std::isfinite((*column)[p]) ? 1 : 0;
+    const float v[3] = {terms.ms[p], terms.rp[p], terms.pc[p]};
+    if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) continue;
+    for (int k = 0; k < 3; ++k) (*sums)[k] += v[k];
+    ++used;
   }
-  const int used = static_cast<int>(std::count(usable.begin(), usable.end(), 1));
-  if (num_used) *num_used = used;
-  std::array<double, 3> coefficients = {0, 0, 0};
-  if (used == 0) return coefficients;
+  return used;
+}
+
+}  // namespace
+
+std::array<double, 3> ObjectiveCoefficients(const CostTerms& reliable, const CostTerms& view,
+                                            int* num_used) {
+  std::array<double, 3> reliable_sum, view_sum;
+  const size_t n_reliable = UsableSums(reliable, "reliable-pixel", &reliable_sum);
+  const size_t n_view = UsableSums(view, "view", &view_sum);
+  if (num_used) *num_used = static_cast<int>(n_reliable);
+  std::array<double, 3> c = {1, 1, 1};
+  if (n_reliable == 0 || n_view == 0) return c;
   for (int k = 0; k < 3; ++k) {
-    const std::vector<float>& column = *columns[k];
-    double low = std::numeric_limits<double>::infinity();
-    double high = -low;
-    for (size_t p = 0; p < n; ++p) {
-      if (!usable[p]) continue;
-      low = std::min(low, static_cast<double>(column[p]));
-      high = std::max(high, static_cast<double>(column[p]));
-    }
-    const double range = high - low;
-    if (!(range > 0)) continue;  // constant term: normalises to 0 everywhere
-    double sum = 0;
-    for (size_t p = 0; p < n; ++p) {
-      if (usable[p]) sum += (column[p] - low) / range;
-    }
-    coefficients[k] = sum / used;
+    const double view_mean = view_sum[k] / n_view;
+    if (view_mean > 0) c[k] = (reliable_sum[k] / n_reliable) / view_mean;
   }
-  return coefficients;
+  return c;
 }
 
 double Objective(const std::array<double, 3>& c, const EmWeights& w) {
   return c[0] * w.w_ms + c[1] * w.w_rp + c[2] * w.w_pc;
 }
 
-EmWeights SolveWeights(const CostTerms& terms, const EmWeights& previous,
-                       const EmOptions& options, std::string* log_line) {
+EmWeights SolveWeights(const CostTerms& reliable, const CostTerms& view,
+                       const EmWeights& previous, const EmOptions& options,
+                       std::string* log_line) {
   options.Check();
   int used = 0;
-  const std::array<double, 3> c = ObjectiveCoefficients(terms, &used);
+  const std::array<double, 3> c = ObjectiveCoefficients(reliable, view, &used);
   if (used < options.min_pixels) {
     if (log_line) {
       *log_line = WeightsText(previous) + " (kept: n=" + Text(used) + " pixels < min_pixels " +
@@ -117,25 +123,35 @@ EmWeights SolveWeights(const CostTerms& terms, const EmWeights& previous,
     }
     return previous;
   }
-  // Strict '<' keeps the first of equal coefficients: ties go to ms, then rp, then pc.
-  int best = 0;
-  for (int k = 1; k < 3; ++k) {
-    if (c[k] < c[best]) best = k;
+  // The vertex of the budget segment with the smaller objective; '<=' gives ties to rp.
+  const float budget = options.Budget();
+  EmWeights result{options.w_ms, options.eta, options.eta};
+  if (c[1] <= c[2]) {
+    result.w_rp = budget - options.eta;
+  } else {
+    result.w_pc = budget - options.eta;
   }
-  float w[3] = {options.eta, options.eta, options.eta};
-  w[best] = 1.0f - 2.0f * options.eta;
-  const EmWeights result{w[0], w[1], w[2]};
-  if (log_line) *log_line = WeightsText(result) + " (n=" + Text(used) + " pixels)";
+  if (log_line) {
+    char ratios[96];
+    std::snprintf(ratios, sizeof(ratios), "; reliable/view mean ms %.2f rp %.2f pc %.2f", c[0],
+                  c[1], c[2]);
+    *log_line = WeightsText(result) + " (n=" + Text(used) + " pixels" + ratios + ")";
+  }
   return result;
 }
 
-EmWeights SolveWeights(const CostTerms& terms, const EmOptions& options, std::string* log_line) {
-  return SolveWeights(terms, InitialWeights(options), options, log_line);
+EmWeights SolveWeights(const CostTerms& reliable, const CostTerms& view,
+                       const EmOptions& options, std::string* log_line) {
+  return SolveWeights(reliable, view, InitialWeights(options), options, log_line);
 }
 
-double KktViolation(const std::array<double, 3>& c, const EmWeights& weights, double eta) {
-  const double w[3] = {weights.w_ms, weights.w_rp, weights.w_pc};
-  double primal = std::abs(w[0] + w[1] + w[2] - 1.0);
+double KktViolation(const std::array<double, 3>& c, const EmWeights& weights,
+                    const EmOptions& options) {
+  const double eta = options.eta;
+  const double w[2] = {weights.w_rp, weights.w_pc};
+  const double cost[2] = {c[1], c[2]};
+  double primal = std::max(std::abs(weights.w_ms - static_cast<double>(options.w_ms)),
+                           std::abs(w[0] + w[1] - static_cast<double>(options.Budget())));
   for (double wi : w) primal = std::max(primal, eta - wi);
   // With mu_i = c_i + lambda (stationarity), every other residual is the maximum of lines in
   // lambda: -(c_i + lambda) (dual feasibility) and +-(w_i - eta)(c_i + lambda) (slackness), and
@@ -143,11 +159,11 @@ double KktViolation(const std::array<double, 3>& c, const EmWeights& weights, do
   // of the lines cross (or where a line crosses 0): evaluate it at all those lambdas.
   struct Line { double slope, offset; };  // slope * lambda + offset
   std::vector<Line> lines = {{0, 0}};
-  for (int i = 0; i < 3; ++i) {
-    lines.push_back({-1, -c[i]});
+  for (int i = 0; i < 2; ++i) {
+    lines.push_back({-1, -cost[i]});
     const double s = w[i] - eta;
-    lines.push_back({s, s * c[i]});
-    lines.push_back({-s, -s * c[i]});
+    lines.push_back({s, s * cost[i]});
+    lines.push_back({-s, -s * cost[i]});
   }
   auto residual = [&](double lambda) {
     double worst = 0;
@@ -155,7 +171,7 @@ double KktViolation(const std::array<double, 3>& c, const EmWeights& weights, do
     return worst;
   };
   double best = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < 3; ++i) best = std::min(best, residual(-c[i]));
+  for (int i = 0; i < 2; ++i) best = std::min(best, residual(-cost[i]));
   for (size_t a = 0; a < lines.size(); ++a) {
     for (size_t b = a + 1; b < lines.size(); ++b) {
       const double ds = lines[a].slope - lines[b].slope;
@@ -164,10 +180,6 @@ double KktViolation(const std::array<double, 3>& c, const EmWeights& weights, do
     }
   }
   return std::max(primal, best);
-}
-
-double KktViolation(const CostTerms& terms, const EmWeights& weights, double eta) {
-  return KktViolation(ObjectiveCoefficients(terms), weights, eta);
 }
 
 }  // namespace sdmvs

@@ -40,7 +40,9 @@ std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_s
     << " -DSIGMA_SPATIAL=" << FloatLiteral(options.sigma_spatial)
     << " -DSIGMA_COLOR=" << FloatLiteral(options.sigma_color)
     << " -DCOST_SCALES=" << options.cost_scales;
-  if (options.cost_patch == "deformed") s << " -DCOST_PATCH_DEFORMED";
+  if (options.cost_patch == "deformed") {
+    s << " -DCOST_PATCH_DEFORMED -DDEFORMED_MIN_SIDE=" << FloatLiteral(options.deformed_min_side);
+  }
   if (options.refine == "none") s << " -DREFINE_NONE";
   if (options.refine == "gipuma") s << " -DREFINE_GIPUMA";
   if (options.refine == "spherical") s << " -DREFINE_SPHERICAL";

@@ -74,11 +74,19 @@ void PatchMatchOptions::Check() const {
   CheckRange("prop_scales", prop_scales, 1, 3);
   CheckNamed("domain_search", domain_search, {"auto", "balanced", "serial"});
   CheckNonNegative("min_texture", min_texture, "number of gray levels");
+  const float side = static_cast<float>(2 * window_radius + 1);
+  Require(std::isfinite(deformed_min_side) && deformed_min_side >= 3 &&
+              deformed_min_side <= 4 * side,
+          "--PatchMatch.deformed_min_side " + Text(deformed_min_side) + ": must be in [3, 4L = " +
+              Text(4 * side) + "] pixels");
   CheckNamed("refine", refine, {"none", "gipuma", "acmmp", "spherical"});
   CheckNonNegative("filter_min_cost", filter_min_cost, "cost");
   CheckNamed("em", em, {"off", "on"});
-  Require(std::isfinite(em_eta) && em_eta >= 0 && em_eta <= 1.0f / 3.0f,
-          "--PatchMatch.em_eta " + Text(em_eta) + ": must be in [0, 1/3]");
+  // The M-step splits weight_rp + weight_pc between the two terms, each at least em_eta.
+  const float em_budget = weight_rp + weight_pc;
+  Require(std::isfinite(em_eta) && em_eta >= 0 && (em == "off" || em_eta <= 0.5f * em_budget),
+          "--PatchMatch.em_eta " + Text(em_eta) + ": must be in [0, (weight_rp + weight_pc) / 2 = " +
+              Text(0.5f * em_budget) + "]");
   Require(std::isfinite(max_output_cost) && max_output_cost > 0 && max_output_cost <= 2,
           "--PatchMatch.max_output_cost " + Text(max_output_cost) +
               ": must be in (0, 2] (costs are 1 - NCC)");

@@ -16,7 +16,10 @@ void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
     const std::vector<float> terms = steps.CostTerms();
     const int W = problem.width, H = problem.height;
     const size_t N = problem.num_pixels();
-    CostTerms samples;
+    CostTerms samples, view;
+    view.ms.assign(terms.begin(), terms.begin() + N);
+    view.rp.assign(terms.begin() + N, terms.begin() + 2 * N);
+    view.pc.assign(terms.begin() + 2 * N, terms.begin() + 3 * N);
     for (const Eigen::Vector2i& p : *em_pixels) {
       if (p.x() < 0 || p.x() >= W || p.y() < 0 || p.y() >= H) continue;
       const size_t i = static_cast<size_t>(p.y()) * W + p.x();
@@ -26,11 +29,14 @@ void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
     }
     EmOptions em;
     em.eta = opt.em_eta;
+    em.w_ms = opt.weight_ms;
+    em.w_rp = opt.weight_rp;
+    em.w_pc = opt.weight_pc;
     EmWeights previous;
     previous.w_ms = w_ms;
     previous.w_rp = w_rp;
     previous.w_pc = w_pc;
-    const EmWeights solved = SolveWeights(samples, previous, em, &out->em_log);
+    const EmWeights solved = SolveWeights(samples, view, previous, em, &out->em_log);
     w_ms = solved.w_ms;
     w_rp = solved.w_rp;
     w_pc = solved.w_pc;

@@ -1,6 +1,7 @@
-// The EM M-step: the closed-form vertex against a brute-force search of the feasible triangle,
-// the KKT conditions at and away from it, scale invariance from the min-max normalisation,
-// deterministic ties, and the fallback when too few reliable pixels exist.
+// The EM M-step: the closed-form vertex against a brute-force search of the feasible segment,
+// the KKT conditions at and away from it, unit invariance of the reliable/view ratios, the
+// temple's near-zero Laplacian term not winning, deterministic ties, and the fallback when too
+// few reliable pixels exist.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,7 +15,8 @@ namespace sdmvs {
 namespace {
 
 // n pixels; term k uniform in [0, scale_k] raised to power_k (power > 1 pushes mass towards 0,
-// i.e. a smaller normalised mean), so the winner is controlled by the powers.
+// i.e. a smaller mean), so the reliable/view ratio is controlled by the powers when the view
+// set is drawn with power 1.
 CostTerms RandomTerms(int n, uint32_t seed, std::array<double, 3> power,
                       std::array<double, 3> scale = {2, 3, 2}) {
   std::mt19937 rng(seed);
@@ -29,80 +31,79 @@ CostTerms RandomTerms(int n, uint32_t seed, std::array<double, 3> power,
   return terms;
 }
 
-int ArgMax(const EmWeights& w) {
-  return w.w_ms >= w.w_rp && w.w_ms >= w.w_pc ? 0 : (w.w_rp >= w.w_pc ? 1 : 2);
+CostTerms UniformView(uint32_t seed, std::array<double, 3> scale = {2, 3, 2}) {
+  return RandomTerms(4000, seed, {1, 1, 1}, scale);
 }
 
-TEST(EmWeights, ClosedFormBeatsEveryPointOfAFineGridOfTheFeasibleTriangle) {
+// Every point of the feasible segment: w_ms fixed, w_rp + w_pc = budget, both >= eta.
+std::vector<EmWeights> FeasibleSegment(const EmOptions& o, int steps) {
+  std::vector<EmWeights> points;
+  const double free = o.Budget() - 2 * o.eta;
+  for (int i = 0; i <= steps; ++i) {
+    const double a = double(i) / steps;
+    points.push_back({o.w_ms, float(o.eta + free * a), float(o.eta + free * (1 - a))});
+  }
+  return points;
+}
+
+TEST(EmWeights, ClosedFormBeatsEveryPointOfTheFeasibleSegment) {
   EmOptions options;
-  const std::array<std::array<double, 3>, 4> powers = {
-      {{3, 1, 1}, {1, 3, 1}, {1, 1, 3}, {1.2, 1.1, 1.3}}};
+  const std::array<std::array<double, 3>, 3> powers = {{{3, 3, 1}, {1, 1, 3}, {1.2, 1.1, 1.3}}};
+  const int expected_winner[] = {1, 2, 2};  // ratio of u^p to u: 2 / (p + 1)
   for (size_t trial = 0; trial < powers.size(); ++trial) {
-    const CostTerms terms = RandomTerms(500, 7 + trial, powers[trial]);
-    const EmWeights w = SolveWeights(terms, options, nullptr);
-    EXPECT_NEAR(w.w_ms + w.w_rp + w.w_pc, 1.0, 1e-6);
-    const std::array<double, 3> c = ObjectiveCoefficients(terms);
+    const CostTerms reliable = RandomTerms(500, 7 + trial, powers[trial]);
+    const CostTerms view = UniformView(100 + trial);
+    const EmWeights w = SolveWeights(reliable, view, options, nullptr);
+    EXPECT_FLOAT_EQ(w.w_ms, options.w_ms) << "the M-step keeps the NCC weight";
+    EXPECT_NEAR(w.w_rp + w.w_pc, options.Budget(), 1e-6);
+    const std::array<double, 3> c = ObjectiveCoefficients(reliable, view);
     const double best = Objective(c, w);
-    // Feasible set: w = eta + (1 - 3 eta) * (a, b, 1 - a - b), a, b >= 0, a + b <= 1.
-    const double eta = options.eta;
-    const int steps = 400;
-    double grid_min = std::numeric_limits<double>::infinity();
-    for (int i = 0; i <= steps; ++i) {
-      for (int j = 0; i + j <= steps; ++j) {
-        const double a = double(i) / steps, b = double(j) / steps;
-        const EmWeights g{float(eta + (1 - 3 * eta) * a), float(eta + (1 - 3 * eta) * b),
-                          float(eta + (1 - 3 * eta) * (1 - a - b))};
-        grid_min = std::min(grid_min, Objective(c, g));
-        EXPECT_LE(best, Objective(c, g) + 1e-6) << "trial " << trial << " a=" << a << " b=" << b;
-      }
+    double segment_min = std::numeric_limits<double>::infinity();
+    for (const EmWeights& g : FeasibleSegment(options, 400)) {
+      segment_min = std::min(segment_min, Objective(c, g));
+      EXPECT_LE(best, Objective(c, g) + 1e-6) << "trial " << trial << " w_rp=" << g.w_rp;
     }
-    // The grid contains the vertices, so its minimum is the closed form's value.
-    EXPECT_NEAR(best, grid_min, 1e-6);
-    if (trial < 3) EXPECT_EQ(ArgMax(w), static_cast<int>(trial)) << "trial " << trial;
+    // The segment contains its end points, so its minimum is the closed form's value.
+    EXPECT_NEAR(best, segment_min, 1e-6);
+    const float winner = expected_winner[trial] == 1 ? w.w_rp : w.w_pc;
+    EXPECT_FLOAT_EQ(winner, options.Budget() - options.eta) << "trial " << trial;
   }
 }
 
 TEST(EmWeights, KktHoldsAtTheSolutionAndFailsElsewhere) {
   EmOptions options;
-  const CostTerms terms = RandomTerms(800, 3, {1, 2.5, 1.5});
-  const EmWeights w = SolveWeights(terms, options, nullptr);
-  EXPECT_FLOAT_EQ(w.w_rp, 0.8f);
-  EXPECT_LT(KktViolation(terms, w, options.eta), 1e-6);
-
-  const std::array<double, 3> c = ObjectiveCoefficients(terms);
-  const double gap = std::min(std::abs(c[0] - c[1]), std::abs(c[2] - c[1]));
-  ASSERT_GT(gap, 0.05);  // the terms differ clearly, so other points are clearly not optimal
-  // Feasible but not optimal: the other vertices, an interior point, an edge point.
-  const EmWeights others[] = {{0.8f, 0.1f, 0.1f}, {0.1f, 0.1f, 0.8f}, {0.4f, 0.3f, 0.3f},
-                              {0.1f, 0.6f, 0.3f}};
+  const CostTerms reliable = RandomTerms(800, 3, {1, 2.5, 1.5});
+  const CostTerms view = UniformView(4);
+  const EmWeights w = SolveWeights(reliable, view, options, nullptr);
+  EXPECT_FLOAT_EQ(w.w_rp, 0.3f);
+  EXPECT_FLOAT_EQ(w.w_pc, 0.1f);
+  const std::array<double, 3> c = ObjectiveCoefficients(reliable, view);
+  EXPECT_LT(KktViolation(c, w, options), 1e-6);
+  ASSERT_GT(c[2] - c[1], 0.05);  // the terms differ clearly, so other points are clearly not optimal
+  // Feasible but not optimal: the other end point and interior points.
+  const EmWeights others[] = {{1.0f, 0.1f, 0.3f}, {1.0f, 0.2f, 0.2f}, {1.0f, 0.25f, 0.15f}};
   for (const EmWeights& o : others) {
-    EXPECT_GT(KktViolation(terms, o, options.eta), 0.01)
-        << o.w_ms << " " << o.w_rp << " " << o.w_pc;
+    EXPECT_GT(KktViolation(c, o, options), 0.002) << o.w_rp << " " << o.w_pc;
   }
-  // Infeasible points violate primal feasibility.
-  EXPECT_NEAR(KktViolation(c, EmWeights{0.9f, 0.1f, 0.1f}, 0.1), 0.1, 1e-6);
-  EXPECT_NEAR(KktViolation(c, EmWeights{0.05f, 0.85f, 0.1f}, 0.1), 0.05, 1e-6);
+  // Infeasible points violate primal feasibility by the amount they are off.
+  EXPECT_NEAR(KktViolation(c, EmWeights{1.0f, 0.35f, 0.1f}, options), 0.05, 1e-6);
+  EXPECT_NEAR(KktViolation(c, EmWeights{1.0f, 0.35f, 0.05f}, options), 0.05, 1e-6);
+  EXPECT_NEAR(KktViolation(c, EmWeights{0.1f, 0.3f, 0.1f}, options), 0.9, 1e-6);
 }
 
 TEST(EmWeights, KktAgreesWithTheOptimumOnRandomCoefficients) {
-  // Independent of SolveWeights: for random coefficients, a vertex satisfies KKT iff its
-  // objective is the smallest of the three vertices'.
+  // Independent of SolveWeights: for random coefficients, an end point of the segment
+  // satisfies KKT iff its objective is the smaller of the two.
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> u(0, 1);
-  const double eta = 0.1;
+  std::uniform_real_distribution<double> u(0, 3);
+  const EmOptions options;
   for (int trial = 0; trial < 200; ++trial) {
     const std::array<double, 3> c = {u(rng), u(rng), u(rng)};
-    double values[3];
-    for (int k = 0; k < 3; ++k) {
-      float w[3] = {0.1f, 0.1f, 0.1f};
-      w[k] = 0.8f;
-      values[k] = Objective(c, EmWeights{w[0], w[1], w[2]});
-    }
-    const double best = std::min({values[0], values[1], values[2]});
-    for (int k = 0; k < 3; ++k) {
-      float w[3] = {0.1f, 0.1f, 0.1f};
-      w[k] = 0.8f;
-      const double kkt = KktViolation(c, EmWeights{w[0], w[1], w[2]}, eta);
+    const EmWeights ends[2] = {{1.0f, 0.3f, 0.1f}, {1.0f, 0.1f, 0.3f}};
+    const double values[2] = {Objective(c, ends[0]), Objective(c, ends[1])};
+    const double best = std::min(values[0], values[1]);
+    for (int k = 0; k < 2; ++k) {
+      const double kkt = KktViolation(c, ends[k], options);
       if (values[k] == best) {
         EXPECT_LT(kkt, 1e-6);
       } else if (values[k] - best > 1e-3) {
@@ -112,79 +113,106 @@ TEST(EmWeights, KktAgreesWithTheOptimumOnRandomCoefficients) {
   }
 }
 
-TEST(EmWeights, NormalisationMakesTheAnswerScaleInvariant) {
+TEST(EmWeights, CoefficientsAreFreeOfEachTermsUnit) {
   EmOptions options;
-  // pc has the smallest normalised mean but, raw and scaled by 1000, by far the largest sum:
-  // without the normalisation the weights would change.
-  CostTerms terms = RandomTerms(300, 5, {1, 1.3, 3}, {1, 1, 1});
-  const EmWeights before = SolveWeights(terms, options, nullptr);
-  EXPECT_FLOAT_EQ(before.w_pc, 0.8f);
-  for (float& v : terms.pc) v = 1000 * v + 7;
-  const EmWeights after = SolveWeights(terms, options, nullptr);
-  EXPECT_FLOAT_EQ(after.w_ms, before.w_ms);
+  CostTerms reliable = RandomTerms(300, 5, {1, 1.3, 3}, {1, 1, 1});
+  CostTerms view = UniformView(6, {1, 1, 1});
+  const std::array<double, 3> c = ObjectiveCoefficients(reliable, view);
+  const EmWeights before = SolveWeights(reliable, view, options, nullptr);
+  EXPECT_FLOAT_EQ(before.w_pc, 0.3f);
+  // pc in other units (x 1000) in both sets: the same coefficients and the same answer.
+  for (float& v : reliable.pc) v *= 1000;
+  for (float& v : view.pc) v *= 1000;
+  const std::array<double, 3> scaled = ObjectiveCoefficients(reliable, view);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(scaled[k], c[k], 1e-9 * std::abs(c[k]) + 1e-12);
+  const EmWeights after = SolveWeights(reliable, view, options, nullptr);
   EXPECT_FLOAT_EQ(after.w_rp, before.w_rp);
   EXPECT_FLOAT_EQ(after.w_pc, before.w_pc);
-  for (float& v : terms.ms) v *= 0.001f;
-  const EmWeights again = SolveWeights(terms, options, nullptr);
-  EXPECT_FLOAT_EQ(again.w_pc, 0.8f);
 }
 
-TEST(EmWeights, TiesAreBrokenInTheOrderMsRpPc) {
-  EmOptions options;
-  CostTerms terms = RandomTerms(100, 9, {2, 2, 2});
-  terms.rp = terms.ms;
-  terms.pc = terms.ms;
-  EXPECT_FLOAT_EQ(SolveWeights(terms, options, nullptr).w_ms, 0.8f);
-  // rp and pc equal, both below ms.
-  for (float& v : terms.ms) v = 2 - v;  // reversed: a larger normalised mean unless symmetric
-  const std::array<double, 3> c = ObjectiveCoefficients(terms);
-  ASSERT_GT(c[0], c[1]);
-  ASSERT_EQ(c[1], c[2]);
-  EXPECT_FLOAT_EQ(SolveWeights(terms, options, nullptr).w_rp, 0.8f);
-  // Every term constant => all normalise to 0 => a three-way tie, won by ms.
-  CostTerms flat{std::vector<float>(50, 1.5f), std::vector<float>(50, 3.0f),
-                 std::vector<float>(50, 0.0f)};
-  const EmWeights w = SolveWeights(flat, options, nullptr);
-  EXPECT_FLOAT_EQ(w.w_ms, 0.8f);
-  EXPECT_FLOAT_EQ(w.w_rp, 0.1f);
+TEST(EmWeights, ATermThatIsSmallEverywhereDoesNotWin) {
+  // The temple case: the Laplacian difference is ~0 on a black background, so its values are
+  // small, but larger on the reliable (textured) pixels than on the average pixel; the
+  // reprojection error is larger in absolute terms but much smaller where the depth is right.
+  CostTerms view, reliable;
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> u(0, 1);
+  for (int p = 0; p < 3000; ++p) {
+    const bool background = p % 4 != 0;
+    view.ms.push_back(background ? 1.5f + 0.5f * u(rng) : 0.4f * u(rng));
+    view.rp.push_back(background ? 3.0f * u(rng) : 1.0f * u(rng));
+    view.pc.push_back(background ? 0.002f * u(rng) : 0.1f * u(rng));
+  }
+  for (int p = 0; p < 100; ++p) {
+    reliable.ms.push_back(0.4f * u(rng));
+    reliable.rp.push_back(1.0f * u(rng));
+    reliable.pc.push_back(0.1f * u(rng));
+  }
+  const EmOptions options;
+  const std::array<double, 3> c = ObjectiveCoefficients(reliable, view);
+  EXPECT_GT(c[2], 1.5);  // pc is larger on the reliable pixels than on the average pixel
+  EXPECT_LT(c[1], 0.5);
+  const EmWeights w = SolveWeights(reliable, view, options, nullptr);
+  EXPECT_FLOAT_EQ(w.w_ms, 1.0f);
+  EXPECT_FLOAT_EQ(w.w_rp, 0.3f);
   EXPECT_FLOAT_EQ(w.w_pc, 0.1f);
+}
+
+TEST(EmWeights, TiesGoToRpAndAZeroTermCarriesNoInformation) {
+  EmOptions options;
+  CostTerms reliable = RandomTerms(100, 9, {2, 2, 2}, {1, 1, 1});
+  CostTerms view = UniformView(10, {1, 1, 1});
+  reliable.pc = reliable.rp;
+  view.pc = view.rp;
+  EXPECT_FLOAT_EQ(SolveWeights(reliable, view, options, nullptr).w_rp, 0.3f);
+  // A term that is 0 on every pixel has coefficient 1 (no information): the other wins.
+  std::fill(view.rp.begin(), view.rp.end(), 0.0f);
+  std::fill(reliable.rp.begin(), reliable.rp.end(), 0.0f);
+  const std::array<double, 3> c = ObjectiveCoefficients(reliable, view);
+  EXPECT_EQ(c[1], 1.0);
+  EXPECT_LT(c[2], 1.0);
+  EXPECT_FLOAT_EQ(SolveWeights(reliable, view, options, nullptr).w_pc, 0.3f);
 }
 
 TEST(EmWeights, TooFewPixelsKeepThePreviousWeights) {
   EmOptions options;
-  const CostTerms few = RandomTerms(options.min_pixels - 1, 2, {3, 1, 1});
+  const CostTerms view = UniformView(1);
+  const CostTerms few = RandomTerms(options.min_pixels - 1, 2, {1, 1, 3});
   std::string log;
-  const EmWeights previous{0.1f, 0.1f, 0.8f};
-  EmWeights w = SolveWeights(few, previous, options, &log);
-  EXPECT_FLOAT_EQ(w.w_ms, 0.1f);
-  EXPECT_FLOAT_EQ(w.w_pc, 0.8f);
-  EXPECT_EQ(log, "w_ms=0.100 w_rp=0.100 w_pc=0.800 (kept: n=29 pixels < min_pixels 30)");
+  const EmWeights previous{1.0f, 0.1f, 0.3f};
+  EmWeights w = SolveWeights(few, view, previous, options, &log);
+  EXPECT_FLOAT_EQ(w.w_rp, 0.1f);
+  EXPECT_FLOAT_EQ(w.w_pc, 0.3f);
+  EXPECT_EQ(log, "w_ms=1.000 w_rp=0.100 w_pc=0.300 (kept: n=29 pixels < min_pixels 30)");
   // Without explicit previous weights: the initial (1, 0.2, 0.2).
-  w = SolveWeights(few, options, &log);
+  w = SolveWeights(few, view, options, &log);
   EXPECT_FLOAT_EQ(w.w_ms, 1.0f);
   EXPECT_FLOAT_EQ(w.w_rp, 0.2f);
   EXPECT_FLOAT_EQ(w.w_pc, 0.2f);
 
-  // Enough pixels: solved (ms wins) and logged.
-  CostTerms enough = RandomTerms(options.min_pixels, 2, {3, 1, 1});
-  w = SolveWeights(enough, previous, options, &log);
-  EXPECT_FLOAT_EQ(w.w_ms, 0.8f);
-  EXPECT_EQ(log, "w_ms=0.800 w_rp=0.100 w_pc=0.100 (n=30 pixels)");
+  // Enough pixels: solved (rp wins) and logged with the ratios.
+  CostTerms enough = RandomTerms(options.min_pixels, 2, {1, 3, 1});
+  w = SolveWeights(enough, view, previous, options, &log);
+  EXPECT_FLOAT_EQ(w.w_rp, 0.3f);
+  EXPECT_EQ(log.rfind("w_ms=1.000 w_rp=0.300 w_pc=0.100 (n=30 pixels; reliable/view mean ms ", 0), 0u)
+      << log;
   // A non-finite term removes its pixel from the count.
   enough.rp[4] = std::numeric_limits<float>::quiet_NaN();
-  w = SolveWeights(enough, previous, options, &log);
-  EXPECT_FLOAT_EQ(w.w_pc, 0.8f);
+  w = SolveWeights(enough, view, previous, options, &log);
+  EXPECT_FLOAT_EQ(w.w_rp, 0.1f) << "29 usable pixels: kept";
   EXPECT_NE(log.find("n=29"), std::string::npos) << log;
 }
 
 TEST(EmWeights, BadInputIsAnError) {
   EmOptions options;
   CostTerms terms{{1, 2}, {1}, {1, 2}};
-  EXPECT_THROW(SolveWeights(terms, options, nullptr), Error);
-  options.eta = 0.4f;
+  const CostTerms view = UniformView(3);
+  EXPECT_THROW(SolveWeights(terms, view, options, nullptr), Error);
+  EXPECT_THROW(SolveWeights(view, terms, options, nullptr), Error);
+  options.eta = 0.21f;  // > (0.2 + 0.2) / 2: no feasible weights
   try {
     options.Check();
-    FAIL() << "eta 0.4 accepted";
+    FAIL() << "eta 0.21 accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("EmOptions.eta"), std::string::npos) << e.what();
   }

@@ -247,11 +247,14 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
   struct Config {
     int scales;
     bool deformed;
+    float min_side;  // DEFORMED_MIN_SIDE
   };
-  for (const Config config : {Config{1, false}, Config{3, false}, Config{3, true}}) {
+  for (const Config config : {Config{1, false, 3}, Config{3, false, 3}, Config{3, true, 3},
+                              Config{2, true, 7}}) {
     reference::WindowParams window;
     window.scales = config.scales;
     window.deformed = config.deformed;
+    window.min_side = config.min_side;
     const Pyramid ref = BuildPyramid(ref_image.data(), W, H, config.scales);
     const Pyramid src = BuildPyramid(src_image.data(), W, H, config.scales);
     std::vector<float> images = ref.data;
@@ -282,7 +285,9 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
     std::string options = "-cl-std=CL1.2 -DNUM_SOURCES=" + std::to_string(kSources) +
                           " -DNUM_VIEW_SAMPLES=15 -DWINDOW_RADIUS=5 -DWINDOW_STEP=2 -DSIGMA_SPATIAL=5.0f "
                           "-DSIGMA_COLOR=3.0f -DCOST_SCALES=" + std::to_string(config.scales);
-    if (config.deformed) options += " -DCOST_PATCH_DEFORMED";
+    if (config.deformed) {
+      options += " -DCOST_PATCH_DEFORMED -DDEFORMED_MIN_SIDE=" + std::to_string(config.min_side) + "f";
+    }
     int max_cost_count = 0, geom_capped = 0, stretched = 0;
     for (const DeviceInfo& device : test::TestDevices()) {
       ocl::ClContext ctx(device);

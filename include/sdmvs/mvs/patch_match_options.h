@@ -14,6 +14,8 @@ struct PatchMatchOptions {
   float sigma_color = 3.0f;          // gray levels (0..255), bilateral colour scale
   std::string cost_patch = "square";  // square | deformed (by the instance masks, §3.3)
   int cost_scales = 1;               // pyramid levels of the multi-scale cost C_ms, 1..3
+  float deformed_min_side = 3.0f;    // pixels: shortest side of a deformed patch (DESIGN: 3),
+                                     // 3..4L
   float min_texture = 0.0f;          // gray levels: weighted std of the reference window below
                                      // which a pixel is not matched (0 = only exactly flat)
   // Schedule (§3.8): random init, photometric pass, then geometric passes.
@@ -41,9 +43,10 @@ struct PatchMatchOptions {
   std::string domain_search = "auto";
   std::string refine = "acmmp";       // none | gipuma | acmmp | spherical (§3.7)
   // EM weight optimisation (§3.8): an M-step on SIFT-verified pixels before every geometric
-  // pass re-chooses (w_ms, w_rp, w_pc); the weights above are the initial ones.
+  // pass splits weight_rp + weight_pc anew between the two terms (weight_ms stays; see
+  // em_weights.h for why); the weights above are the initial ones.
   std::string em = "off";            // off | on
-  float em_eta = 0.1f;               // lower bound of every weight after an M-step
+  float em_eta = 0.1f;               // lower bound of weight_rp and weight_pc after an M-step
   // Median filter after each pass (§3.10).
   bool filter = true;                // checkerboard median filter after every pass
   float filter_min_cost = 0.001f;    // NCC cost below which a pixel is left unfiltered
@@ -68,6 +71,9 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("sigma_color", o.sigma_color, "gray levels (0..255), bilateral colour scale");
   visit("cost_patch", o.cost_patch, "matching patch: square | deformed (by the instance masks)");
   visit("cost_scales", o.cost_scales, "pyramid levels averaged into the matching cost (1..3)");
+  visit("deformed_min_side", o.deformed_min_side,
+        "pixels: shortest side of a deformed cost patch; thinner instances get a patch that "
+        "reaches past their boundary (3..4L)");
   visit("min_texture", o.min_texture,
         "gray levels: weighted std of the reference window below which a pixel is not matched");
   visit("num_iterations", o.num_iterations, "red+black sweeps of the photometric pass");
@@ -87,7 +93,7 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
         "domain argmin: auto (serial on CPUs, balanced elsewhere) | balanced (work-group reduction) | serial");
   visit("refine", o.refine, "refinement: none | gipuma | acmmp | spherical");
   visit("em", o.em, "EM weight optimisation before every geometric pass: off | on");
-  visit("em_eta", o.em_eta, "lower bound of every weight after an M-step (0..1/3)");
+  visit("em_eta", o.em_eta, "lower bound of weight_rp and weight_pc after an M-step, which keeps weight_ms and splits weight_rp + weight_pc between them (0..(weight_rp + weight_pc)/2)");
   visit("filter", o.filter, "checkerboard median filter after every pass (true | false)");
   visit("filter_min_cost", o.filter_min_cost, "cost below which a pixel is left unfiltered");
   visit("max_output_cost", o.max_output_cost, "cost above which a depth is written as 0");

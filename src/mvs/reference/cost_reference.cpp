@@ -22,8 +22,8 @@ void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,
     const float dl = b[0], dr = b[1], du = b[2], dd = b[3];
     const float sum = dl + dr + du + dd;
     if (sum > 0.0f) {
-      Lh = std::clamp(2.0f * L * (dl + dr) / sum, 3.0f, 4.0f * L);
-      Lv = std::clamp(2.0f * L * (du + dd) / sum, 3.0f, 4.0f * L);
+      Lh = std::clamp(2.0f * L * (dl + dr) / sum, window.min_side, 4.0f * L);
+      Lv = std::clamp(2.0f * L * (du + dd) / sum, window.min_side, 4.0f * L);
       const float half_h = 0.5f * Lh - 0.5f, half_v = 0.5f * Lv - 0.5f;
       if (dl + dr > 0.0f) cx = std::clamp((dr - dl) / (dl + dr) * 0.5f * Lh, -half_h, half_h);
       if (du + dd > 0.0f) cy = std::clamp((dd - du) / (du + dd) * 0.5f * Lv, -half_v, half_v);
