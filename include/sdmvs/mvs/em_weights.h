@@ -21,10 +21,11 @@
 //   reliable pixels than on the average pixel. The ratio to the view mean ranks it last.
 // - with the NCC weight free to fall to eta, the aggregated cost of a pixel shrinks ~10x and
 //   the NCC-calibrated thresholds downstream (--PatchMatch.max_output_cost 1.2, the planar
-//   prior's 0.8) accept anything: after the first M-step every background pixel of the temple
-//   had a depth (73 % of the image, none of it before). The NCC cost is the evidence the
-//   other two terms regularise, so the M-step keeps w_ms and redistributes the auxiliary
-//   weights within their initial budget.
+//   prior's 0.8) accept almost anything: on temple view 4, whose black background is 73 % of
+//   the image, 38 % of the background had a depth after the photometric pass and 100 % after
+//   the geometric passes (27 % with this M-step, 30 % without EM). The NCC cost is the
+//   evidence the other two terms regularise, so the M-step keeps w_ms and redistributes the
+//   auxiliary weights within their initial budget.
 #pragma once
 #include <array>
 #include <string>
