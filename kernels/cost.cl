@@ -25,8 +25,7 @@
 //
 // Defines: WINDOW_RADIUS, WINDOW_STEP (pixels), SIGMA_SPATIAL, SIGMA_COLOR (floats);
 //          COST_SCALES (1..3); COST_PATCH_DEFORMED (optional) with DEFORMED_MIN_SIDE (pixels,
-//          float, default 3) and DEFORM_MAX_VARIANCE (gray levels squared, optional: only
-//          windows flatter than this deform); MIN_REF_VARIANCE (gray levels
+//          float, default 3); MIN_REF_VARIANCE (gray levels
 //          squared, optional: reference windows flatter than this are not matched).
 
 #define SAMPLES_PER_AXIS ((2 * WINDOW_RADIUS) / WINDOW_STEP + 1)
@@ -104,64 +103,51 @@ inline int WindowLayout(uchar4 b, float* ox, float* oy, float* dist) {
   return k;
 }
 
-// One level of the reference window with boundary distances b (all 0: the square patch).
-inline void BuildRefLevel(__global const float* image, int w, int h, float u, float v, uchar4 b,
-                          int level, RefPatch* patch) {
-  const float spatial_scale = 1.0f / (2.0f * SIGMA_SPATIAL * SIGMA_SPATIAL);
-  const float color_scale = 1.0f / (2.0f * SIGMA_COLOR * SIGMA_COLOR);
-  float dist[NUM_SAMPLES];
-  const int n = WindowLayout(b, patch->ox[level], patch->oy[level], dist);
-  patch->count[level] = n;
-  const float centre = SampleBilinear(image, w, h, u, v);
-  float sum_w = 0.0f;
-  for (int k = 0; k < n; ++k) {
-    const float val = SampleBilinear(image, w, h, u + patch->ox[level][k], v + patch->oy[level][k]) - centre;
-    const float wgt = PortableExp(-dist[k] * spatial_scale - fabs(val) * color_scale);
-    patch->value[level][k] = val;
-    patch->weight[level][k] = wgt;
-    sum_w += wgt;
-  }
-  const float inv = 1.0f / sum_w;
-  float mean = 0.0f, sq = 0.0f;
-  for (int k = 0; k < n; ++k) {
-    patch->weight[level][k] *= inv;
-    mean += patch->weight[level][k] * patch->value[level][k];
-    sq += patch->weight[level][k] * patch->value[level][k] * patch->value[level][k];
-  }
-  for (int k = n; k < NUM_SAMPLES_PADDED; ++k) {
-    patch->ox[level][k] = 0.0f;
-    patch->oy[level][k] = 0.0f;
-    patch->value[level][k] = 0.0f;
-    patch->weight[level][k] = 0.0f;
-  }
-  patch->mean[level] = mean;
-  patch->var[level] = sq - mean * mean;
-}
-
 // info: the reference's VIEW_INFO block; boundaries: the reference's boundary distances of all
-// levels (offsets info[VIEW_INFO_EXTRA + l]); unused without COST_PATCH_DEFORMED. With
-// DEFORM_MAX_VARIANCE, a level whose square window is at least that textured keeps the square
-// window (its bilateral weights already follow colour edges); only flatter ones deform.
+// levels (offsets info[VIEW_INFO_EXTRA + l]); unused without COST_PATCH_DEFORMED.
 inline void BuildRefPatch(__global const float* images, __global const int* info,
                           __global const uchar4* boundaries, int x, int y, RefPatch* patch) {
+  const float spatial_scale = 1.0f / (2.0f * SIGMA_SPATIAL * SIGMA_SPATIAL);
+  const float color_scale = 1.0f / (2.0f * SIGMA_COLOR * SIGMA_COLOR);
   for (int level = 0; level < COST_SCALES; ++level) {
     const int w = info[3 * level], h = info[3 * level + 1];
     __global const float* image = images + info[3 * level + 2];
     const float scale = 1.0f / (float)(1 << level);
     const float u = ((float)x + 0.5f) * scale, v = ((float)y + 0.5f) * scale;
+    uchar4 b = (uchar4)(0, 0, 0, 0);
 #ifdef COST_PATCH_DEFORMED
     const int lx = min(x >> level, w - 1), ly = min(y >> level, h - 1);
-    const uchar4 b = boundaries[info[VIEW_INFO_EXTRA + level] + ly * w + lx];
-#ifdef DEFORM_MAX_VARIANCE
-    BuildRefLevel(image, w, h, u, v, (uchar4)(0, 0, 0, 0), level, patch);
-    if (patch->var[level] < DEFORM_MAX_VARIANCE) BuildRefLevel(image, w, h, u, v, b, level, patch);
-#else
-    BuildRefLevel(image, w, h, u, v, b, level, patch);
-#endif
+    b = boundaries[info[VIEW_INFO_EXTRA + level] + ly * w + lx];
 #else
     (void)boundaries;
-    BuildRefLevel(image, w, h, u, v, (uchar4)(0, 0, 0, 0), level, patch);
 #endif
+    float dist[NUM_SAMPLES];
+    const int n = WindowLayout(b, patch->ox[level], patch->oy[level], dist);
+    patch->count[level] = n;
+    const float centre = SampleBilinear(image, w, h, u, v);
+    float sum_w = 0.0f;
+    for (int k = 0; k < n; ++k) {
+      const float val = SampleBilinear(image, w, h, u + patch->ox[level][k], v + patch->oy[level][k]) - centre;
+      const float wgt = PortableExp(-dist[k] * spatial_scale - fabs(val) * color_scale);
+      patch->value[level][k] = val;
+      patch->weight[level][k] = wgt;
+      sum_w += wgt;
+    }
+    const float inv = 1.0f / sum_w;
+    float mean = 0.0f, sq = 0.0f;
+    for (int k = 0; k < n; ++k) {
+      patch->weight[level][k] *= inv;
+      mean += patch->weight[level][k] * patch->value[level][k];
+      sq += patch->weight[level][k] * patch->value[level][k] * patch->value[level][k];
+    }
+    for (int k = n; k < NUM_SAMPLES_PADDED; ++k) {
+      patch->ox[level][k] = 0.0f;
+      patch->oy[level][k] = 0.0f;
+      patch->value[level][k] = 0.0f;
+      patch->weight[level][k] = 0.0f;
+    }
+    patch->mean[level] = mean;
+    patch->var[level] = sq - mean * mean;
   }
 }
 

@@ -42,10 +42,6 @@ std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_s
     << " -DCOST_SCALES=" << options.cost_scales;
   if (options.cost_patch == "deformed") {
     s << " -DCOST_PATCH_DEFORMED -DDEFORMED_MIN_SIDE=" << FloatLiteral(options.deformed_min_side);
-    if (options.deform_max_texture > 0) {
-      s << " -DDEFORM_MAX_VARIANCE="
-        << FloatLiteral(options.deform_max_texture * options.deform_max_texture);
-    }
   }
   if (options.refine == "none") s << " -DREFINE_NONE";
   if (options.refine == "gipuma") s << " -DREFINE_GIPUMA";

@@ -74,7 +74,6 @@ void PatchMatchOptions::Check() const {
   CheckRange("prop_scales", prop_scales, 1, 3);
   CheckNamed("domain_search", domain_search, {"auto", "balanced", "serial"});
   CheckNonNegative("min_texture", min_texture, "number of gray levels");
-  CheckNonNegative("deform_max_texture", deform_max_texture, "number of gray levels");
   const float side = static_cast<float>(2 * window_radius + 1);
   Require(std::isfinite(deformed_min_side) && deformed_min_side >= 3 &&
               deformed_min_side <= 4 * side,

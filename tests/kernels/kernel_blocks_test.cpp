@@ -247,17 +247,14 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
   struct Config {
     int scales;
     bool deformed;
-    float min_side;             // DEFORMED_MIN_SIDE
-    float deform_max_variance;  // DEFORM_MAX_VARIANCE, 0 = not defined
+    float min_side;  // DEFORMED_MIN_SIDE
   };
-  for (const Config config : {Config{1, false, 3, 0}, Config{3, false, 3, 0},
-                              Config{3, true, 3, 0}, Config{2, true, 7, 0},
-                              Config{2, true, 11, 400}}) {
+  for (const Config config : {Config{1, false, 3}, Config{3, false, 3}, Config{3, true, 3},
+                              Config{2, true, 7}}) {
     reference::WindowParams window;
     window.scales = config.scales;
     window.deformed = config.deformed;
     window.min_side = config.min_side;
-    window.deform_max_variance = config.deform_max_variance;
     const Pyramid ref = BuildPyramid(ref_image.data(), W, H, config.scales);
     const Pyramid src = BuildPyramid(src_image.data(), W, H, config.scales);
     std::vector<float> images = ref.data;
@@ -290,11 +287,8 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
                           "-DSIGMA_COLOR=3.0f -DCOST_SCALES=" + std::to_string(config.scales);
     if (config.deformed) {
       options += " -DCOST_PATCH_DEFORMED -DDEFORMED_MIN_SIDE=" + std::to_string(config.min_side) + "f";
-      if (config.deform_max_variance > 0) {
-        options += " -DDEFORM_MAX_VARIANCE=" + std::to_string(config.deform_max_variance) + "f";
-      }
     }
-    int max_cost_count = 0, geom_capped = 0, stretched = 0, square = 0;
+    int max_cost_count = 0, geom_capped = 0, stretched = 0;
     for (const DeviceInfo& device : test::TestDevices()) {
       ocl::ClContext ctx(device);
       cl::Program& program = ctx.Program(kFiles, options);
@@ -331,15 +325,12 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
         max_cost_count += want == reference::kCostMax;
         geom_capped += geom == 3.0f;
         stretched += patch[0].ox.size() != 36u;
-        square += patch[0].ox.size() == 36u;
       }
     }
     // The sample must exercise both branches of each term (and deformation where enabled).
     EXPECT_GT(max_cost_count, 0);
     EXPECT_GT(geom_capped, 0);
     if (config.deformed) EXPECT_GT(stretched, 0);
-    // With the texture gate, both kinds of window must occur among the sampled pixels.
-    if (config.deform_max_variance > 0) EXPECT_GT(square, 0);
   }
 }
 

@@ -16,8 +16,6 @@ struct PatchMatchOptions {
   int cost_scales = 1;               // pyramid levels of the multi-scale cost C_ms, 1..3
   float deformed_min_side = 3.0f;    // pixels: shortest side of a deformed patch (DESIGN: 3),
                                      // 3..4L
-  float deform_max_texture = 0.0f;   // gray levels: weighted std of the square window from
-                                     // which on it stays square (0 = every window deforms)
   float min_texture = 0.0f;          // gray levels: weighted std of the reference window below
                                      // which a pixel is not matched (0 = only exactly flat)
   // Schedule (§3.8): random init, photometric pass, then geometric passes.
@@ -76,9 +74,6 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("deformed_min_side", o.deformed_min_side,
         "pixels: shortest side of a deformed cost patch; thinner instances get a patch that "
         "reaches past their boundary (3..4L)");
-  visit("deform_max_texture", o.deform_max_texture,
-        "gray levels: a square cost window at least this textured (weighted std) is not "
-        "deformed; 0 = every window deforms");
   visit("min_texture", o.min_texture,
         "gray levels: weighted std of the reference window below which a pixel is not matched");
   visit("num_iterations", o.num_iterations, "red+black sweeps of the photometric pass");

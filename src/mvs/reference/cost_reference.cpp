@@ -50,60 +50,42 @@ void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,
   }
 }
 
-namespace {
-
-void BuildRefLevel(const float* image, int width, int height, float u, float v,
-                   const std::array<uint8_t, 4>& b, const WindowParams& window, RefPatchLevel* p) {
-  const float spatial_scale = 1.0f / (2.0f * window.sigma_spatial * window.sigma_spatial);
-  const float color_scale = 1.0f / (2.0f * window.sigma_color * window.sigma_color);
-  std::vector<float> dist;
-  WindowLayout(b, window, &p->ox, &p->oy, &dist);
-  p->value.clear();
-  p->weight.clear();
-  const float centre = SampleBilinear(image, width, height, u, v);
-  float sum_w = 0.0f;
-  for (size_t k = 0; k < p->ox.size(); ++k) {
-    const float val = SampleBilinear(image, width, height, u + p->ox[k], v + p->oy[k]) - centre;
-    const float wgt = PortableExp(-dist[k] * spatial_scale - std::fabs(val) * color_scale);
-    p->value.push_back(val);
-    p->weight.push_back(wgt);
-    sum_w += wgt;
-  }
-  const float inv = 1.0f / sum_w;
-  float mean = 0.0f, sq = 0.0f;
-  for (size_t k = 0; k < p->value.size(); ++k) {
-    p->weight[k] *= inv;
-    mean += p->weight[k] * p->value[k];
-    sq += p->weight[k] * p->value[k] * p->value[k];
-  }
-  p->mean = mean;
-  p->var = sq - mean * mean;
-}
-
-}  // namespace
-
 RefPatch BuildRefPatch(const Pyramid& ref, const std::vector<std::vector<std::array<uint8_t, 4>>>& boundaries,
                        int x, int y, const WindowParams& window) {
+  const float spatial_scale = 1.0f / (2.0f * window.sigma_spatial * window.sigma_spatial);
+  const float color_scale = 1.0f / (2.0f * window.sigma_color * window.sigma_color);
   RefPatch patch(window.scales);
-  const std::array<uint8_t, 4> square{0, 0, 0, 0};
   for (int level = 0; level < window.scales; ++level) {
     const PyramidLevel& L = ref.levels[level];
     const float* image = ref.data.data() + L.offset;
     const float scale = 1.0f / static_cast<float>(1 << level);
     const float u = (static_cast<float>(x) + 0.5f) * scale, v = (static_cast<float>(y) + 0.5f) * scale;
+    std::array<uint8_t, 4> b{0, 0, 0, 0};
+    if (window.deformed) {
+      const int lx = std::min(x >> level, L.width - 1), ly = std::min(y >> level, L.height - 1);
+      b = boundaries[level][ly * L.width + lx];
+    }
     RefPatchLevel& p = patch[level];
-    if (!window.deformed) {
-      BuildRefLevel(image, L.width, L.height, u, v, square, window, &p);
-      continue;
+    std::vector<float> dist;
+    WindowLayout(b, window, &p.ox, &p.oy, &dist);
+    const float centre = SampleBilinear(image, L.width, L.height, u, v);
+    float sum_w = 0.0f;
+    for (size_t k = 0; k < p.ox.size(); ++k) {
+      const float val = SampleBilinear(image, L.width, L.height, u + p.ox[k], v + p.oy[k]) - centre;
+      const float wgt = PortableExp(-dist[k] * spatial_scale - std::fabs(val) * color_scale);
+      p.value.push_back(val);
+      p.weight.push_back(wgt);
+      sum_w += wgt;
     }
-    const int lx = std::min(x >> level, L.width - 1), ly = std::min(y >> level, L.height - 1);
-    const std::array<uint8_t, 4>& b = boundaries[level][ly * L.width + lx];
-    if (window.deform_max_variance > 0) {
-      BuildRefLevel(image, L.width, L.height, u, v, square, window, &p);
-      if (p.var < window.deform_max_variance) BuildRefLevel(image, L.width, L.height, u, v, b, window, &p);
-    } else {
-      BuildRefLevel(image, L.width, L.height, u, v, b, window, &p);
+    const float inv = 1.0f / sum_w;
+    float mean = 0.0f, sq = 0.0f;
+    for (size_t k = 0; k < p.value.size(); ++k) {
+      p.weight[k] *= inv;
+      mean += p.weight[k] * p.value[k];
+      sq += p.weight[k] * p.value[k] * p.value[k];
     }
+    p.mean = mean;
+    p.var = sq - mean * mean;
   }
   return patch;
 }

@@ -23,7 +23,6 @@ struct WindowParams {
   int scales = 1;            // COST_SCALES
   bool deformed = false;     // COST_PATCH_DEFORMED
   float min_side = 3.0f;     // pixels, DEFORMED_MIN_SIDE
-  float deform_max_variance = 0.0f;  // gray levels squared, DEFORM_MAX_VARIANCE (0 = always)
   int SamplesPerAxis() const { return (2 * radius) / step + 1; }
 };
 
