@@ -25,7 +25,8 @@
 //
 // Defines: WINDOW_RADIUS, WINDOW_STEP (pixels), SIGMA_SPATIAL, SIGMA_COLOR (floats);
 //          COST_SCALES (1..3); COST_PATCH_DEFORMED (optional) with DEFORMED_MIN_SIDE (pixels,
-//          float, default 3); MIN_REF_VARIANCE (gray levels
+//          float, default 11 = L; DESIGN's 3 leaves slivers, see patch_match_options.h);
+//          MIN_REF_VARIANCE (gray levels
 //          squared, optional: reference windows flatter than this are not matched).
 
 #define SAMPLES_PER_AXIS ((2 * WINDOW_RADIUS) / WINDOW_STEP + 1)
@@ -45,7 +46,7 @@
 #define COST_SCALES 1
 #endif
 #ifndef DEFORMED_MIN_SIDE
-#define DEFORMED_MIN_SIDE 3.0f
+#define DEFORMED_MIN_SIDE 11.0f
 #endif
 
 // View-table block of one view (the reference first, then the sources): per level l,

@@ -250,7 +250,7 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
     float min_side;  // DEFORMED_MIN_SIDE
   };
   for (const Config config : {Config{1, false, 3}, Config{3, false, 3}, Config{3, true, 3},
-                              Config{2, true, 7}}) {
+                              Config{2, true, 11}}) {
     reference::WindowParams window;
     window.scales = config.scales;
     window.deformed = config.deformed;

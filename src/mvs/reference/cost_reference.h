@@ -22,7 +22,7 @@ struct WindowParams {
   float min_ref_variance = 1e-5f;  // gray levels squared
   int scales = 1;            // COST_SCALES
   bool deformed = false;     // COST_PATCH_DEFORMED
-  float min_side = 3.0f;     // pixels, DEFORMED_MIN_SIDE
+  float min_side = 11.0f;    // pixels, DEFORMED_MIN_SIDE
   int SamplesPerAxis() const { return (2 * radius) / step + 1; }
 };
 
