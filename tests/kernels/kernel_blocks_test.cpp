@@ -352,7 +352,16 @@ TEST(KernelBlocks, DeformedWindowKeepsSquareForSquareInstancesAndBudget) {
   const float max_y = *std::max_element(oy.begin(), oy.end());
   EXPECT_LE(min_x, 0.5f);
   EXPECT_GT(max_x, 15.0f);
-  EXPECT_LT(max_y, 5.0f);
+  // Not thinner than the square patch (min_side 11 = L): the rows still span -5..5.
+  EXPECT_NEAR(max_y, 5.0f, 1e-4f);
+  // DESIGN's clip at 3 instead: a 3-pixel sliver.
+  {
+    reference::WindowParams sliver = window;
+    sliver.min_side = 3.0f;
+    std::vector<float> sx, sy, sd;
+    reference::WindowLayout({1, 120, 4, 4}, sliver, &sx, &sy, &sd);
+    EXPECT_LE(*std::max_element(sy.begin(), sy.end()), 1.0f + 1e-4f);
+  }
   std::mt19937 rng(4);
   std::uniform_int_distribution<int> ub(0, 255);
   for (int t = 0; t < 1000; ++t) {
