@@ -3,10 +3,7 @@
 // What it computes: CheckerboardMedianFilter replaces the depth of each pixel of one colour
 // (whose cost is >= min_cost) by the median of its own depth and the depths of up to 20
 // neighbours (axis offsets 1, 3, 5 and the 8 knight moves, all of the other colour), keeping
-// its normal. With same_label, only neighbours with the pixel's own instance label count
-// (labels: the reference's level-0 labels), so the median does not pull a pixel next to an
-// instance boundary over to the other side's depth. ExportMaps writes depth (camera z),
-// normal (3 planes) and cost.
+// its normal. ExportMaps writes depth (camera z), normal (3 planes) and cost.
 //
 // Defines: none.
 
@@ -17,8 +14,7 @@ __constant int kFilterOffsets[FILTER_MAX_VALUES - 1][2] = {
     {0, -5}, {0, 5}, {-1, -2}, {1, -2}, {-1, 2}, {1, 2}, {-2, -1}, {2, -1}, {-2, 1}, {2, 1}};
 
 __kernel void CheckerboardMedianFilter(int width, int height, float4 K, __global float4* planes,
-                                       __global const float* costs, float min_cost, int color,
-                                       __global const ushort* labels, int same_label) {
+                                       __global const float* costs, float min_cost, int color) {
   const int y = get_global_id(1);
   const int x = 2 * get_global_id(0) + ((y & 1) ^ color);
   if (y >= height || x >= width) return;
@@ -32,7 +28,6 @@ __kernel void CheckerboardMedianFilter(int width, int height, float4 K, __global
   for (int k = 0; k < FILTER_MAX_VALUES - 1; ++k) {
     const int xx = x + kFilterOffsets[k][0], yy = y + kFilterOffsets[k][1];
     if (xx < 0 || xx >= width || yy < 0 || yy >= height) continue;
-    if (same_label && labels[yy * width + xx] != labels[center]) continue;
     values[n++] = DepthFromPlane(K, planes[yy * width + xx], (float)xx + 0.5f, (float)yy + 0.5f);
   }
   for (int i = 1; i < n; ++i) {  // insertion sort: n <= 21

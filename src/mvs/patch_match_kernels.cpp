@@ -234,8 +234,6 @@ void KernelSteps::Filter(int color) {
   filter_.setArg(4, costs_);
   filter_.setArg(5, options_.filter_min_cost);
   filter_.setArg(6, cl_int(color));
-  filter_.setArg(7, labels_);
-  filter_.setArg(8, cl_int(FilterWithinInstances(options_, p_) ? 1 : 0));
   ctx_.Launch(filter_, cl::NDRange(RoundUp((p_.width + 1) / 2, 16), RoundUp(p_.height, 4)),
               cl::NDRange(16, 4));
 }

@@ -65,12 +65,6 @@ struct PackedProblem {
   size_t num_pixels() const { return static_cast<size_t>(width) * height; }
 };
 
-// Whether the median filter of this problem keeps to instances: --PatchMatch.filter_same_instance
-// and instance labels packed (their level 0 is the first width x height entries).
-inline bool FilterWithinInstances(const PatchMatchOptions& options, const PackedProblem& p) {
-  return options.filter_same_instance && p.boundary_levels > 0 && p.labels.size() >= p.num_pixels();
-}
-
 // Checks the input (sources 1..32, depth range, sizes of maps and labels) and packs it; throws
 // Error naming the view and the knob to change.
 PackedProblem PackProblem(const PatchMatchInput& input, const PatchMatchOptions& options);

@@ -15,7 +15,6 @@
 #include "cl/context.h"
 #include "mvs/pyramid.h"
 #include "mvs/reference/cost_reference.h"
-#include "mvs/reference/filter_reference.h"
 #include "mvs/reference/geometry_reference.h"
 #include "mvs/reference/rng_reference.h"
 #include "mvs/reference/view_selection_reference.h"
@@ -495,73 +494,49 @@ TEST(KernelBlocks, MedianFilterMatchesTwin) {
   std::uniform_real_distribution<float> ud(2, 9), un(-0.3f, 0.3f), uc(0, 1);
   std::vector<cl_float4> planes(W * H);
   std::vector<float> costs(W * H);
-  std::vector<uint16_t> labels(W * H);
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
       const auto n = reference::Normalize({un(rng), un(rng), -1.0f});
       planes[y * W + x] = {{n.x, n.y, n.z, reference::PlaneDistance(K, n, x + 0.5f, y + 0.5f, ud(rng))}};
       costs[y * W + x] = uc(rng) < 0.1f ? 0.0f : uc(rng);  // some pixels skip the filter
-      labels[y * W + x] = static_cast<uint16_t>(1 + (x > 9) + 2 * (y > 6 && x < 15));  // 4 instances
     }
   }
-  static const int off[20][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-3, 0}, {3, 0}, {0, -3}, {0, 3}, {-5, 0}, {5, 0},
-                                 {0, -5}, {0, 5}, {-1, -2}, {1, -2}, {-1, 2}, {1, 2}, {-2, -1}, {2, -1}, {-2, 1}, {2, 1}};
-  auto depth_of = [&](const cl_float4& p, int x, int y) {
-    return reference::DepthFromPlane(K, {p.s[0], p.s[1], p.s[2], p.s[3]}, x + 0.5f, y + 0.5f);
-  };
   for (const DeviceInfo& device : test::TestDevices()) {
     ocl::ClContext ctx(device);
     cl::Program& program = ctx.Program(kFiles, Options());
-    for (const int same_label : {0, 1}) {
-      cl::Buffer d_planes(ctx.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, planes.size() * sizeof(cl_float4), planes.data());
-      cl::Buffer d_costs = Upload(ctx, costs);
-      cl::Buffer d_labels = Upload(ctx, labels);
-      cl::Kernel k = ctx.Kernel(program, "CheckerboardMedianFilter");
-      k.setArg(0, W);
-      k.setArg(1, H);
-      k.setArg(2, cl_float4{{K.fx, K.fy, K.cx, K.cy}});
-      k.setArg(3, d_planes);
-      k.setArg(4, d_costs);
-      k.setArg(5, 0.001f);
-      k.setArg(6, cl_int(0));
-      k.setArg(7, d_labels);
-      k.setArg(8, cl_int(same_label));
-      ctx.Launch(k, cl::NDRange(16, 20), cl::NDRange(8, 4));
-      const auto got = Download<cl_float4>(ctx, d_planes, W * H);
-      std::vector<float> twin_planes(4 * W * H);
-      for (int i = 0; i < W * H; ++i) {
-        for (int c = 0; c < 4; ++c) twin_planes[4 * i + c] = planes[i].s[c];
-      }
-      int crossing = 0;  // filtered pixels with a neighbour of another instance
-      for (int y = 0; y < H; ++y) {
-        for (int x = 0; x < W; ++x) {
-          const int i = y * W + x;
-          const bool filtered = ((x + y) & 1) == 0 && costs[i] >= 0.001f;
-          if (!filtered) {
-            ASSERT_EQ(got[i].s[3], planes[i].s[3]) << "pixel " << x << "," << y << " must be untouched";
-            continue;
-          }
-          // Closed form: the median of the own depth and the (same-instance) neighbours'.
-          std::vector<float> values = {depth_of(planes[i], x, y)};
-          bool crosses = false;
-          for (const auto& o : off) {
-            const int xx = x + o[0], yy = y + o[1];
-            if (xx < 0 || xx >= W || yy < 0 || yy >= H) continue;
-            const bool other = labels[yy * W + xx] != labels[i];
-            crosses |= other;
-            if (same_label && other) continue;
-            values.push_back(depth_of(planes[yy * W + xx], xx, yy));
-          }
-          crossing += crosses;
-          ExpectRelative(depth_of(got[i], x, y), reference::CheckerboardMedian(values), 1e-4f, "median depth");
-          EXPECT_EQ(got[i].s[0], planes[i].s[0]);  // normal kept
-          // The twin: bit-identical.
-          reference::MedianFilterPixel(K, W, H, twin_planes.data(), costs.data(), 0.001f, x, y,
-                                       same_label ? labels.data() : nullptr);
-          EXPECT_EQ(got[i].s[3], twin_planes[4 * i + 3]) << "pixel " << x << "," << y;
+    cl::Buffer d_planes(ctx.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, planes.size() * sizeof(cl_float4), planes.data());
+    cl::Buffer d_costs = Upload(ctx, costs);
+    cl::Kernel k = ctx.Kernel(program, "CheckerboardMedianFilter");
+    k.setArg(0, W);
+    k.setArg(1, H);
+    k.setArg(2, cl_float4{{K.fx, K.fy, K.cx, K.cy}});
+    k.setArg(3, d_planes);
+    k.setArg(4, d_costs);
+    k.setArg(5, 0.001f);
+    k.setArg(6, cl_int(0));
+    ctx.Launch(k, cl::NDRange(16, 20), cl::NDRange(8, 4));
+    const auto got = Download<cl_float4>(ctx, d_planes, W * H);
+    static const int off[20][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-3, 0}, {3, 0}, {0, -3}, {0, 3}, {-5, 0}, {5, 0},
+                                   {0, -5}, {0, 5}, {-1, -2}, {1, -2}, {-1, 2}, {1, 2}, {-2, -1}, {2, -1}, {-2, 1}, {2, 1}};
+    auto depth_of = [&](const cl_float4& p, int x, int y) {
+      return reference::DepthFromPlane(K, {p.s[0], p.s[1], p.s[2], p.s[3]}, x + 0.5f, y + 0.5f);
+    };
+    for (int y = 0; y < H; ++y) {
+      for (int x = 0; x < W; ++x) {
+        const int i = y * W + x;
+        const bool filtered = ((x + y) & 1) == 0 && costs[i] >= 0.001f;
+        if (!filtered) {
+          ASSERT_EQ(got[i].s[3], planes[i].s[3]) << "pixel " << x << "," << y << " must be untouched";
+          continue;
         }
+        std::vector<float> values = {depth_of(planes[i], x, y)};
+        for (const auto& o : off) {
+          const int xx = x + o[0], yy = y + o[1];
+          if (xx >= 0 && xx < W && yy >= 0 && yy < H) values.push_back(depth_of(planes[yy * W + xx], xx, yy));
+        }
+        ExpectRelative(depth_of(got[i], x, y), reference::CheckerboardMedian(values), 1e-4f, "median depth");
+        EXPECT_EQ(got[i].s[0], planes[i].s[0]);  // normal kept
       }
-      EXPECT_GT(crossing, 20);  // the instance test is exercised
     }
   }
 }

@@ -55,10 +55,6 @@ struct PatchMatchOptions {
   // Median filter after each pass (§3.10).
   bool filter = true;                // checkerboard median filter after every pass
   float filter_min_cost = 0.001f;    // NCC cost below which a pixel is left unfiltered
-  // With instance masks in use (deformed cost patch or propagation), the median takes only
-  // neighbours of the pixel's own instance. DESIGN's filter takes all 20; on the synthetic
-  // textured scene (--method sdmvs, planar prior) that crossing cost 1 point within 1 %.
-  bool filter_same_instance = true;  // true | false
   // Output.
   float max_output_cost = 1.2f;      // aggregated cost above which the depth is written as 0
   uint64_t seed = 0;                 // RNG key: same seed => identical maps on one device
@@ -105,9 +101,6 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("em_eta", o.em_eta, "lower bound of weight_rp and weight_pc after an M-step, which keeps weight_ms and splits weight_rp + weight_pc between them (0..(weight_rp + weight_pc)/2)");
   visit("filter", o.filter, "checkerboard median filter after every pass (true | false)");
   visit("filter_min_cost", o.filter_min_cost, "cost below which a pixel is left unfiltered");
-  visit("filter_same_instance", o.filter_same_instance,
-        "median filter over neighbours of the pixel's own instance only, when instance masks "
-        "are in use (true | false)");
   visit("max_output_cost", o.max_output_cost, "cost above which a depth is written as 0");
   visit("seed", o.seed, "RNG key: the same seed gives identical maps on one device");
 }

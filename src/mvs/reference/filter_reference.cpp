@@ -18,7 +18,7 @@ Vec4 PlaneAt(const float* planes, int index) {
 }  // namespace
 
 void MedianFilterPixel(const Intrinsics& K, int width, int height, float* planes, const float* costs,
-                       float min_cost, int x, int y, const uint16_t* labels) {
+                       float min_cost, int x, int y) {
   const int center = y * width + x;
   if (costs[center] < min_cost) return;
   const Vec4 plane = PlaneAt(planes, center);
@@ -29,7 +29,6 @@ void MedianFilterPixel(const Intrinsics& K, int width, int height, float* planes
   for (int k = 0; k < kFilterMaxValues - 1; ++k) {
     const int xx = x + kFilterOffsets[k][0], yy = y + kFilterOffsets[k][1];
     if (xx < 0 || xx >= width || yy < 0 || yy >= height) continue;
-    if (labels && labels[yy * width + xx] != labels[center]) continue;
     values[n++] = DepthFromPlane(K, PlaneAt(planes, yy * width + xx), static_cast<float>(xx) + 0.5f,
                                  static_cast<float>(yy) + 0.5f);
   }

@@ -104,11 +104,10 @@ void ReferenceSteps::Update(int color, int iteration) {
 }
 
 void ReferenceSteps::Filter(int color) {
-  const uint16_t* labels = FilterWithinInstances(options_, p_) ? p_.labels.data() : nullptr;
   for (int y = 0; y < p_.height; ++y) {
     for (int x = (y & 1) ^ color; x < p_.width; x += 2) {
       MedianFilterPixel(pb_.K, p_.width, p_.height, h_.planes.data(), h_.costs.data(),
-                        options_.filter_min_cost, x, y, labels);
+                        options_.filter_min_cost, x, y);
     }
   }
 }
