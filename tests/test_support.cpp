@@ -96,4 +96,12 @@ std::string WriteTinySyntheticScene(const std::string& dir, const std::string& n
   return root;
 }
 
+DepthStageOptions QuietDepthStage(const std::string& device) {
+  DepthStageOptions stage;
+  if (!device.empty()) stage.device = device;
+  stage.quiet = true;
+  stage.write_previews = false;
+  return stage;
+}
+
 }  // namespace sdmvs::test

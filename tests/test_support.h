@@ -6,6 +6,7 @@
 
 #include "sdmvs/cl/devices.h"
 #include "sdmvs/core/model.h"
+#include "sdmvs/mvs/depth_stage.h"
 
 namespace sdmvs::test {
 
@@ -27,5 +28,7 @@ Model TinyModel(const std::string& image_extension = ".png");
 // into dir/name and returns that folder: enough for the depth stage to run in seconds.
 std::string WriteTinySyntheticScene(const std::string& dir, const std::string& name, int views,
                                     int width, int height);
+// Depth-stage options for tests: no per-view lines, no preview PNGs; on `device` ("" = auto).
+DepthStageOptions QuietDepthStage(const std::string& device = "");
 
 }  // namespace sdmvs::test

@@ -89,10 +89,7 @@ TEST(MemoryEstimate, CoversWhatTheAllocatorHandsOut) {
     WorkspaceOptions workspace_options;
     workspace_options.output_path = dir + "/out_" + std::to_string(&variant - variants.data());
     const Workspace ws = LoadWorkspace(root, workspace_options);
-    DepthStageOptions stage;
-    stage.device = devices[0].Id();
-    stage.quiet = true;
-    stage.write_previews = false;
+    DepthStageOptions stage = test::QuietDepthStage(devices[0].Id());
     stage.segmentation.method = "sam";  // the scene's masks
     const DepthStageMemory estimate = EstimateDepthStageMemory(ws, options, stage);
     EXPECT_EQ(estimate.passes, 3 * (1 + options.num_geom_passes));

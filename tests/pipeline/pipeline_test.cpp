@@ -36,13 +36,6 @@ PatchMatchOptions TestOptions() {
   return o;
 }
 
-DepthStageOptions QuietStage() {
-  DepthStageOptions s;
-  s.quiet = true;
-  s.write_previews = false;
-  return s;
-}
-
 TEST(Pipeline, SyntheticTexturedSceneMeetsGroundTruth) {
   if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
   const std::string dir = test::TempDir();
@@ -57,7 +50,7 @@ TEST(Pipeline, SyntheticTexturedSceneMeetsGroundTruth) {
   WorkspaceOptions wo;
   const Workspace ws = LoadWorkspace(dir, wo);
   ASSERT_EQ(ws.model.views.size(), 6u);
-  const DepthStageReport report = RunDepthStage(ws, TestOptions(), QuietStage());
+  const DepthStageReport report = RunDepthStage(ws, TestOptions(), test::QuietDepthStage());
   EXPECT_EQ(report.views_computed, 12);
   EXPECT_GT(report.evaluations, 0);
 
@@ -83,7 +76,7 @@ TEST(Pipeline, SyntheticTexturedSceneMeetsGroundTruth) {
   EXPECT_GE(eval.per_tolerance[1].accuracy, 0.9);
 
   // Resume: a second run finds every output valid and computes nothing.
-  const DepthStageReport again = RunDepthStage(ws, TestOptions(), QuietStage());
+  const DepthStageReport again = RunDepthStage(ws, TestOptions(), test::QuietDepthStage());
   EXPECT_EQ(again.views_computed, 0);
   EXPECT_EQ(again.views_skipped, 12);
 }
@@ -102,7 +95,7 @@ TEST(Pipeline, SameSeedGivesByteIdenticalDepthMaps) {
     WorkspaceOptions wo;
     wo.output_path = dir + "/run" + std::to_string(run);
     const Workspace ws = LoadWorkspace(dir, wo);
-    RunDepthStage(ws, TestOptions(), QuietStage());
+    RunDepthStage(ws, TestOptions(), test::QuietDepthStage());
     runs.push_back(ws.DepthMapPath(2, "geometric"));
   }
   auto bytes = [](const std::string& path) {
@@ -125,7 +118,7 @@ TEST(Pipeline, TempleSmokeAtReducedSize) {
   Workspace ws = LoadWorkspace(data + "/middlebury_templeSparseRing", wo);
   // Four consecutive views of the ring keep the test short.
   ws.model.views.resize(16);
-  DepthStageOptions stage = QuietStage();
+  DepthStageOptions stage = test::QuietDepthStage();
   stage.view_begin = 0;
   stage.view_end = 4;
   PatchMatchOptions o = TestOptions();
@@ -156,7 +149,7 @@ TEST(Pipeline, MiddleburyArtAgainstStructuredLightGroundTruth) {
   wo.max_image_size = 240;
   wo.max_src_images = 4;
   const Workspace ws = LoadWorkspace(root, wo);
-  DepthStageOptions stage = QuietStage();
+  DepthStageOptions stage = test::QuietDepthStage();
   // view1 (index 1) needs its sources' photometric maps for the geometric pass.
   const DepthStageReport report = RunDepthStage(ws, TestOptions(), stage);
   EXPECT_EQ(report.views_computed, 14);

@@ -72,9 +72,7 @@ TEST(PlanarPriorScene, MoreUntexturedPixelsWithinOnePercentAndResume) {
   options.num_geom_passes = 1;
   options.num_geom_iterations = 2;
   options.seed = 3;
-  DepthStageOptions stage;
-  stage.quiet = true;
-  stage.write_previews = false;
+  const DepthStageOptions stage = test::QuietDepthStage();
 
   WorkspaceOptions wo;
   wo.max_src_images = 4;

@@ -36,11 +36,8 @@ RunResult RunPipeline(const std::string& scene, const std::string& config, const
   }
   wo.output_path = scene + "/" + config + "_" + name;
   const Workspace ws = LoadWorkspace(scene, wo);
-  DepthStageOptions stage;
-  stage.device = device;
-  stage.quiet = true;
+  DepthStageOptions stage = test::QuietDepthStage(device);
   stage.overwrite = true;
-  stage.write_previews = false;
   const DepthStageReport report = RunDepthStage(ws, options, stage);
   EXPECT_EQ(report.views_computed, static_cast<int>(ws.model.views.size()) * (options.num_geom_passes + 1));
   RunResult r;

@@ -117,11 +117,8 @@ TEST_F(StepAgreementTest, GeometricPassWithMStep) {
     for (const PatchMatchOptions& base : {test::FastOptions(), test::SdMvsOptions()}) {
       PatchMatchOptions photometric = base;
       photometric.num_geom_passes = 0;
-      DepthStageOptions stage;
-      stage.device = device.Id();
-      stage.quiet = true;
+      DepthStageOptions stage = test::QuietDepthStage(device.Id());
       stage.overwrite = true;
-      stage.write_previews = false;
       RunDepthStage(ws, photometric, stage);
       ocl::ClContext ctx(device);
       PassInputs inputs(ws, base, SegmentationOptions{});
