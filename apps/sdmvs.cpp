@@ -693,6 +693,7 @@ int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace
   report["views"] = workspace.model.views.size();
   report["device"] = depth.device;
   report["ranks"] = depth.rank_devices;
+  if (!depth.deformed_offset.empty()) report["deformed_offset"] = depth.deformed_offset;
   report["options"]["general"] = ToJson(s.workspace_options, [](auto& o, auto&& v) {
     VisitWorkspaceOptions(o, v);
   });

@@ -11,10 +11,11 @@
 // Square patch: side L = 2 WINDOW_RADIUS + 1, samples every WINDOW_STEP pixels (36 for 11/2).
 // Deformed patch (COST_PATCH_DEFORMED): from the boundary distances (d_l, d_r, d_u, d_d) of
 // the pixel at each level, L_h = 2L (d_l + d_r) / S and L_v = 2L (d_u + d_d) / S with
-// S = d_l + d_r + d_u + d_d, each clipped to [DEFORMED_MIN_SIDE, 4L]; centre offset towards the instance's
-// interior ((d_r - d_l) / (d_l + d_r) L_h / 2, (d_d - d_u) / (d_u + d_d) L_v / 2), clipped so the
-// pixel stays inside the patch; n_h x n_v samples with n_h n_v <= the square patch's count and
-// n_h / n_v ~ L_h / L_v, spread evenly over the patch. The spatial bilateral distance is taken
+// S = d_l + d_r + d_u + d_d, each clipped to [DEFORMED_MIN_SIDE, 4L]; centre offset: the
+// smallest shift that keeps the patch inside the instance (MinimalPatchShift), or with
+// DEFORMED_OFFSET_PAPER the paper's ((d_r - d_l) / (d_l + d_r) L_h / 2, (d_d - d_u) / (d_u + d_d)
+// L_v / 2) towards the interior; either clipped so the pixel stays inside the patch; n_h x n_v
+// samples with n_h n_v <= the square patch's count and n_h / n_v ~ L_h / L_v, spread evenly over the patch. The spatial bilateral distance is taken
 // from the patch centre with each axis scaled by L / L_h and L / L_v (a stretched patch weighs
 // like the square one); the colour reference is the pixel itself. A square instance gives
 // exactly the square patch.
@@ -25,7 +26,8 @@
 //
 // Defines: WINDOW_RADIUS, WINDOW_STEP (pixels), SIGMA_SPATIAL, SIGMA_COLOR (floats);
 //          COST_SCALES (1..3); COST_PATCH_DEFORMED (optional) with DEFORMED_MIN_SIDE (pixels,
-//          float, default 11 = L; DESIGN's 3 leaves slivers, see patch_match_options.h);
+//          float, default 11 = L; DESIGN's 3 leaves slivers, see patch_match_options.h) and
+//          DEFORMED_OFFSET_PAPER (optional: the paper's centre offset);
 //          MIN_REF_VARIANCE (gray levels
 //          squared, optional: reference windows flatter than this are not matched).
 
@@ -65,6 +67,16 @@ typedef struct {
   float var[COST_SCALES];                  // weighted variance of value
 } RefPatch;
 
+// Centre offset along one axis of a patch whose samples reach `reach` pixels either side, for
+// an instance that extends `neg` pixels before and `pos` pixels after the pixel: the smallest
+// shift that keeps the patch inside the instance, or, when the instance is narrower than
+// the patch, the shift that centres the patch on it; never so far that the pixel leaves it.
+inline float MinimalPatchShift(float neg, float pos, float reach) {
+  const float lo = reach - neg, hi = pos - reach;
+  const float shift = lo <= hi ? clamp(0.0f, lo, hi) : 0.5f * (pos - neg);
+  return clamp(shift, -reach, reach);
+}
+
 // Offsets and spatial distances of one level's window; returns the sample count.
 inline int WindowLayout(uchar4 b, float* ox, float* oy, float* dist) {
   const float L = (float)(2 * WINDOW_RADIUS + 1);
@@ -77,8 +89,13 @@ inline int WindowLayout(uchar4 b, float* ox, float* oy, float* dist) {
     Lh = clamp(2.0f * L * (dl + dr) / sum, DEFORMED_MIN_SIDE, 4.0f * L);
     Lv = clamp(2.0f * L * (du + dd) / sum, DEFORMED_MIN_SIDE, 4.0f * L);
     const float half_h = 0.5f * Lh - 0.5f, half_v = 0.5f * Lv - 0.5f;
+#ifdef DEFORMED_OFFSET_PAPER
     if (dl + dr > 0.0f) cx = clamp((dr - dl) / (dl + dr) * 0.5f * Lh, -half_h, half_h);
     if (du + dd > 0.0f) cy = clamp((dd - du) / (du + dd) * 0.5f * Lv, -half_v, half_v);
+#else
+    cx = MinimalPatchShift(dl, dr, half_h);
+    cy = MinimalPatchShift(du, dd, half_v);
+#endif
     if (Lh != Lv) {
       nh = clamp((int)rint((float)SAMPLES_PER_AXIS * sqrt(Lh / Lv)), 1, NUM_SAMPLES);
       nv = max(1, min(NUM_SAMPLES / nh, NUM_SAMPLES));

@@ -477,9 +477,19 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
   return RunDepthStage(ws, options, stage, *single);
 }
 
-DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& options,
+PatchMatchOptions ResolveDeformedOffset(const Workspace& ws, PatchMatchOptions options,
+                                        const SegmentationOptions& segmentation) {
+  if (options.deformed_offset != "auto") return options;
+  const bool mask_files =
+      options.UsesInstanceMasks() &&
+      ResolveSegmentationMethod(ws.root, ws.model.views, segmentation) == "sam";
+  options.deformed_offset = mask_files ? "paper" : "minimal";
+  return options;
+}
+
+DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& requested,
                                const DepthStageOptions& stage, Cluster& cluster) {
-  options.Check();
+  requested.Check();
   const auto start = std::chrono::steady_clock::now();
   const int num_views = static_cast<int>(ws.model.views.size());
   const int begin = std::max(0, stage.view_begin);
@@ -487,11 +497,13 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
   Require(begin < end, "--views " + std::to_string(stage.view_begin) + ":" +
                            std::to_string(stage.view_end) + " selects no view (the workspace has " +
                            std::to_string(num_views) + ")");
-  const int last_pass = options.num_geom_passes;
+  const int last_pass = requested.num_geom_passes;
   const bool root = cluster.IsRoot();
 
   stage.Check();
+  const PatchMatchOptions options = ResolveDeformedOffset(ws, requested, stage.segmentation);
   DepthStageReport report;
+  if (options.cost_patch == "deformed") report.deformed_offset = options.deformed_offset;
   report.ranks = cluster.size();
   std::unique_ptr<ViewPassRunner> runner;
   RunOnEveryRank(cluster, [&] {

@@ -42,6 +42,7 @@ std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_s
     << " -DCOST_SCALES=" << options.cost_scales;
   if (options.cost_patch == "deformed") {
     s << " -DCOST_PATCH_DEFORMED -DDEFORMED_MIN_SIDE=" << FloatLiteral(options.deformed_min_side);
+    if (options.deformed_offset == "paper") s << " -DDEFORMED_OFFSET_PAPER";
   }
   if (options.refine == "none") s << " -DREFINE_NONE";
   if (options.refine == "gipuma") s << " -DREFINE_GIPUMA";

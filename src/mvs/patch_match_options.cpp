@@ -60,6 +60,7 @@ void PatchMatchOptions::Check() const {
   CheckPositive("sigma_spatial", sigma_spatial, "number of pixels");
   CheckPositive("sigma_color", sigma_color, "number of gray levels");
   CheckNamed("cost_patch", cost_patch, {"square", "deformed"});
+  CheckNamed("deformed_offset", deformed_offset, {"auto", "paper", "minimal"});
   CheckRange("cost_scales", cost_scales, 1, 3);
   CheckRange("num_iterations", num_iterations, 1, 1000);
   CheckRange("num_geom_passes", num_geom_passes, 0, 5);

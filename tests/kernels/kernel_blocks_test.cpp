@@ -247,14 +247,17 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
   struct Config {
     int scales;
     bool deformed;
-    float min_side;  // DEFORMED_MIN_SIDE
+    float min_side;     // DEFORMED_MIN_SIDE
+    bool paper_offset;  // DEFORMED_OFFSET_PAPER
   };
-  for (const Config config : {Config{1, false, 3}, Config{3, false, 3}, Config{3, true, 3},
-                              Config{2, true, 11}}) {
+  for (const Config config : {Config{1, false, 3, true}, Config{3, false, 3, true},
+                              Config{3, true, 3, true}, Config{2, true, 11, true},
+                              Config{2, true, 11, false}}) {
     reference::WindowParams window;
     window.scales = config.scales;
     window.deformed = config.deformed;
     window.min_side = config.min_side;
+    window.paper_offset = config.paper_offset;
     const Pyramid ref = BuildPyramid(ref_image.data(), W, H, config.scales);
     const Pyramid src = BuildPyramid(src_image.data(), W, H, config.scales);
     std::vector<float> images = ref.data;
@@ -287,6 +290,7 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
                           "-DSIGMA_COLOR=3.0f -DCOST_SCALES=" + std::to_string(config.scales);
     if (config.deformed) {
       options += " -DCOST_PATCH_DEFORMED -DDEFORMED_MIN_SIDE=" + std::to_string(config.min_side) + "f";
+      if (config.paper_offset) options += " -DDEFORMED_OFFSET_PAPER";
     }
     int max_cost_count = 0, geom_capped = 0, stretched = 0;
     for (const DeviceInfo& device : test::TestDevices()) {
@@ -331,6 +335,31 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
     EXPECT_GT(max_cost_count, 0);
     EXPECT_GT(geom_capped, 0);
     if (config.deformed) EXPECT_GT(stretched, 0);
+  }
+}
+
+TEST(KernelBlocks, MinimalPatchShiftKeepsThePatchInsideTheInstance) {
+  // Twin only (the kernel's copy is compared through WindowLayout in CostTermsMatchTwin).
+  // A patch reaching 5 px either side, far from every boundary: not moved.
+  EXPECT_EQ(reference::MinimalPatchShift(40, 90, 5), 0.0f);
+  EXPECT_EQ(reference::MinimalPatchShift(5, 5, 5), 0.0f);
+  // 2 px from the left boundary: moved right until its left end is on the boundary.
+  EXPECT_FLOAT_EQ(reference::MinimalPatchShift(2, 50, 5), 3.0f);
+  EXPECT_FLOAT_EQ(reference::MinimalPatchShift(50, 0, 5), -5.0f);
+  // An instance 6 px wide (2 before, 3 after): centred on it.
+  EXPECT_FLOAT_EQ(reference::MinimalPatchShift(2, 3, 5), 0.5f);
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<int> ud(0, 255);
+  std::uniform_real_distribution<float> ur(0.0f, 22.0f);
+  for (int t = 0; t < 10000; ++t) {
+    const float neg = static_cast<float>(ud(rng)), pos = static_cast<float>(ud(rng)), reach = ur(rng);
+    const float shift = reference::MinimalPatchShift(neg, pos, reach);
+    ASSERT_LE(std::fabs(shift), reach + 1e-5f);  // the pixel stays inside the patch
+    if (neg + pos >= 2 * reach) {                // wide enough: the patch fits, and the
+      ASSERT_GE(shift - reach, -neg - 1e-4f);    // shift is the smallest that makes it fit
+      ASSERT_LE(shift + reach, pos + 1e-4f);
+      ASSERT_LE(std::fabs(shift), std::max({0.0f, reach - neg, reach - pos}) + 1e-4f);
+    }
   }
 }
 

@@ -16,6 +16,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "sdmvs/core/error.h"
+#include "sdmvs/io/workspace.h"
+#include "sdmvs/mvs/depth_stage.h"
+#include "sdmvs/mvs/full_method.h"
 #include "sdmvs/seg/instance_masks.h"
 #include "test_support.h"
 
@@ -319,6 +322,34 @@ TEST(SegmentationOptions, CheckNamesTheOption) {
   options = SegmentationOptions();
   options.slic_ruler = std::nan("");
   EXPECT_NE(ErrorOf([&] { options.Check(); }).find("--Segmentation.slic_ruler"), std::string::npos);
+}
+
+// --PatchMatch.deformed_offset auto follows where the masks come from: the paper's offset for
+// mask files (their boundaries are taken as depth edges), the minimal shift otherwise.
+TEST(InstanceMasks, DeformedOffsetAutoFollowsTheMaskSource) {
+  const std::string dir = test::TempDir();
+  const std::string root = test::WriteTinySyntheticScene(dir, "offset_auto", 3, 48, 36);
+  WorkspaceOptions workspace_options;
+  workspace_options.output_path = dir + "/offset_auto_out";
+  const Workspace ws = LoadWorkspace(root, workspace_options);
+  PatchMatchOptions options = FullSdMvsOptions();
+  ASSERT_EQ(options.deformed_offset, "auto");
+  SegmentationOptions segmentation;  // auto: every view has masks/<name>.png
+  EXPECT_EQ(ResolveDeformedOffset(ws, options, segmentation).deformed_offset, "paper");
+  segmentation.method = "sam";
+  EXPECT_EQ(ResolveDeformedOffset(ws, options, segmentation).deformed_offset, "paper");
+  for (const char* method : {"graph", "slic", "none"}) {
+    segmentation.method = method;
+    EXPECT_EQ(ResolveDeformedOffset(ws, options, segmentation).deformed_offset, "minimal") << method;
+  }
+  // An explicit choice is kept.
+  options.deformed_offset = "paper";
+  EXPECT_EQ(ResolveDeformedOffset(ws, options, segmentation).deformed_offset, "paper");
+  // One mask missing: auto segments every view, so the minimal shift.
+  options.deformed_offset = "auto";
+  segmentation.method = "auto";
+  fs::remove(fs::path(root) / "masks" / (ws.model.views[1].name + ".png"));
+  EXPECT_EQ(ResolveDeformedOffset(ws, options, segmentation).deformed_offset, "minimal");
 }
 
 }  // namespace

@@ -120,10 +120,15 @@ struct DepthStageReport {
   std::vector<ViewPassRecord> skipped;   // resumed (outputs already valid), in order
   int ranks = 1;                         // processes of the job
   std::vector<std::string> rank_devices;  // per rank: "<host>: <device>"
+  std::string deformed_offset;  // the deformed cost patch's offset rule used (auto resolved), or ""
 };
 
 // True for --device reference (one entry of a device list, see DeviceSpecForRank).
 bool IsReferenceDevice(const std::string& spec);
+// `options` with --PatchMatch.deformed_offset auto resolved for this workspace: "paper" when
+// the instance masks come from files (ResolveSegmentationMethod gives sam), else "minimal".
+PatchMatchOptions ResolveDeformedOffset(const Workspace& workspace, PatchMatchOptions options,
+                                        const SegmentationOptions& segmentation);
 // The device one entry `spec` names: SelectDevice(spec), or for reference the host as the
 // memory checks see it (name "reference", global memory = the host's physical memory).
 DeviceInfo SelectDepthDevice(const std::string& spec);

@@ -21,6 +21,17 @@ struct PatchMatchOptions {
   // .878 -> .914 (1 mm), temple normals agreeing within 10 deg between neighbour views
   // .341 -> .365, synthetic textured 91.5 -> 92.3 % within 1 %, textureless 89.1 -> 88.3 %.
   float deformed_min_side = 11.0f;
+  // Centre offset of a deformed cost patch: "paper" (DESIGN 3.3: ((d_r - d_l) / (d_l + d_r))
+  // L_h / 2 towards the interior, however far the boundary is), "minimal" (the smallest shift
+  // that keeps the patch inside the instance; none where it already fits; the instance's
+  // midpoint where it is narrower) or "auto": RunDepthStage makes it "paper" when the masks
+  // come from files (--segmentation sam, or auto with every mask present) and "minimal" for a
+  // built-in segmentation, whose boundaries are often not depth edges; a PatchMatch given
+  // "auto" directly uses "minimal". Measured at 320 px, --method sdmvs, seed 0 (within 1 % /
+  // temple points in the box + 5 mm / walnut F1 at 1 mm), paper -> minimal: synthetic textured
+  // with its exact masks 92.29 -> 91.60 %, with graph segmentation 88.12 -> 89.45 %; temple
+  // (graph) 40,789 -> 44,231; walnut (graph) .914 -> .916.
+  std::string deformed_offset = "auto";
   float min_texture = 0.0f;          // gray levels: weighted std of the reference window below
                                      // which a pixel is not matched (0 = only exactly flat)
   // Schedule (§3.8): random init, photometric pass, then geometric passes.
@@ -79,6 +90,10 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("deformed_min_side", o.deformed_min_side,
         "pixels: shortest side of a deformed cost patch; thinner instances get a patch that "
         "reaches past their boundary (3..4L; DESIGN's value is 3)");
+  visit("deformed_offset", o.deformed_offset,
+        "centre offset of a deformed cost patch: auto (paper with mask files, minimal with a "
+        "built-in segmentation) | paper | minimal (smallest shift that keeps it inside the "
+        "instance)");
   visit("min_texture", o.min_texture,
         "gray levels: weighted std of the reference window below which a pixel is not matched");
   visit("num_iterations", o.num_iterations, "red+black sweeps of the photometric pass");

@@ -11,6 +11,12 @@ namespace {
 constexpr float kMinVariance = 1e-5f;
 }  // namespace
 
+float MinimalPatchShift(float neg, float pos, float reach) {
+  const float lo = reach - neg, hi = pos - reach;
+  const float shift = lo <= hi ? std::clamp(0.0f, lo, hi) : 0.5f * (pos - neg);
+  return std::clamp(shift, -reach, reach);
+}
+
 void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,
                   std::vector<float>* ox, std::vector<float>* oy, std::vector<float>* dist) {
   const int per_axis = window.SamplesPerAxis();
@@ -25,8 +31,13 @@ void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,
       Lh = std::clamp(2.0f * L * (dl + dr) / sum, window.min_side, 4.0f * L);
       Lv = std::clamp(2.0f * L * (du + dd) / sum, window.min_side, 4.0f * L);
       const float half_h = 0.5f * Lh - 0.5f, half_v = 0.5f * Lv - 0.5f;
-      if (dl + dr > 0.0f) cx = std::clamp((dr - dl) / (dl + dr) * 0.5f * Lh, -half_h, half_h);
-      if (du + dd > 0.0f) cy = std::clamp((dd - du) / (du + dd) * 0.5f * Lv, -half_v, half_v);
+      if (window.paper_offset) {
+        if (dl + dr > 0.0f) cx = std::clamp((dr - dl) / (dl + dr) * 0.5f * Lh, -half_h, half_h);
+        if (du + dd > 0.0f) cy = std::clamp((dd - du) / (du + dd) * 0.5f * Lv, -half_v, half_v);
+      } else {
+        cx = MinimalPatchShift(dl, dr, half_h);
+        cy = MinimalPatchShift(du, dd, half_v);
+      }
       if (Lh != Lv) {
         nh = std::clamp(static_cast<int>(std::rint(static_cast<float>(per_axis) * std::sqrt(Lh / Lv))), 1, max_samples);
         nv = std::max(1, std::min(max_samples / nh, max_samples));

@@ -23,6 +23,7 @@ struct WindowParams {
   int scales = 1;            // COST_SCALES
   bool deformed = false;     // COST_PATCH_DEFORMED
   float min_side = 11.0f;    // pixels, DEFORMED_MIN_SIDE
+  bool paper_offset = false;  // DEFORMED_OFFSET_PAPER: the paper's centre offset, else the minimal shift
   int SamplesPerAxis() const { return (2 * radius) / step + 1; }
 };
 
@@ -34,6 +35,11 @@ struct RefPatchLevel {
   float var = 0;
 };
 using RefPatch = std::vector<RefPatchLevel>;  // one entry per level
+
+// Centre offset along one axis (MinimalPatchShift in cost.cl): the smallest shift that keeps
+// a patch reaching `reach` pixels either side inside an instance extending `neg` pixels before
+// and `pos` after the pixel; the instance's midpoint when it is narrower; within +-reach.
+float MinimalPatchShift(float neg, float pos, float reach);
 
 // Offsets and spatial distances of one level's window for boundary distances b.
 void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,

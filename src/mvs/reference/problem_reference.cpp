@@ -61,6 +61,7 @@ ProblemView MakeProblemView(const PackedProblem& p, const PatchMatchOptions& o) 
   pb.window.scales = o.cost_scales;
   pb.window.deformed = o.cost_patch == "deformed";
   pb.window.min_side = o.deformed_min_side;
+  pb.window.paper_offset = o.deformed_offset == "paper";
   for (int v = 0; v <= p.num_sources; ++v) pb.pyramids.push_back(ViewPyramid(p, v, o.cost_scales));
   for (int l = 0; l < p.boundary_levels; ++l) {
     const int w = p.boundary_width[l], h = p.boundary_height[l];
