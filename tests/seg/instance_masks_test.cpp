@@ -333,7 +333,7 @@ TEST(InstanceMasks, DeformedOffsetAutoFollowsTheMaskSource) {
   workspace_options.output_path = dir + "/offset_auto_out";
   const Workspace ws = LoadWorkspace(root, workspace_options);
   PatchMatchOptions options = FullSdMvsOptions();
-  ASSERT_EQ(options.deformed_offset, "auto");
+  options.deformed_offset = "auto";
   SegmentationOptions segmentation;  // auto: every view has masks/<name>.png
   EXPECT_EQ(ResolveDeformedOffset(ws, options, segmentation).deformed_offset, "paper");
   segmentation.method = "sam";

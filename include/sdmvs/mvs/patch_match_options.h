@@ -29,9 +29,10 @@ struct PatchMatchOptions {
   // built-in segmentation, whose boundaries are often not depth edges; a PatchMatch given
   // "auto" directly uses "minimal". Measured at 320 px, --method sdmvs, seed 0 (within 1 % /
   // temple points in the box + 5 mm / walnut F1 at 1 mm), paper -> minimal: synthetic textured
-  // with its exact masks 92.29 -> 91.60 %, with graph segmentation 88.12 -> 89.45 %; temple
-  // (graph) 40,789 -> 44,231; walnut (graph) .914 -> .916.
-  std::string deformed_offset = "auto";
+  // with its exact masks 92.29 -> 91.60 %, with graph segmentation 88.12 -> 89.45 %;
+  // textureless with graph segmentation 86.79 -> 83.12 %; temple (graph) 40,789 -> 44,231;
+  // walnut (graph) .914 -> .916. Mixed, so the default stays the paper's.
+  std::string deformed_offset = "paper";
   float min_texture = 0.0f;          // gray levels: weighted std of the reference window below
                                      // which a pixel is not matched (0 = only exactly flat)
   // Schedule (§3.8): random init, photometric pass, then geometric passes.
