@@ -125,16 +125,16 @@ struct DepthStageReport {
 
 // True for --device reference (one entry of a device list, see DeviceSpecForRank).
 bool IsReferenceDevice(const std::string& spec);
-// `options` with --PatchMatch.deformed_offset auto resolved for this workspace: "paper" when
-// the instance masks come from files (ResolveSegmentationMethod gives sam), else "minimal".
-PatchMatchOptions ResolveDeformedOffset(const Workspace& workspace, PatchMatchOptions options,
-                                        const SegmentationOptions& segmentation);
 // The device one entry `spec` names: SelectDevice(spec), or for reference the host as the
 // memory checks see it (name "reference", global memory = the host's physical memory).
 DeviceInfo SelectDepthDevice(const std::string& spec);
 // The banner line of the depth stage's device: DeviceInfo::Describe() of the OpenCL device
 // `spec` selects, or the reference's description.
 std::string DescribeDepthDevice(const std::string& spec);
+// `options` with --PatchMatch.deformed_offset auto resolved for this workspace: "paper" when
+// the instance masks come from files (ResolveSegmentationMethod gives sam), else "minimal".
+PatchMatchOptions ResolveDeformedOffset(const Workspace& workspace, PatchMatchOptions options,
+                                        const SegmentationOptions& segmentation);
 
 DepthStageReport RunDepthStage(const Workspace& workspace, const PatchMatchOptions& options,
                                const DepthStageOptions& stage);
