@@ -5,8 +5,8 @@
 //
 // Outputs go to a scratch folder (default: a fresh folder under the system temp dir, removed
 // afterwards unless --keep); every view is recomputed (overwrite), so nothing is resumed.
-// With --views and geometric passes, the photometric pass of the other views runs first,
-// untimed (prep_seconds), because the geometric passes read the sources' maps.
+// With --views and geometric passes, every view first runs all passes but the last, untimed
+// (prep_seconds), because the geometric passes read the sources' maps of the previous pass.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -105,19 +105,17 @@ int Run(int argc, char** argv) {
   const int begin = stage.view_begin;
   const int end = stage.view_end < 0 ? num_views : std::min(stage.view_end, num_views);
 
-  // Geometric passes read the sources' photometric maps: compute those of the views outside
-  // the benchmarked range first, untimed (reported as prep_seconds).
+  // Geometric pass k of a view reads its sources' pass k-1 maps, and a source's pass k-1 reads
+  // its own sources' pass k-2 maps (which may be views of the range): so when the range is not
+  // every view, all views first run every pass but the last, untimed (prep_seconds).
   double prep_seconds = 0;
-  if (options.num_geom_passes > 0) {
-    sdmvs::PatchMatchOptions photometric = options;
-    photometric.num_geom_passes = 0;
-    for (const auto& [first, last] : {std::pair<int, int>{0, begin}, {end, num_views}}) {
-      if (first >= last) continue;
-      sdmvs::DepthStageOptions prep = stage;
-      prep.view_begin = first;
-      prep.view_end = last;
-      prep_seconds += sdmvs::RunDepthStage(workspace, photometric, prep).seconds;
-    }
+  if (options.num_geom_passes > 0 && (begin > 0 || end < num_views)) {
+    sdmvs::PatchMatchOptions earlier = options;
+    earlier.num_geom_passes = options.num_geom_passes - 1;
+    sdmvs::DepthStageOptions prep = stage;
+    prep.view_begin = 0;
+    prep.view_end = -1;
+    prep_seconds = sdmvs::RunDepthStage(workspace, earlier, prep).seconds;
   }
   const sdmvs::DepthStageReport report = sdmvs::RunDepthStage(workspace, options, stage);
   const int views_run = std::max(0, end - begin);
