@@ -140,6 +140,34 @@ inline float WeightedCost(const Problem* pb, const RefPatch* patch, int x, int y
   return PriorAdjustedCost(pb, patch, x, y, plane, acc / weight_sum);
 }
 
+// WeightedCost of a candidate that only matters if it is below `bound` (refinement keeps a
+// candidate only when cheaper than the current plane): the sum over the sources stops as soon
+// as acc / weight_sum reaches bound. Every term is >= 0 and float addition and division by a
+// positive number are monotone, so the full sum could only be >= bound too: the caller's
+// `c < bound` decides exactly as with WeightedCost, and the value returned then is the partial
+// cost (>= bound), not the full one. The planar prior's adjusted cost is not a plain running
+// sum, so with PLANAR_PRIOR every source is scored (WeightedCost).
+inline float WeightedCostBelow(const Problem* pb, const RefPatch* patch, int x, int y,
+                               float4 plane, const float* weights, float weight_sum, float bound,
+                               uint* evals) {
+#ifdef PLANAR_PRIOR
+  (void)bound;
+  return WeightedCost(pb, patch, x, y, plane, weights, weight_sum, evals);
+#else
+  float acc = 0.0f;
+  for (int j = 0; j < NUM_SOURCES; ++j) {
+    if (weights[j] > 0.0f) {
+      const float c = pb->w_ms * SourceCost(patch, pb->K, x, y, plane, pb->src_params, pb->view_info, pb->images, j) +
+                      ExtraCost(pb, x, y, plane, j);
+      acc += weights[j] * c;
+      *evals += 1u;
+      if (acc / weight_sum >= bound) break;
+    }
+  }
+  return acc / weight_sum;
+#endif
+}
+
 inline bool DepthInRange(const Problem* pb, float depth) {
   return depth >= pb->depth_min && depth <= pb->depth_max;
 }

@@ -30,7 +30,7 @@ inline void TryCandidate(const Problem* pb, const RefPatch* patch, int x, int y,
   const float4 candidate = (float4)(n.x, n.y, n.z, PlaneDistance(pb->K, n, u, v, depth));
   const float d = DepthFromPlane(pb->K, candidate, u, v);
   if (!DepthInRange(pb, d)) return;
-  const float c = WeightedCost(pb, patch, x, y, candidate, weights, weight_sum, evals);
+  const float c = WeightedCostBelow(pb, patch, x, y, candidate, weights, weight_sum, *cost, evals);
   if (c < *cost) {
     *plane = candidate;
     *cost = c;

@@ -122,6 +122,21 @@ float WeightedCost(const ProblemView& pb, const RefPatch& patch, int x, int y, c
   return PriorAdjustedCost(pb, patch, x, y, plane, acc / weight_sum);
 }
 
+float WeightedCostBelow(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
+                        const float* weights, float weight_sum, float bound, uint32_t* evals) {
+  if (pb.prior != nullptr) return WeightedCost(pb, patch, x, y, plane, weights, weight_sum, evals);
+  float acc = 0.0f;
+  for (int j = 0; j < pb.num_sources; ++j) {
+    if (weights[j] > 0.0f) {
+      const float c = pb.w_ms * SourceCost(pb, patch, x, y, plane, j) + ExtraCost(pb, x, y, plane, j);
+      acc += weights[j] * c;
+      *evals += 1u;
+      if (acc / weight_sum >= bound) break;
+    }
+  }
+  return acc / weight_sum;
+}
+
 bool DepthInRange(const ProblemView& pb, float depth) {
   return depth >= pb.depth_min && depth <= pb.depth_max;
 }

@@ -58,6 +58,11 @@ float ExtraCost(const ProblemView& pb, int x, int y, const Vec4& plane, int j);
 // sum_j v_j (w_ms C_ms,j + extra_j) / weight_sum over the sources with v_j > 0.
 float WeightedCost(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
                    const float* weights, float weight_sum, uint32_t* evals);
+// problem.cl WeightedCostBelow: WeightedCost, but the sum over the sources stops once
+// acc / weight_sum >= bound (then the partial cost, >= bound, is returned), so `c < bound`
+// decides as with WeightedCost; with the planar prior every source is scored.
+float WeightedCostBelow(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
+                        const float* weights, float weight_sum, float bound, uint32_t* evals);
 bool DepthInRange(const ProblemView& pb, float depth);
 
 // problem.cl PlanarPriorCost: `cost` with the planar prior (n_p, d_p) = prior applied at the
