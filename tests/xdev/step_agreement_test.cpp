@@ -25,12 +25,14 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <random>
 
 #include "cl/context.h"
 #include "mvs/pass_inputs.h"
 #include "mvs/patch_match_kernels.h"
 #include "mvs/problem_packing.h"
 #include "mvs/reference/patch_match_reference.h"
+#include "mvs/reference/problem_reference.h"
 #include "mvs/step_agreement.h"
 #include "sdmvs/mvs/depth_stage.h"
 #include "test_support.h"
@@ -132,6 +134,62 @@ TEST_F(StepAgreementTest, GeometricPassWithMStep) {
       Print(label, steps);
       ExpectAgreement(device, label, steps);
     }
+  }
+}
+
+// Refinement scores a candidate with WeightedCostBelow (problem.cl and its twin), which stops
+// summing sources once the partial cost reaches the current cost. On random planes, view
+// weights and bounds of a real problem it must decide `c < bound` exactly as the full
+// WeightedCost, return the full cost bit for bit whenever that is below the bound, never score
+// more sources, and stop early often enough to matter. Kernel and twin are held to the same
+// bits by the step tests above (the update step runs refinement).
+TEST(WeightedCostBelow, DecidesLikeTheFullCostAndStopsEarly) {
+  const std::string dir = test::TempDir();
+  const Workspace ws = test::SmallSyntheticWorkspace(dir, 4, 64, 48);
+  for (const PatchMatchOptions& options : {test::FastOptions(), test::SdMvsOptions()}) {
+    PassInputs inputs(ws, options, SegmentationOptions{});
+    const PatchMatchInput in = inputs.Input(1, 0);
+    const PackedProblem problem = PackProblem(in, options);
+    const reference::ProblemView pb = reference::MakeProblemView(problem, options);
+    ASSERT_GE(pb.num_sources, 2);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+    int below = 0, stopped_early = 0, trials = 0;
+    for (int t = 0; t < 3000; ++t) {
+      const int x = static_cast<int>(unit(rng) * (pb.width - 1)), y = static_cast<int>(unit(rng) * (pb.height - 1));
+      const float u = static_cast<float>(x) + 0.5f, v = static_cast<float>(y) + 0.5f;
+      const reference::Vec3 ray = reference::PixelRay(pb.K, u, v);
+      reference::Vec3 n = reference::Normalize({unit(rng) - 0.5f, unit(rng) - 0.5f, -unit(rng)});
+      if (!(reference::Dot(n, ray) < 0.0f)) n = {-n.x, -n.y, -n.z};
+      const float depth = pb.depth_min + unit(rng) * (pb.depth_max - pb.depth_min);
+      const reference::Vec4 plane{n.x, n.y, n.z, reference::PlaneDistance(pb.K, n, u, v, depth)};
+      std::vector<float> weights(pb.num_sources);
+      float weight_sum = 0.0f;
+      for (float& w : weights) {
+        w = unit(rng) < 0.3f ? 0.0f : unit(rng);
+        weight_sum += w;
+      }
+      if (!(weight_sum > 0.0f)) continue;
+      const reference::RefPatch patch = reference::BuildRefPatch(pb, x, y);
+      uint32_t full_evals = 0, below_evals = 0;
+      const float full = reference::WeightedCost(pb, patch, x, y, plane, weights.data(), weight_sum, &full_evals);
+      const float bound = 2.0f * unit(rng);
+      const float c = reference::WeightedCostBelow(pb, patch, x, y, plane, weights.data(), weight_sum,
+                                                   bound, &below_evals);
+      ++trials;
+      ASSERT_EQ(c < bound, full < bound) << "pixel " << x << "," << y << " bound " << bound;
+      ASSERT_LE(below_evals, full_evals);
+      if (full < bound) {
+        ++below;
+        ASSERT_EQ(c, full);
+        ASSERT_EQ(below_evals, full_evals);
+      }
+      if (below_evals < full_evals) ++stopped_early;
+    }
+    std::printf("cost_scales %d: %d trials, %d below the bound, %d stopped early\n", options.cost_scales,
+                trials, below, stopped_early);
+    EXPECT_GT(below, trials / 10);
+    EXPECT_GT(stopped_early, trials / 10);
   }
 }
 
