@@ -188,7 +188,7 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
   if (flags.depth) {
     app->add_option("--method", s.method,
                     "acmmp (the ACMMP-class baseline, the --PatchMatch defaults) | sdmvs (every "
-                    "SD-MVS part: deformed patches and propagation, 3 cost and propagation "
+                    "SD-MVS part: deformed patches and propagation, 2 cost and 3 propagation "
                     "scales, spherical refinement, EM; see README \"Methods\"); flags given "
                     "explicitly win, and the method's values win over the preset's")
         ->group(general)
@@ -339,7 +339,7 @@ void SetUnsetFlags(CLI::App* app, const std::vector<std::pair<std::string, std::
 }
 
 // The method first, then the preset: an explicit flag beats both, and the method's switches
-// (e.g. sdmvs's 3 cost scales) beat the preset's speed settings.
+// (e.g. sdmvs's 2 cost scales) beat the preset's speed settings.
 void ApplyMethodAndPreset(CLI::App* app, const std::string& method, const std::string& preset) {
   try {
     SetUnsetFlags(app, MethodFlags(method));

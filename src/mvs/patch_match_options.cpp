@@ -103,7 +103,10 @@ void PatchMatchOptions::Print() const {
 PatchMatchOptions FullSdMvsOptions() {
   PatchMatchOptions o;
   o.cost_patch = "deformed";
-  o.cost_scales = 3;
+  // Two cost levels, not DESIGN's 3: the coarsest level's windows blur weakly textured
+  // surfaces (README "One cost scale or three": textureless synthetic scene 88.3 % within 1 %
+  // with 3, 92.0 % with 2, walnut F1 at 1 mm .914 either way). Propagation keeps 3 levels.
+  o.cost_scales = 2;
   o.propagation = "deformed";
   o.prop_scales = 3;
   o.refine = "spherical";

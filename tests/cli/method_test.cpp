@@ -22,7 +22,7 @@ TEST(Method, FlagsAreTheDeparturesFromTheDefaults) {
   const auto flags = MethodFlags("sdmvs");
   std::map<std::string, std::string> set(flags.begin(), flags.end());
   EXPECT_EQ(set["--PatchMatch.cost_patch"], "deformed");
-  EXPECT_EQ(set["--PatchMatch.cost_scales"], "3");
+  EXPECT_EQ(set["--PatchMatch.cost_scales"], "2");
   EXPECT_EQ(set["--PatchMatch.propagation"], "deformed");
   EXPECT_EQ(set["--PatchMatch.prop_scales"], "3");
   EXPECT_EQ(set["--PatchMatch.refine"], "spherical");
@@ -67,7 +67,7 @@ TEST(MethodCli, MethodSetsTheSwitchesAndExplicitFlagsWin) {
   EXPECT_EQ(code, 1);  // options fine, workspace missing
   EXPECT_TRUE(Has(b, "method = sdmvs")) << b;
   EXPECT_TRUE(Has(b, "cost_patch = deformed")) << b;
-  EXPECT_TRUE(Has(b, "cost_scales = 3")) << b;         // the method beats the preset's 1
+  EXPECT_TRUE(Has(b, "cost_scales = 2")) << b;         // the method beats the preset's 1
   EXPECT_TRUE(Has(b, "refine = acmmp")) << b;          // the explicit flag beats the method
   EXPECT_TRUE(Has(b, "max_image_size = 480")) << b;    // the preset still sets what it alone sets
   // From a config file too.

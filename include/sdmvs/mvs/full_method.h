@@ -10,7 +10,7 @@
 
 namespace sdmvs {
 
-// Every SD-MVS part switched on (DESIGN §3.9): deformed cost patch, 3 cost scales, deformed
+// Every SD-MVS part switched on (DESIGN §3.9): deformed cost patch, 2 cost scales, deformed
 // propagation over 3 levels, spherical refinement, EM, initial weights (1, 0.2, 0.2). The
 // PatchMatchOptions defaults are the ACMMP-class baseline.
 PatchMatchOptions FullSdMvsOptions();
