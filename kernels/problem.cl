@@ -126,34 +126,13 @@ inline float PriorAdjustedCost(const Problem* pb, const RefPatch* patch, int x, 
 #endif
 }
 
-inline float WeightedCost(const Problem* pb, const RefPatch* patch, int x, int y, float4 plane,
-                          const float* weights, float weight_sum, uint* evals) {
-  float acc = 0.0f;
-  for (int j = 0; j < NUM_SOURCES; ++j) {
-    if (weights[j] > 0.0f) {
-      const float c = pb->w_ms * SourceCost(patch, pb->K, x, y, plane, pb->src_params, pb->view_info, pb->images, j) +
-                      ExtraCost(pb, x, y, plane, j);
-      acc += weights[j] * c;
-      *evals += 1u;
-    }
-  }
-  return PriorAdjustedCost(pb, patch, x, y, plane, acc / weight_sum);
-}
-
-// WeightedCost of a candidate that only matters if it is below `bound` (refinement keeps a
-// candidate only when cheaper than the current plane): the sum over the sources stops as soon
-// as acc / weight_sum reaches bound. Every term is >= 0 and float addition and division by a
-// positive number are monotone, so the full sum could only be >= bound too: the caller's
-// `c < bound` decides exactly as with WeightedCost, and the value returned then is the partial
-// cost (>= bound), not the full one. The planar prior's adjusted cost is not a plain running
-// sum, so with PLANAR_PRIOR every source is scored (WeightedCost).
-inline float WeightedCostBelow(const Problem* pb, const RefPatch* patch, int x, int y,
+// sum_j v_j C_ag,j / weight_sum over the sources with v_j > 0, in source order, stopping as
+// soon as the running value reaches `bound` (INFINITY: never). Every term is >= 0, and float
+// addition and division by a positive number are monotone, so once the running value reaches
+// bound the full one could only be >= bound too.
+inline float WeightedSourceSum(const Problem* pb, const RefPatch* patch, int x, int y,
                                float4 plane, const float* weights, float weight_sum, float bound,
                                uint* evals) {
-#ifdef PLANAR_PRIOR
-  (void)bound;
-  return WeightedCost(pb, patch, x, y, plane, weights, weight_sum, evals);
-#else
   float acc = 0.0f;
   for (int j = 0; j < NUM_SOURCES; ++j) {
     if (weights[j] > 0.0f) {
@@ -165,6 +144,28 @@ inline float WeightedCostBelow(const Problem* pb, const RefPatch* patch, int x, 
     }
   }
   return acc / weight_sum;
+}
+
+inline float WeightedCost(const Problem* pb, const RefPatch* patch, int x, int y, float4 plane,
+                          const float* weights, float weight_sum, uint* evals) {
+  return PriorAdjustedCost(pb, patch, x, y, plane,
+                           WeightedSourceSum(pb, patch, x, y, plane, weights, weight_sum, INFINITY, evals));
+}
+
+// WeightedCost of a candidate that only matters if it is below `bound` (refinement keeps a
+// candidate only when cheaper than the current plane): the sum over the sources stops once it
+// reaches bound (WeightedSourceSum), so the caller's `c < bound` decides exactly as with
+// WeightedCost; the value returned then is the partial cost (>= bound), not the full one. The
+// planar prior's adjusted cost is not a plain running sum, so with PLANAR_PRIOR every source
+// is scored (WeightedCost).
+inline float WeightedCostBelow(const Problem* pb, const RefPatch* patch, int x, int y,
+                               float4 plane, const float* weights, float weight_sum, float bound,
+                               uint* evals) {
+#ifdef PLANAR_PRIOR
+  (void)bound;
+  return WeightedCost(pb, patch, x, y, plane, weights, weight_sum, evals);
+#else
+  return WeightedSourceSum(pb, patch, x, y, plane, weights, weight_sum, bound, evals);
 #endif
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "mvs/reference/boundary_reference.h"
 #include "mvs/reference/math_reference.h"
@@ -109,22 +110,8 @@ float ExtraCost(const ProblemView& pb, int x, int y, const Vec4& plane, int j) {
   return extra;
 }
 
-float WeightedCost(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
-                   const float* weights, float weight_sum, uint32_t* evals) {
-  float acc = 0.0f;
-  for (int j = 0; j < pb.num_sources; ++j) {
-    if (weights[j] > 0.0f) {
-      const float c = pb.w_ms * SourceCost(pb, patch, x, y, plane, j) + ExtraCost(pb, x, y, plane, j);
-      acc += weights[j] * c;
-      *evals += 1u;
-    }
-  }
-  return PriorAdjustedCost(pb, patch, x, y, plane, acc / weight_sum);
-}
-
-float WeightedCostBelow(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
+float WeightedSourceSum(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
                         const float* weights, float weight_sum, float bound, uint32_t* evals) {
-  if (pb.prior != nullptr) return WeightedCost(pb, patch, x, y, plane, weights, weight_sum, evals);
   float acc = 0.0f;
   for (int j = 0; j < pb.num_sources; ++j) {
     if (weights[j] > 0.0f) {
@@ -135,6 +122,19 @@ float WeightedCostBelow(const ProblemView& pb, const RefPatch& patch, int x, int
     }
   }
   return acc / weight_sum;
+}
+
+float WeightedCost(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
+                   const float* weights, float weight_sum, uint32_t* evals) {
+  const float sum = WeightedSourceSum(pb, patch, x, y, plane, weights, weight_sum,
+                                      std::numeric_limits<float>::infinity(), evals);
+  return PriorAdjustedCost(pb, patch, x, y, plane, sum);
+}
+
+float WeightedCostBelow(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
+                        const float* weights, float weight_sum, float bound, uint32_t* evals) {
+  if (pb.prior != nullptr) return WeightedCost(pb, patch, x, y, plane, weights, weight_sum, evals);
+  return WeightedSourceSum(pb, patch, x, y, plane, weights, weight_sum, bound, evals);
 }
 
 bool DepthInRange(const ProblemView& pb, float depth) {

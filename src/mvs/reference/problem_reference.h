@@ -55,7 +55,11 @@ float SourceGeometricCost(const ProblemView& pb, int x, int y, const Vec4& plane
 float SourcePhotoConsistency(const ProblemView& pb, int x, int y, const Vec4& plane, int j);
 // w_rp C_rp (geometric passes) + w_pc C_pc (w_pc > 0).
 float ExtraCost(const ProblemView& pb, int x, int y, const Vec4& plane, int j);
-// sum_j v_j (w_ms C_ms,j + extra_j) / weight_sum over the sources with v_j > 0.
+// problem.cl WeightedSourceSum: sum_j v_j (w_ms C_ms,j + extra_j) / weight_sum over the
+// sources with v_j > 0, stopping once the running value reaches bound (infinity: never).
+float WeightedSourceSum(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
+                        const float* weights, float weight_sum, float bound, uint32_t* evals);
+// WeightedSourceSum to the end, through the planar prior when there is one.
 float WeightedCost(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
                    const float* weights, float weight_sum, uint32_t* evals);
 // problem.cl WeightedCostBelow: WeightedCost, but the sum over the sources stops once
