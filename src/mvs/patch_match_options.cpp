@@ -104,7 +104,7 @@ PatchMatchOptions FullSdMvsOptions() {
   PatchMatchOptions o;
   o.cost_patch = "deformed";
   // Two cost levels, not DESIGN's 3: the coarsest level's windows blur weakly textured
-  // surfaces (README "One cost scale or three": textureless synthetic scene 88.3 % within 1 %
+  // surfaces (README "One, two or three cost scales": textureless synthetic scene 88.3 % within 1 %
   // with 3, 92.0 % with 2, walnut F1 at 1 mm .914 either way). Propagation keeps 3 levels.
   o.cost_scales = 2;
   o.propagation = "deformed";
