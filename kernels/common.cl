@@ -150,6 +150,13 @@ inline float3 PixelRay(float4 K, float u, float v) {
 }
 
 // Depth (camera z) of the plane at continuous image point (u, v); <= 0 or inf if behind/parallel.
+// Bit-for-bit equality of two planes (as the bits, so -0 and 0 differ and NaN equals itself):
+// equal bits give equal costs, which is what CheckerboardUpdate relies on to skip a duplicate.
+inline bool SamePlaneBits(float4 a, float4 b) {
+  const uint4 x = as_uint4(a), y = as_uint4(b);
+  return x.x == y.x && x.y == y.y && x.z == y.z && x.w == y.w;
+}
+
 inline float DepthFromPlane(float4 K, float4 plane, float u, float v) {
   const float3 ray = PixelRay(K, u, v);
   const float denom = plane.x * ray.x + plane.y * ray.y + plane.z * ray.z;

@@ -3,7 +3,8 @@
 //
 // What it computes, per pixel of one colour ((x + y) & 1 == color): the 8 domain winners
 // found by domains.cl (winners[8 * p + d], all of the other colour, so none is written by
-// this launch) are scored against every source, view weights are drawn, the cheapest
+// this launch) are scored against every source (a plane that several of them, or the pixel
+// itself, carry bit for bit is scored once), view weights are drawn, the cheapest
 // candidate replaces the current plane if it is cheaper and in range, then refinement runs
 // with the same view weights.
 //
@@ -32,8 +33,26 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
 
   float photo[NUM_CANDIDATES * NUM_SOURCES];
   float extra[NUM_CANDIDATES * NUM_SOURCES];  // w_rp C_rp + w_pc C_pc
+  // Propagation copies planes bit for bit, so two domains' winners often carry the same plane;
+  // its costs at this pixel are then the same bits too (a cost is a function of the plane, the
+  // pixel and the source only), and the earlier candidate's row is copied instead of scored.
+  int same_as[NUM_CANDIDATES];
   for (int d = 0; d < NUM_CANDIDATES; ++d) {
     const float4 plane = winner[d] >= 0 ? planes[winner[d]] : (float4)(0.0f, 0.0f, -1.0f, 1.0f);
+    same_as[d] = -1;
+    for (int e = 0; e < d && winner[d] >= 0; ++e) {
+      if (winner[e] >= 0 && SamePlaneBits(plane, planes[winner[e]])) {
+        same_as[d] = e;
+        break;
+      }
+    }
+    if (same_as[d] >= 0) {
+      for (int j = 0; j < NUM_SOURCES; ++j) {
+        photo[d * NUM_SOURCES + j] = photo[same_as[d] * NUM_SOURCES + j];
+        extra[d * NUM_SOURCES + j] = extra[same_as[d] * NUM_SOURCES + j];
+      }
+      continue;
+    }
     for (int j = 0; j < NUM_SOURCES; ++j) {
       float c = COST_MAX, g = 0.0f;
       if (winner[d] >= 0) {
@@ -64,7 +83,9 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
 
   int best = -1;
   float best_cost = FLT_MAX;
+  float candidate_cost[NUM_CANDIDATES];
   for (int d = 0; d < NUM_CANDIDATES; ++d) {
+    candidate_cost[d] = FLT_MAX;
     if (winner[d] < 0) continue;
     float acc = 0.0f;
     for (int j = 0; j < NUM_SOURCES; ++j) {
@@ -74,14 +95,23 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
     }
     acc /= weight_sum;
     acc = PriorAdjustedCost(&pb, &patch, x, y, planes[winner[d]], acc);
+    candidate_cost[d] = acc;
     if (acc < best_cost) {
       best_cost = acc;
       best = d;
     }
   }
 
+  // The current plane is scored with the same weights, the same way (WeightedCost sums
+  // w_j (w_ms C_ms,j + extra_j) in source order, then divides): when a winner carries it, that
+  // candidate's cost is the current cost.
   float4 plane = planes[center];
-  float cost = WeightedCost(&pb, &patch, x, y, plane, weights, weight_sum, &evals);
+  int current_as = -1;
+  for (int d = 0; d < NUM_CANDIDATES && current_as < 0; ++d) {
+    if (winner[d] >= 0 && SamePlaneBits(plane, planes[winner[d]])) current_as = d;
+  }
+  float cost = current_as >= 0 ? candidate_cost[current_as]
+                               : WeightedCost(&pb, &patch, x, y, plane, weights, weight_sum, &evals);
   if (best >= 0 && best_cost < cost) {
     const float4 candidate = planes[winner[best]];
     const float depth = DepthFromPlane(K, candidate, (float)x + 0.5f, (float)y + 0.5f);

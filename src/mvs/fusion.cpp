@@ -327,13 +327,20 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   std::atomic<int> next{0};
   std::mutex error_mutex;
   std::exception_ptr first_error;
+  int first_error_view = num_views;
+  // Views are handed out in order, so every view below a failing one has been taken when it
+  // fails; keeping the lowest failing view's error makes the message the same in every run
+  // (not whichever thread failed first).
   auto worker = [&]() {
     for (int i = next++; i < num_views; i = next++) {
       try {
         views[i] = LoadFusionView(workspace, i, options);
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
-        if (!first_error) first_error = std::current_exception();
+        if (i < first_error_view) {
+          first_error = std::current_exception();
+          first_error_view = i;
+        }
         next = num_views;
       }
     }

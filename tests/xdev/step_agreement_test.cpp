@@ -25,6 +25,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstring>
 #include <random>
 
 #include "cl/context.h"
@@ -33,6 +34,8 @@
 #include "mvs/problem_packing.h"
 #include "mvs/reference/patch_match_reference.h"
 #include "mvs/reference/problem_reference.h"
+#include "mvs/reference/refine_reference.h"
+#include "mvs/reference/update_reference.h"
 #include "mvs/step_agreement.h"
 #include "sdmvs/mvs/depth_stage.h"
 #include "test_support.h"
@@ -133,6 +136,90 @@ TEST_F(StepAgreementTest, GeometricPassWithMStep) {
       const std::string label = device.Id() + (base.em == "on" ? " sd-mvs geometric" : " defaults geometric");
       Print(label, steps);
       ExpectAgreement(device, label, steps);
+    }
+  }
+}
+
+// CheckerboardUpdate scores a plane once when several domain winners, or the pixel itself,
+// carry the same bits (propagation copies planes bit for bit), and copies that candidate's
+// per-source costs. It must give bit for bit what scoring every candidate gives: the kernel on
+// a state with many such copies against the twin with the reuse off, on CPU devices exactly
+// (as ExpectAgreement), and it must skip evaluations. The copies: in every row, of each four
+// colour-1 pixels the third takes the plane of the fourth and the second only its normal
+// (which must not count as equal); every third colour-0 pixel takes the plane of its left
+// neighbour (one of its own candidates' colour).
+TEST_F(StepAgreementTest, EqualPlanesAreScoredOnce) {
+  const std::string dir = test::TempDir();
+  const Workspace ws = test::SmallSyntheticWorkspace(dir, 4, 64, 48);
+  for (const DeviceInfo& device : devices_) {
+    ocl::ClContext ctx(device);
+    for (const PatchMatchOptions& options : {test::FastOptions(), test::SdMvsOptions()}) {
+      PassInputs inputs(ws, options, SegmentationOptions{});
+      const PatchMatchInput in = inputs.Input(1, 0);
+      const PackedProblem problem = PackProblem(in, options);
+      const int W = problem.width, H = problem.height;
+      KernelSteps kernel(ctx, options, problem);
+      kernel.Init();
+      kernel.DomainArgmin(0);
+      HypothesisState state = kernel.ReadState();
+      const std::vector<int> winners = kernel.ReadWinners();
+      auto copy_plane = [&](int to, int from) {
+        for (int c = 0; c < 4; ++c) state.planes[4 * to + c] = state.planes[4 * from + c];
+      };
+      for (int y = 0; y < H; ++y) {
+        // Sources are the colour-1 pixels with k % 4 == 3, which are left as they are.
+        for (int x = (y & 1) ^ 1, k = 0; x + 4 < W; x += 2, ++k) {
+          if (k % 4 == 2) copy_plane(y * W + x, y * W + x + 2);
+          // Same normal, another distance (what a depth-only refinement step leaves): not equal.
+          if (k % 4 == 1) {
+            for (int c = 0; c < 3; ++c) state.planes[4 * (y * W + x) + c] = state.planes[4 * (y * W + x + 4) + c];
+          }
+        }
+        for (int x = (y & 1), k = 0; x < W; x += 2, ++k) {
+          if (x > 0 && k % 3 == 0) copy_plane(y * W + x, y * W + x - 1);
+        }
+      }
+      kernel.WriteState(state);
+      kernel.Update(0, 0);
+      const HypothesisState got = kernel.ReadState();
+
+      reference::HypothesisBuffers h{state.planes, state.costs, state.selected, state.evaluations, winners};
+      reference::UpdateSettings settings;
+      settings.num_view_samples = options.num_view_samples;
+      settings.refinement = reference::RefinementFromName(options.refine);
+      settings.seed_lo = static_cast<uint32_t>(options.seed & 0xffffffffu);
+      settings.seed_hi = static_cast<uint32_t>(options.seed >> 32);
+      settings.view_id = problem.view_id;
+      settings.reuse_equal_planes = false;
+      const reference::ProblemView pb = reference::MakeProblemView(problem, options);
+      for (int y = 0; y < H; ++y) {
+        for (int x = y & 1; x < W; x += 2) {
+          reference::CheckerboardUpdatePixel(pb, settings, x, y, 0, RngIteration(problem.pass, 0, 0), &h);
+        }
+      }
+      const size_t N = static_cast<size_t>(W) * H;
+      size_t same = 0;
+      uint64_t evals_got = 0, evals_all = 0;
+      for (size_t i = 0; i < N; ++i) {
+        same += std::memcmp(&got.planes[4 * i], &h.planes[4 * i], 4 * sizeof(float)) == 0 &&
+                std::memcmp(&got.costs[i], &h.costs[i], sizeof(float)) == 0 && got.selected[i] == h.selected[i];
+        evals_got += got.evaluations[i] - state.evaluations[i];
+        evals_all += h.evaluations[i] - state.evaluations[i];
+      }
+      const std::string label = device.Id() + " cost_scales " + std::to_string(options.cost_scales);
+      std::printf("%s: %zu of %zu pixels the same; evaluations %llu (every candidate scored: %llu)\n",
+                  label.c_str(), same, N, static_cast<unsigned long long>(evals_got),
+                  static_cast<unsigned long long>(evals_all));
+      if (device.type == "cpu") {
+        EXPECT_EQ(same, N) << label;
+      } else {
+        EXPECT_GE(static_cast<double>(same) / N, 0.995) << label;
+      }
+      // A third of the colour-0 pixels hold their left neighbour's plane, which is scored
+      // already when that neighbour wins a domain, and the colour-1 copies give winner pairs
+      // with one plane; refinement's evaluations are the same either way. Measured on PoCL:
+      // 2.9 % (FastOptions) and 7.5 % (SdMvsOptions) fewer evaluations.
+      EXPECT_LT(static_cast<double>(evals_got), 0.99 * static_cast<double>(evals_all)) << label;
     }
   }
 }

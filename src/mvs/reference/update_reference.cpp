@@ -1,6 +1,7 @@
 #include "mvs/reference/update_reference.h"
 
 #include <cfloat>
+#include <cstring>
 
 #include "mvs/reference/view_selection_reference.h"
 
@@ -11,6 +12,11 @@ namespace {
 Vec4 PlaneAt(const std::vector<float>& planes, int index) {
   const float* p = planes.data() + 4 * static_cast<size_t>(index);
   return {p[0], p[1], p[2], p[3]};
+}
+
+// kernels/common.cl SamePlaneBits: equal bits (-0 and 0 differ, NaN equals itself).
+bool SamePlaneBits(const Vec4& a, const Vec4& b) {
+  return std::memcmp(&a, &b, sizeof(Vec4)) == 0;
 }
 
 }  // namespace
@@ -26,8 +32,23 @@ void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settin
   for (int d = 0; d < kNumCandidates; ++d) winner[d] = h->winners[kNumCandidates * center + d];
 
   std::vector<float> photo(kNumCandidates * S), extra(kNumCandidates * S);
+  // As in the kernel: a winner with the bits of an earlier winner's plane copies its row.
   for (int d = 0; d < kNumCandidates; ++d) {
     const Vec4 plane = winner[d] >= 0 ? PlaneAt(h->planes, winner[d]) : Vec4{0.0f, 0.0f, -1.0f, 1.0f};
+    int same_as = -1;
+    for (int e = 0; e < d && winner[d] >= 0 && settings.reuse_equal_planes; ++e) {
+      if (winner[e] >= 0 && SamePlaneBits(plane, PlaneAt(h->planes, winner[e]))) {
+        same_as = e;
+        break;
+      }
+    }
+    if (same_as >= 0) {
+      for (int j = 0; j < S; ++j) {
+        photo[d * S + j] = photo[same_as * S + j];
+        extra[d * S + j] = extra[same_as * S + j];
+      }
+      continue;
+    }
     for (int j = 0; j < S; ++j) {
       float c = kCostMax, g = 0.0f;
       if (winner[d] >= 0) {
@@ -57,7 +78,9 @@ void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settin
 
   int best = -1;
   float best_cost = FLT_MAX;
+  float candidate_cost[kNumCandidates];
   for (int d = 0; d < kNumCandidates; ++d) {
+    candidate_cost[d] = FLT_MAX;
     if (winner[d] < 0) continue;
     float acc = 0.0f;
     for (int j = 0; j < S; ++j) {
@@ -65,14 +88,21 @@ void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settin
     }
     acc /= weight_sum;
     acc = PriorAdjustedCost(pb, patch, x, y, PlaneAt(h->planes, winner[d]), acc);
+    candidate_cost[d] = acc;
     if (acc < best_cost) {
       best_cost = acc;
       best = d;
     }
   }
 
+  // The current plane, when a winner carries it: that candidate's cost (same weights, same sum).
   Vec4 plane = PlaneAt(h->planes, center);
-  float cost = WeightedCost(pb, patch, x, y, plane, weights.data(), weight_sum, &evals);
+  int current_as = -1;
+  for (int d = 0; d < kNumCandidates && current_as < 0 && settings.reuse_equal_planes; ++d) {
+    if (winner[d] >= 0 && SamePlaneBits(plane, PlaneAt(h->planes, winner[d]))) current_as = d;
+  }
+  float cost = current_as >= 0 ? candidate_cost[current_as]
+                               : WeightedCost(pb, patch, x, y, plane, weights.data(), weight_sum, &evals);
   if (best >= 0 && best_cost < cost) {
     const Vec4 candidate = PlaneAt(h->planes, winner[best]);
     const float depth = DepthFromPlane(pb.K, candidate, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);

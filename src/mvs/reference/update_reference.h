@@ -24,6 +24,9 @@ struct UpdateSettings {
   int num_view_samples = 15;          // NUM_VIEW_SAMPLES
   Refinement refinement = Refinement::kAcmmp;
   uint32_t seed_lo = 0, seed_hi = 0, view_id = 0;
+  // Score a plane once when several winners (or the pixel itself) carry its bits, as the kernel
+  // does; false scores every candidate, which tests use to prove the reuse changes no bit.
+  bool reuse_equal_planes = true;
 };
 
 // Updates pixel (x, y) in place; reads only other-colour pixels besides itself, like the kernel.
