@@ -149,7 +149,6 @@ inline float3 PixelRay(float4 K, float u, float v) {
   return (float3)((u - K.z) / K.x, (v - K.w) / K.y, 1.0f);
 }
 
-// Depth (camera z) of the plane at continuous image point (u, v); <= 0 or inf if behind/parallel.
 // Bit-for-bit equality of two planes (as the bits, so -0 and 0 differ and NaN equals itself):
 // equal bits give equal costs, which is what CheckerboardUpdate relies on to skip a duplicate.
 inline bool SamePlaneBits(float4 a, float4 b) {
@@ -157,6 +156,7 @@ inline bool SamePlaneBits(float4 a, float4 b) {
   return x.x == y.x && x.y == y.y && x.z == y.z && x.w == y.w;
 }
 
+// Depth (camera z) of the plane at continuous image point (u, v); <= 0 or inf if behind/parallel.
 inline float DepthFromPlane(float4 K, float4 plane, float u, float v) {
   const float3 ray = PixelRay(K, u, v);
   const float denom = plane.x * ray.x + plane.y * ray.y + plane.z * ray.z;
