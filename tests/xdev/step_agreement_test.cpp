@@ -34,7 +34,6 @@
 #include "mvs/problem_packing.h"
 #include "mvs/reference/patch_match_reference.h"
 #include "mvs/reference/problem_reference.h"
-#include "mvs/reference/refine_reference.h"
 #include "mvs/reference/update_reference.h"
 #include "mvs/step_agreement.h"
 #include "sdmvs/mvs/depth_stage.h"
@@ -184,12 +183,7 @@ TEST_F(StepAgreementTest, EqualPlanesAreScoredOnce) {
       const HypothesisState got = kernel.ReadState();
 
       reference::HypothesisBuffers h{state.planes, state.costs, state.selected, state.evaluations, winners};
-      reference::UpdateSettings settings;
-      settings.num_view_samples = options.num_view_samples;
-      settings.refinement = reference::RefinementFromName(options.refine);
-      settings.seed_lo = static_cast<uint32_t>(options.seed & 0xffffffffu);
-      settings.seed_hi = static_cast<uint32_t>(options.seed >> 32);
-      settings.view_id = problem.view_id;
+      reference::UpdateSettings settings = reference::MakeUpdateSettings(options, problem.view_id);
       settings.reuse_equal_planes = false;
       const reference::ProblemView pb = reference::MakeProblemView(problem, options);
       for (int y = 0; y < H; ++y) {

@@ -18,11 +18,7 @@ std::string DescribeReferenceDevice() {
 ReferenceSteps::ReferenceSteps(const PatchMatchOptions& options, const PackedProblem& p)
     : options_(options), p_(p), pb_(MakeProblemView(p, options)) {
   options.Check();
-  update_.num_view_samples = options.num_view_samples;
-  update_.refinement = RefinementFromName(options.refine);
-  update_.seed_lo = static_cast<uint32_t>(options.seed & 0xffffffffu);
-  update_.seed_hi = static_cast<uint32_t>(options.seed >> 32);
-  update_.view_id = p.view_id;
+  update_ = MakeUpdateSettings(options, p.view_id);
   domain_settings_.deformed = options.propagation == "deformed";
   domain_settings_.scales = options.prop_scales;
   domain_settings_.patch_side = 47;  // DomainProgramOptions: PROP_PATCH_SIDE=47

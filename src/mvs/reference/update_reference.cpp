@@ -21,6 +21,16 @@ bool SamePlaneBits(const Vec4& a, const Vec4& b) {
 
 }  // namespace
 
+UpdateSettings MakeUpdateSettings(const PatchMatchOptions& options, uint32_t view_id) {
+  UpdateSettings settings;
+  settings.num_view_samples = options.num_view_samples;
+  settings.refinement = RefinementFromName(options.refine);
+  settings.seed_lo = static_cast<uint32_t>(options.seed & 0xffffffffu);
+  settings.seed_hi = static_cast<uint32_t>(options.seed >> 32);
+  settings.view_id = view_id;
+  return settings;
+}
+
 void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settings, int x, int y,
                              int iteration, uint32_t rng_iteration, HypothesisBuffers* h) {
   const int S = pb.num_sources;

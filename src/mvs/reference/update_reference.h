@@ -29,6 +29,9 @@ struct UpdateSettings {
   bool reuse_equal_planes = true;
 };
 
+// The settings the kernel gets for a problem of `view_id` (num_view_samples, refinement, seed).
+UpdateSettings MakeUpdateSettings(const PatchMatchOptions& options, uint32_t view_id);
+
 // Updates pixel (x, y) in place; reads only other-colour pixels besides itself, like the kernel.
 void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settings, int x, int y,
                              int iteration, uint32_t rng_iteration, HypothesisBuffers* h);
