@@ -16,7 +16,8 @@
 // DEFORMED_OFFSET_PAPER the paper's ((d_r - d_l) / (d_l + d_r) L_h / 2, (d_d - d_u) / (d_u + d_d)
 // L_v / 2) towards the interior; either clipped so the pixel stays inside the patch; n_h x n_v
 // samples with n_h n_v <= the square patch's count and n_h / n_v ~ L_h / L_v, spread evenly
-// over the patch. The spatial bilateral distance is taken from the patch centre with each
+// over the patch (with DEFORM_ONLY_CROSSING only where the square window would leave the
+// instance; elsewhere the square window). The spatial bilateral distance is taken from the patch centre with each
 // axis scaled by L / L_h and L / L_v (a stretched patch weighs like the square one); the
 // colour reference is the pixel itself. A square instance gives exactly the square patch.
 //
@@ -27,9 +28,13 @@
 // Defines: WINDOW_RADIUS, WINDOW_STEP (pixels), SIGMA_SPATIAL, SIGMA_COLOR (floats);
 //          COST_SCALES (1..3); COST_PATCH_DEFORMED (optional) with DEFORMED_MIN_SIDE (pixels,
 //          float, default 11 = L; DESIGN's 3 leaves slivers, see patch_match_options.h) and
-//          DEFORMED_OFFSET_PAPER (optional: the paper's centre offset);
+//          DEFORMED_OFFSET_PAPER (optional: the paper's centre offset); DEFORM_ONLY_CROSSING
+//          (optional: only pixels whose square window crosses the instance boundary,
+//          i.e. min(d_l, d_r, d_u, d_d) < WINDOW_RADIUS, are deformed);
 //          MIN_REF_VARIANCE (gray levels
-//          squared, optional: reference windows flatter than this are not matched).
+//          squared, optional: reference windows flatter than this are not matched);
+//          MULTISCALE_MAX_VARIANCE (gray levels squared, optional: a pixel whose level-0
+//          window has at least this weighted variance uses level 0 alone, C_ms = c_0).
 
 #define SAMPLES_PER_AXIS ((2 * WINDOW_RADIUS) / WINDOW_STEP + 1)
 #define NUM_SAMPLES (SAMPLES_PER_AXIS * SAMPLES_PER_AXIS)
@@ -65,6 +70,7 @@ typedef struct {
   int count[COST_SCALES];                  // samples used at the level
   float mean[COST_SCALES];                 // weighted mean of value
   float var[COST_SCALES];                  // weighted variance of value
+  int scales;                              // levels averaged into C_ms at this pixel
 } RefPatch;
 
 // Centre offset along one axis of a patch whose samples reach `reach` pixels either side, for
@@ -85,7 +91,15 @@ inline int WindowLayout(uchar4 b, float* ox, float* oy, float* dist) {
 #ifdef COST_PATCH_DEFORMED
   const float dl = b.x, dr = b.y, du = b.z, dd = b.w;
   const float sum = dl + dr + du + dd;
-  if (sum > 0.0f) {
+#ifdef DEFORM_ONLY_CROSSING
+  // The paper deforms "the sample patch W intersecting with different instances": a pixel
+  // whose square window lies inside its instance keeps the square window.
+  const float nearest = min(min(dl, dr), min(du, dd));
+  const bool deform = sum > 0.0f && nearest < (float)WINDOW_RADIUS;
+#else
+  const bool deform = sum > 0.0f;
+#endif
+  if (deform) {
     Lh = clamp(2.0f * L * (dl + dr) / sum, DEFORMED_MIN_SIDE, 4.0f * L);
     Lv = clamp(2.0f * L * (du + dd) / sum, DEFORMED_MIN_SIDE, 4.0f * L);
     const float half_h = 0.5f * Lh - 0.5f, half_v = 0.5f * Lv - 0.5f;
@@ -127,6 +141,7 @@ inline void BuildRefPatch(__global const float* images, __global const int* info
                           __global const uchar4* boundaries, int x, int y, RefPatch* patch) {
   const float spatial_scale = 1.0f / (2.0f * SIGMA_SPATIAL * SIGMA_SPATIAL);
   const float color_scale = 1.0f / (2.0f * SIGMA_COLOR * SIGMA_COLOR);
+  patch->scales = COST_SCALES;
   for (int level = 0; level < COST_SCALES; ++level) {
     const int w = info[3 * level], h = info[3 * level + 1];
     __global const float* image = images + info[3 * level + 2];
@@ -166,6 +181,14 @@ inline void BuildRefPatch(__global const float* images, __global const int* info
     }
     patch->mean[level] = mean;
     patch->var[level] = sq - mean * mean;
+#ifdef MULTISCALE_MAX_VARIANCE
+    // A window textured enough at level 0 is matched there alone: the coarse levels only
+    // blur what the fine one already pins down.
+    if (level == 0 && patch->var[0] >= MULTISCALE_MAX_VARIANCE) {
+      patch->scales = 1;
+      return;
+    }
+#endif
   }
 }
 
@@ -230,7 +253,8 @@ inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, co
   return clamp(1.0f - ncc, 0.0f, COST_MAX);
 }
 
-// Photometric cost C_ms of `plane` at (x, y) against source j: the mean over the levels.
+// Photometric cost C_ms of `plane` at (x, y) against source j: the mean over the pixel's
+// levels (patch->scales).
 // view_info holds the reference's block first, then source j's at j + 1.
 inline float SourceCost(const RefPatch* patch, float4 Kr, int x, int y, float4 plane,
                         __global const float* src_params, __global const int* view_info,
@@ -239,11 +263,11 @@ inline float SourceCost(const RefPatch* patch, float4 Kr, int x, int y, float4 p
   PlaneHomography(Kr, src_params + j * SRC_PARAM_STRIDE, plane, h);
   __global const int* si = view_info + (j + 1) * VIEW_INFO_STRIDE;
   float sum = 0.0f;
-  for (int level = 0; level < COST_SCALES; ++level) {
+  for (int level = 0; level < patch->scales; ++level) {
     sum += BilateralNccCost(patch, level, x, y, h, images + si[3 * level + 2], si[3 * level],
                             si[3 * level + 1]);
   }
-  return sum * (1.0f / (float)COST_SCALES);
+  return sum * (1.0f / (float)patch->scales);
 }
 
 // Forward-backward reprojection error (pixels) of the plane point at (x, y) through source j's

@@ -109,7 +109,7 @@ inline float PlanarPriorCost(float cost, int flat, float w_ms, float4 K, float u
 // True when the reference window is too flat to be matched at some level (C_ms = COST_MAX).
 inline int FlatRefPatch(const RefPatch* patch) {
   int flat = 0;
-  for (int level = 0; level < COST_SCALES; ++level) flat |= patch->var[level] < MIN_REF_VARIANCE;
+  for (int level = 0; level < patch->scales; ++level) flat |= patch->var[level] < MIN_REF_VARIANCE;
   return flat;
 }
 

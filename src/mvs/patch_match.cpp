@@ -43,6 +43,11 @@ std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_s
   if (options.cost_patch == "deformed") {
     s << " -DCOST_PATCH_DEFORMED -DDEFORMED_MIN_SIDE=" << FloatLiteral(options.deformed_min_side);
     if (options.deformed_offset == "paper") s << " -DDEFORMED_OFFSET_PAPER";
+    if (options.deformed_where == "crossing") s << " -DDEFORM_ONLY_CROSSING";
+  }
+  if (options.cost_scales > 1 && options.multiscale_max_texture > 0) {
+    s << " -DMULTISCALE_MAX_VARIANCE="
+      << FloatLiteral(options.multiscale_max_texture * options.multiscale_max_texture);
   }
   if (options.refine == "none") s << " -DREFINE_NONE";
   if (options.refine == "gipuma") s << " -DREFINE_GIPUMA";

@@ -61,6 +61,7 @@ void PatchMatchOptions::Check() const {
   CheckPositive("sigma_color", sigma_color, "number of gray levels");
   CheckNamed("cost_patch", cost_patch, {"square", "deformed"});
   CheckNamed("deformed_offset", deformed_offset, {"auto", "paper", "minimal"});
+  CheckNamed("deformed_where", deformed_where, {"crossing", "everywhere"});
   CheckRange("cost_scales", cost_scales, 1, 3);
   CheckRange("num_iterations", num_iterations, 1, 1000);
   CheckRange("num_geom_passes", num_geom_passes, 0, 5);
@@ -75,6 +76,7 @@ void PatchMatchOptions::Check() const {
   CheckRange("prop_scales", prop_scales, 1, 3);
   CheckNamed("domain_search", domain_search, {"auto", "balanced", "serial"});
   CheckNonNegative("min_texture", min_texture, "number of gray levels");
+  CheckNonNegative("multiscale_max_texture", multiscale_max_texture, "number of gray levels");
   const float side = static_cast<float>(2 * window_radius + 1);
   Require(std::isfinite(deformed_min_side) && deformed_min_side >= 3 &&
               deformed_min_side <= 4 * side,

@@ -8,7 +8,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <random>
+#include <sstream>
 
 #include <Eigen/Geometry>
 
@@ -249,15 +251,19 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
     bool deformed;
     float min_side;     // DEFORMED_MIN_SIDE
     bool paper_offset;  // DEFORMED_OFFSET_PAPER
+    bool only_crossing = false;       // DEFORM_ONLY_CROSSING
+    bool multiscale_gate = false;     // MULTISCALE_MAX_VARIANCE at the median level-0 variance
   };
   for (const Config config : {Config{1, false, 3, true}, Config{3, false, 3, true},
                               Config{3, true, 3, true}, Config{2, true, 11, true},
-                              Config{2, true, 11, false}}) {
+                              Config{2, true, 11, false}, Config{2, true, 11, false, true},
+                              Config{3, true, 11, true, true, true}, Config{2, false, 3, true, false, true}}) {
     reference::WindowParams window;
     window.scales = config.scales;
     window.deformed = config.deformed;
     window.min_side = config.min_side;
     window.paper_offset = config.paper_offset;
+    window.only_crossing = config.only_crossing;
     const Pyramid ref = BuildPyramid(ref_image.data(), W, H, config.scales);
     const Pyramid src = BuildPyramid(src_image.data(), W, H, config.scales);
     std::vector<float> images = ref.data;
@@ -285,14 +291,32 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
       }
     }
     info[12 + 9] = 0;  // source depth map offset
+    if (config.multiscale_gate) {
+      // The median level-0 variance of the sampled windows: about half the pixels use level 0
+      // alone, the others every level, so both branches run.
+      std::vector<float> vars;
+      for (int i = 0; i < n; ++i) {
+        vars.push_back(reference::BuildRefPatch(ref, boundaries, pixels[i].s[0], pixels[i].s[1], window)[0].var);
+      }
+      std::nth_element(vars.begin(), vars.begin() + n / 2, vars.end());
+      window.multiscale_max_variance = vars[n / 2];
+    }
     std::string options = "-cl-std=CL1.2 -DNUM_SOURCES=" + std::to_string(kSources) +
                           " -DNUM_VIEW_SAMPLES=15 -DWINDOW_RADIUS=5 -DWINDOW_STEP=2 -DSIGMA_SPATIAL=5.0f "
                           "-DSIGMA_COLOR=3.0f -DCOST_SCALES=" + std::to_string(config.scales);
     if (config.deformed) {
       options += " -DCOST_PATCH_DEFORMED -DDEFORMED_MIN_SIDE=" + std::to_string(config.min_side) + "f";
       if (config.paper_offset) options += " -DDEFORMED_OFFSET_PAPER";
+      if (config.only_crossing) options += " -DDEFORM_ONLY_CROSSING";
     }
-    int max_cost_count = 0, geom_capped = 0, stretched = 0;
+    if (config.multiscale_gate) {
+      std::ostringstream define;
+      define << std::setprecision(9) << window.multiscale_max_variance;
+      options += " -DMULTISCALE_MAX_VARIANCE=" + define.str() + "f";
+    }
+    reference::WindowParams square = window;
+    square.deformed = false;
+    int max_cost_count = 0, geom_capped = 0, stretched = 0, kept_square = 0, one_level = 0;
     for (const DeviceInfo& device : test::TestDevices()) {
       ocl::ClContext ctx(device);
       cl::Program& program = ctx.Program(kFiles, options);
@@ -329,7 +353,23 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
         max_cost_count += want == reference::kCostMax;
         geom_capped += geom == 3.0f;
         stretched += patch[0].ox.size() != 36u;
+        one_level += patch.size() == 1u;
+        if (config.only_crossing) {
+          // A window that stays inside the instance at level 0 keeps the square layout there.
+          const auto& b = boundaries[0][y * W + x];
+          if (*std::min_element(b.begin(), b.end()) >= 5) {
+            const auto plain = reference::BuildRefPatch(ref, boundaries, x, y, square);
+            EXPECT_EQ(patch[0].ox, plain[0].ox);
+            EXPECT_EQ(patch[0].oy, plain[0].oy);
+            ++kept_square;
+          }
+        }
       }
+    }
+    if (config.only_crossing) EXPECT_GT(kept_square, 0);
+    if (config.multiscale_gate) {
+      EXPECT_GT(one_level, 0);
+      EXPECT_LT(one_level, n * static_cast<int>(test::TestDevices().size()));
     }
     // The sample must exercise both branches of each term (and deformation where enabled).
     EXPECT_GT(max_cost_count, 0);

@@ -14,6 +14,10 @@ struct PatchMatchOptions {
   float sigma_color = 3.0f;          // gray levels (0..255), bilateral colour scale
   std::string cost_patch = "square";  // square | deformed (by the instance masks, §3.3)
   int cost_scales = 1;               // pyramid levels of the multi-scale cost C_ms, 1..3
+  // gray levels: a pixel whose level-0 reference window has at least this bilateral-weighted
+  // standard deviation uses level 0 alone (C_ms = c_0); flatter windows average all
+  // cost_scales levels. 0 = every pixel averages all levels (DESIGN §3.3).
+  float multiscale_max_texture = 0.0f;
   // pixels: shortest side of a deformed cost patch, 3..4L. DESIGN clips at 3; since
   // L_h + L_v = 2L before clipping, an elongated instance then gets a 3-pixel sliver whose
   // normal is unconstrained across it. Clipping at L (a patch never thinner than the square
@@ -33,6 +37,11 @@ struct PatchMatchOptions {
   // textureless with graph segmentation 86.79 -> 83.12 %; temple (graph) 40,789 -> 44,231;
   // walnut (graph) .914 -> .916. Mixed, so the default stays the paper's.
   std::string deformed_offset = "paper";
+  // Which pixels get a deformed cost patch: "crossing" (the paper, §3.2: the patch is deformed
+  // where the square window W intersects another instance, min(d_l, d_r, d_u, d_d) < radius;
+  // elsewhere it stays square) or "everywhere" (every pixel's window follows its instance's
+  // extent, so mid-instance windows stretch along the instance).
+  std::string deformed_where = "everywhere";
   float min_texture = 0.0f;          // gray levels: weighted std of the reference window below
                                      // which a pixel is not matched (0 = only exactly flat)
   // Schedule (§3.8): random init, photometric pass, then geometric passes.
@@ -88,6 +97,9 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("sigma_color", o.sigma_color, "gray levels (0..255), bilateral colour scale");
   visit("cost_patch", o.cost_patch, "matching patch: square | deformed (by the instance masks)");
   visit("cost_scales", o.cost_scales, "pyramid levels averaged into the matching cost (1..3)");
+  visit("multiscale_max_texture", o.multiscale_max_texture,
+        "gray levels: pixels whose level-0 window has at least this weighted std use level 0 "
+        "alone; flatter ones average all cost_scales levels (0 = all pixels average)");
   visit("deformed_min_side", o.deformed_min_side,
         "pixels: shortest side of a deformed cost patch; thinner instances get a patch that "
         "reaches past their boundary (3..4L; DESIGN's value is 3)");
@@ -95,6 +107,9 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
         "centre offset of a deformed cost patch: auto (paper with mask files, minimal with a "
         "built-in segmentation) | paper | minimal (smallest shift that keeps it inside the "
         "instance)");
+  visit("deformed_where", o.deformed_where,
+        "pixels with a deformed cost patch: crossing (only where the square window crosses "
+        "the instance boundary, the paper) | everywhere");
   visit("min_texture", o.min_texture,
         "gray levels: weighted std of the reference window below which a pixel is not matched");
   visit("num_iterations", o.num_iterations, "red+black sweeps of the photometric pass");

@@ -27,7 +27,9 @@ void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,
   if (window.deformed) {
     const float dl = b[0], dr = b[1], du = b[2], dd = b[3];
     const float sum = dl + dr + du + dd;
-    if (sum > 0.0f) {
+    const float nearest = std::min(std::min(dl, dr), std::min(du, dd));
+    const bool deform = sum > 0.0f && (!window.only_crossing || nearest < static_cast<float>(window.radius));
+    if (deform) {
       Lh = std::clamp(2.0f * L * (dl + dr) / sum, window.min_side, 4.0f * L);
       Lv = std::clamp(2.0f * L * (du + dd) / sum, window.min_side, 4.0f * L);
       const float half_h = 0.5f * Lh - 0.5f, half_v = 0.5f * Lv - 0.5f;
@@ -97,6 +99,10 @@ RefPatch BuildRefPatch(const Pyramid& ref, const std::vector<std::vector<std::ar
     }
     p.mean = mean;
     p.var = sq - mean * mean;
+    if (level == 0 && window.multiscale_max_variance > 0 && p.var >= window.multiscale_max_variance) {
+      patch.resize(1);
+      break;
+    }
   }
   return patch;
 }
@@ -187,12 +193,13 @@ float SourceCost(const RefPatch& patch, const WindowParams& window, const Intrin
                  int y, const Vec4& plane, const float* source_params, const Pyramid& src) {
   const Mat3 h = PlaneHomography(Kr, source_params, plane);
   float sum = 0.0f;
-  for (int level = 0; level < window.scales; ++level) {
+  const int scales = static_cast<int>(patch.size());
+  for (int level = 0; level < scales; ++level) {
     const PyramidLevel& L = src.levels[level];
     sum += BilateralNccCost(patch, level, x, y, h, src.data.data() + L.offset, L.width, L.height,
                             window.min_ref_variance);
   }
-  return sum * (1.0f / static_cast<float>(window.scales));
+  return sum * (1.0f / static_cast<float>(scales));
 }
 
 float GeometricCost(const Intrinsics& Kr, int x, int y, const Vec4& plane, const float* sp,

@@ -24,6 +24,10 @@ struct WindowParams {
   bool deformed = false;     // COST_PATCH_DEFORMED
   float min_side = 11.0f;    // pixels, DEFORMED_MIN_SIDE
   bool paper_offset = false;  // DEFORMED_OFFSET_PAPER: the paper's centre offset, else the minimal shift
+  bool only_crossing = false;  // DEFORM_ONLY_CROSSING: deform only windows that cross the instance boundary
+  // gray levels squared, MULTISCALE_MAX_VARIANCE (0 = off): a level-0 window at least this
+  // varied is matched at level 0 alone (BuildRefPatch then returns one level)
+  float multiscale_max_variance = 0.0f;
   int SamplesPerAxis() const { return (2 * radius) / step + 1; }
 };
 
@@ -34,7 +38,7 @@ struct RefPatchLevel {
   float mean = 0;
   float var = 0;
 };
-using RefPatch = std::vector<RefPatchLevel>;  // one entry per level
+using RefPatch = std::vector<RefPatchLevel>;  // one entry per level used at the pixel
 
 // Centre offset along one axis (MinimalPatchShift in cost.cl): the smallest shift that keeps
 // a patch reaching `reach` pixels either side inside an instance extending `neg` pixels before

@@ -63,6 +63,9 @@ ProblemView MakeProblemView(const PackedProblem& p, const PatchMatchOptions& o) 
   pb.window.deformed = o.cost_patch == "deformed";
   pb.window.min_side = o.deformed_min_side;
   pb.window.paper_offset = o.deformed_offset == "paper";
+  pb.window.only_crossing = o.deformed_where == "crossing";
+  // PatchMatchProgramOptions: MULTISCALE_MAX_VARIANCE = multiscale_max_texture^2 when > 0.
+  pb.window.multiscale_max_variance = o.multiscale_max_texture * o.multiscale_max_texture;
   for (int v = 0; v <= p.num_sources; ++v) pb.pyramids.push_back(ViewPyramid(p, v, o.cost_scales));
   for (int l = 0; l < p.boundary_levels; ++l) {
     const int w = p.boundary_width[l], h = p.boundary_height[l];
@@ -157,8 +160,8 @@ float PlanarPriorCost(float cost, bool flat, float w_ms, const Intrinsics& K, fl
 
 bool FlatRefPatch(const ProblemView& pb, const RefPatch& patch) {
   bool flat = false;
-  for (int level = 0; level < pb.window.scales; ++level) {
-    flat |= patch[level].var < pb.window.min_ref_variance;
+  for (const RefPatchLevel& level : patch) {
+    flat |= level.var < pb.window.min_ref_variance;
   }
   return flat;
 }
