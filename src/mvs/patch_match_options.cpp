@@ -109,6 +109,14 @@ PatchMatchOptions FullSdMvsOptions() {
   // surfaces (README "One, two or three cost scales": textureless synthetic scene 88.3 % within 1 %
   // with 3, 92.0 % with 2, walnut F1 at 1 mm .914 either way). Propagation keeps 3 levels.
   o.cost_scales = 2;
+  // The paper deforms the windows that cross an instance boundary; mid-instance windows stay
+  // square. Windows textured at level 0 (weighted std >= 4 gray levels) skip the coarse level,
+  // which blurs what level 0 pins down. Both measured at 320 px (README "Where the patch
+  // deforms and where the coarse level counts"): Middlebury Art within 1 % 51.2 -> 61.3 %,
+  // temple share inside the box 51.2 -> 53.7 % (points inside 38,697 -> 37,997), textureless
+  // synthetic 92.0 -> 92.0 %.
+  o.deformed_where = "crossing";
+  o.multiscale_max_texture = 4.0f;
   o.propagation = "deformed";
   o.prop_scales = 3;
   o.refine = "spherical";

@@ -23,6 +23,8 @@ TEST(Method, FlagsAreTheDeparturesFromTheDefaults) {
   std::map<std::string, std::string> set(flags.begin(), flags.end());
   EXPECT_EQ(set["--PatchMatch.cost_patch"], "deformed");
   EXPECT_EQ(set["--PatchMatch.cost_scales"], "2");
+  EXPECT_EQ(set["--PatchMatch.deformed_where"], "crossing");
+  EXPECT_EQ(set["--PatchMatch.multiscale_max_texture"], "4");
   EXPECT_EQ(set["--PatchMatch.propagation"], "deformed");
   EXPECT_EQ(set["--PatchMatch.prop_scales"], "3");
   EXPECT_EQ(set["--PatchMatch.refine"], "spherical");

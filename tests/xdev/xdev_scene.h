@@ -36,11 +36,14 @@ inline PatchMatchOptions FastOptions() {
   return o;
 }
 
-// The full SD-MVS configuration: deformed patch over 3 scales, deformed propagation over 3
-// scales, spherical refinement, EM on, w_pc 0.2.
+// The full SD-MVS configuration: deformed patch (only where the square one crosses an
+// instance boundary) over 3 scales (the coarse ones only for windows flatter than 4 gray
+// levels), deformed propagation over 3 scales, spherical refinement, EM on, w_pc 0.2.
 inline PatchMatchOptions SdMvsOptions() {
   PatchMatchOptions o = FastOptions();
   o.cost_patch = "deformed";
+  o.deformed_where = "crossing";
+  o.multiscale_max_texture = 4.0f;
   o.cost_scales = 3;
   o.propagation = "deformed";
   o.prop_scales = 3;
