@@ -16,10 +16,11 @@
 // DEFORMED_OFFSET_PAPER the paper's ((d_r - d_l) / (d_l + d_r) L_h / 2, (d_d - d_u) / (d_u + d_d)
 // L_v / 2) towards the interior; either clipped so the pixel stays inside the patch; n_h x n_v
 // samples with n_h n_v <= the square patch's count and n_h / n_v ~ L_h / L_v, spread evenly
-// over the patch (with DEFORM_ONLY_CROSSING only where the square window would leave the
-// instance; elsewhere the square window). The spatial bilateral distance is taken from the patch centre with each
-// axis scaled by L / L_h and L / L_v (a stretched patch weighs like the square one); the
-// colour reference is the pixel itself. A square instance gives exactly the square patch.
+// over the patch; with DEFORM_ONLY_CROSSING only where the square window would leave the
+// instance, elsewhere the square window. The spatial bilateral distance is taken from the
+// patch centre with each axis scaled by L / L_h and L / L_v (a stretched patch weighs like the
+// square one); the colour reference is the pixel itself. A square instance gives exactly the
+// square patch.
 //
 // Pyramid: every view's levels are stored back to back (level 0, 1, 2: 4/3 of level 0); level l
 // has floor(W / 2^l) x floor(H / 2^l) pixels and continuous coordinates u / 2^l. A level-l
