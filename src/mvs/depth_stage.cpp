@@ -169,8 +169,9 @@ PassBytes LargestPass(const Workspace& ws, const PatchMatchOptions& options,
     std::vector<std::array<int, 2>> sources;
     for (size_t k = 0; k < count; ++k) sources.push_back(CappedSize(ws.model.views[srcs[k]].camera, side_cap));
     const std::array<int, 2> ref = CappedSize(ws.model.views[view].camera, side_cap);
-    const PatchMatchBuffers buffers =
-        PatchMatchBuffers::For(PatchMatchPassShape::For(ref[0], ref[1], sources, pass, options), options);
+    const PatchMatchOptions pass_options = options.ForPass(pass > 0);
+    const PatchMatchBuffers buffers = PatchMatchBuffers::For(
+        PatchMatchPassShape::For(ref[0], ref[1], sources, pass, pass_options), pass_options);
     result.largest = std::max(result.largest, buffers.Largest());
     if (buffers.Total() > result.total) {
       result.total = buffers.Total();

@@ -102,7 +102,7 @@ PatchMatchInput PassInputs::Input(int view, int pass) {
   in.depth_max = problem.depth_max;
   in.ref.camera = v.camera;
   in.ref.gray = images_.Get(view).gray.data();
-  if (options_.UsesInstanceMasks()) in.labels = &labels_.Get(view);
+  if (options_.ForPass(pass > 0).UsesInstanceMasks()) in.labels = &labels_.Get(view);
   if (pass > 0) in.init = &previous_->Get(view);
   if (pass > 0 && options_.planar_prior) {
     prior_ = LoadPriorMap(ws_, view);

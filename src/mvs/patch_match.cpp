@@ -209,8 +209,13 @@ std::string PatchMatchBuffers::Describe() const {
 uint64_t PatchMatch::EstimateDeviceBytes(int width, int height, int num_sources,
                                          const PatchMatchOptions& options) {
   const std::vector<std::array<int, 2>> sources(num_sources, {width, height});
-  return PatchMatchBuffers::For(PatchMatchPassShape::For(width, height, sources, 1, options), options)
-      .Total();
+  uint64_t largest = 0;
+  for (const int pass : {0, 1}) {  // with geom_parts baseline, either kind can be the larger
+    const PatchMatchOptions o = options.ForPass(pass > 0);
+    largest = std::max(
+        largest, PatchMatchBuffers::For(PatchMatchPassShape::For(width, height, sources, pass, o), o).Total());
+  }
+  return largest;
 }
 
 double CostFlopsPerEvaluation(const PatchMatchOptions& options) {
@@ -223,11 +228,12 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   const auto start = std::chrono::steady_clock::now();
   ocl::ClContext& ctx = impl_->context;
   ctx.TakeKernelTimes();  // the per-kernel times of out.kernels are this pass's alone
-  const PackedProblem problem = PackProblem(in, impl_->options);
+  const PatchMatchOptions options = impl_->options.ForPass(in.geometric);
+  const PackedProblem problem = PackProblem(in, options);
   PatchMatchOutput out;
   {
-    KernelSteps steps(ctx, impl_->options, problem);
-    RunPatchMatchSchedule(steps, problem, impl_->options, in.em_pixels, &out);
+    KernelSteps steps(ctx, options, problem);
+    RunPatchMatchSchedule(steps, problem, options, in.em_pixels, &out);
     // Everything this pass holds is still allocated here (released with the steps).
     out.device_bytes = steps.device_bytes();
     impl_->peak_bytes = std::max(impl_->peak_bytes, ctx.peak_bytes_allocated());

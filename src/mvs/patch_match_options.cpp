@@ -71,6 +71,7 @@ void PatchMatchOptions::Check() const {
   CheckNonNegative("weight_pc", weight_pc, "weight");
   Require(weight_ms + weight_rp + weight_pc > 0, "--PatchMatch.weight_ms/weight_rp/weight_pc: all zero");
   CheckPositive("geom_max_cost", geom_max_cost, "number of pixels");
+  CheckNamed("geom_parts", geom_parts, {"same", "baseline"});
   CheckRange("num_view_samples", num_view_samples, 1, 64);
   CheckNamed("propagation", propagation, {"acmmp", "deformed"});
   CheckRange("prop_scales", prop_scales, 1, 3);
@@ -102,6 +103,18 @@ void PatchMatchOptions::Print() const {
   });
 }
 
+PatchMatchOptions PatchMatchOptions::ForPass(bool geometric) const {
+  PatchMatchOptions pass = *this;
+  if (geometric && geom_parts == "baseline") {
+    const PatchMatchOptions baseline;
+    pass.cost_patch = baseline.cost_patch;
+    pass.cost_scales = baseline.cost_scales;
+    pass.propagation = baseline.propagation;
+    pass.prop_scales = baseline.prop_scales;
+  }
+  return pass;
+}
+
 PatchMatchOptions FullSdMvsOptions() {
   PatchMatchOptions o;
   o.cost_patch = "deformed";
@@ -124,6 +137,9 @@ PatchMatchOptions FullSdMvsOptions() {
   o.weight_ms = 1.0f;
   o.weight_rp = 0.2f;
   o.weight_pc = 0.2f;
+  // The masks and the coarse level shape the photometric pass; the geometric passes refine
+  // with the square patch at level 0 (see PatchMatchOptions::geom_parts for the numbers).
+  o.geom_parts = "baseline";
   return o;
 }
 

@@ -30,6 +30,7 @@ TEST(Method, FlagsAreTheDeparturesFromTheDefaults) {
   EXPECT_EQ(set["--PatchMatch.refine"], "spherical");
   EXPECT_EQ(set["--PatchMatch.em"], "on");
   EXPECT_EQ(set["--PatchMatch.weight_pc"], "0.2");
+  EXPECT_EQ(set["--PatchMatch.geom_parts"], "baseline");
   EXPECT_EQ(set.count("--PatchMatch.weight_ms"), 0u);  // same as the default
   EXPECT_EQ(set.size(), flags.size());                  // no field twice
   try {

@@ -1,11 +1,16 @@
 // PatchMatchOptions::Check: defaults pass; each bad value is rejected with a message that names
-// the option as the CLI spells it, echoes the value and says what is allowed.
+// the option as the CLI spells it, echoes the value and says what is allowed. ForPass: the
+// options a photometric and a geometric pass run with.
 #include <gtest/gtest.h>
 
 #include <functional>
 #include <limits>
+#include <map>
+#include <set>
+#include <sstream>
 
 #include "sdmvs/core/error.h"
+#include "sdmvs/mvs/full_method.h"
 #include "sdmvs/mvs/patch_match_options.h"
 
 namespace sdmvs {
@@ -36,6 +41,7 @@ TEST(PatchMatchOptions, NamedValuesEchoTheAllowedList) {
   };
   for (const Case& c : {Case{"cost_patch", &PatchMatchOptions::cost_patch},
                         Case{"propagation", &PatchMatchOptions::propagation},
+                        Case{"geom_parts", &PatchMatchOptions::geom_parts},
                         Case{"refine", &PatchMatchOptions::refine}}) {
     SCOPED_TRACE(c.field);
     options = PatchMatchOptions();
@@ -82,6 +88,51 @@ TEST(PatchMatchOptions, RangesAreEnforcedAtTheirBounds) {
   PatchMatchOptions options;
   options.num_iterations = 0;
   EXPECT_NE(CheckMessage(options).find("--PatchMatch.num_iterations 0"), std::string::npos);
+}
+
+// geom_parts baseline: a geometric pass gets the baseline's four matching parts and keeps
+// every other field (refinement, EM, weights, ...); the photometric pass keeps all of them.
+TEST(PatchMatchOptions, GeometricPassesTakeTheBaselineMatchingParts) {
+  PatchMatchOptions full = FullSdMvsOptions();
+  ASSERT_EQ(full.geom_parts, "baseline");
+  full.seed = 7;
+  full.num_geom_iterations = 4;
+  const PatchMatchOptions baseline;
+  const PatchMatchOptions photometric = full.ForPass(false);
+  const PatchMatchOptions geometric = full.ForPass(true);
+  const std::set<std::string> reset = {"cost_patch", "cost_scales", "propagation", "prop_scales"};
+  std::map<std::string, std::string> full_values, photometric_values, geometric_values, baseline_values;
+  const auto collect = [](std::map<std::string, std::string>& into) {
+    return [&into](const char* name, const auto& value, const char*) {
+      std::ostringstream text;
+      text << value;
+      into[name] = text.str();
+    };
+  };
+  VisitPatchMatchOptions(full, collect(full_values));
+  VisitPatchMatchOptions(photometric, collect(photometric_values));
+  VisitPatchMatchOptions(geometric, collect(geometric_values));
+  VisitPatchMatchOptions(baseline, collect(baseline_values));
+  EXPECT_EQ(photometric_values, full_values);
+  for (const auto& [name, value] : full_values) {
+    SCOPED_TRACE(name);
+    if (reset.count(name)) {
+      EXPECT_EQ(geometric_values[name], baseline_values[name]);
+      EXPECT_NE(value, baseline_values[name]);  // the full method departs in all four
+    } else {
+      EXPECT_EQ(geometric_values[name], value);
+    }
+  }
+  EXPECT_FALSE(geometric.UsesInstanceMasks());
+  EXPECT_EQ(geometric.refine, "spherical");
+  // geom_parts same: every pass runs the options as they are.
+  full.geom_parts = "same";
+  std::map<std::string, std::string> same_values;
+  const PatchMatchOptions same = full.ForPass(true);
+  VisitPatchMatchOptions(same, collect(same_values));
+  std::map<std::string, std::string> full_same;
+  VisitPatchMatchOptions(full, collect(full_same));
+  EXPECT_EQ(same_values, full_same);
 }
 
 TEST(PatchMatchOptions, SigmasMustBePositiveAndFinite) {

@@ -118,7 +118,9 @@ TEST_F(StepAgreementTest, GeometricPassWithMStep) {
   const std::string dir = test::TempDir();
   const Workspace ws = test::SmallSyntheticWorkspace(dir, 4, 64, 48);
   for (const DeviceInfo& device : devices_) {
-    for (const PatchMatchOptions& base : {test::FastOptions(), test::SdMvsOptions()}) {
+    for (PatchMatchOptions base : {test::FastOptions(), test::SdMvsOptions()}) {
+      // Every part in the geometric steps (the masks included), not the baseline's subset.
+      base.geom_parts = "same";
       PatchMatchOptions photometric = base;
       photometric.num_geom_passes = 0;
       DepthStageOptions stage = test::QuietDepthStage(device.Id());

@@ -38,7 +38,9 @@ inline PatchMatchOptions FastOptions() {
 
 // The full SD-MVS configuration: deformed patch (only where the square one crosses an
 // instance boundary) over 3 scales (the coarse ones only for windows flatter than 4 gray
-// levels), deformed propagation over 3 scales, spherical refinement, EM on, w_pc 0.2.
+// levels), deformed propagation over 3 scales, spherical refinement, EM on, w_pc 0.2; the
+// geometric passes with the baseline's matching parts (the step-agreement tests call the
+// kernels with these options directly, so the deformed geometric steps stay covered there).
 inline PatchMatchOptions SdMvsOptions() {
   PatchMatchOptions o = FastOptions();
   o.cost_patch = "deformed";
@@ -50,6 +52,7 @@ inline PatchMatchOptions SdMvsOptions() {
   o.refine = "spherical";
   o.em = "on";
   o.weight_pc = 0.2f;
+  o.geom_parts = "baseline";
   return o;
 }
 

@@ -126,8 +126,8 @@ class PatchMatch {
 
   PatchMatchOutput Run(const PatchMatchInput& input);
 
-  // Device bytes one geometric pass (the largest kind) needs for a reference of width x height
-  // with num_sources sources of the same size: PatchMatchBuffers::For(...).Total().
+  // Device bytes the larger of a photometric and a geometric pass needs for a reference of
+  // width x height with num_sources sources of the same size: PatchMatchBuffers::For(...).Total().
   static uint64_t EstimateDeviceBytes(int width, int height, int num_sources,
                                       const PatchMatchOptions& options);
   const DeviceInfo& device() const;

@@ -58,6 +58,17 @@ struct PatchMatchOptions {
   float weight_rp = 0.2f;            // weight of the reprojection term, lambda in ACMMP
   float weight_pc = 0.0f;            // weight of the truncated Laplacian difference C_pc
   float geom_max_cost = 3.0f;        // pixels, cap of the reprojection term
+  // Which matching parts the geometric passes use: "same" (those above, in every pass) or
+  // "baseline" (the ACMMP baseline's: square cost patch at one cost scale, ACMMP propagation at
+  // one scale; the instance masks and the coarse levels then shape the photometric pass only,
+  // while refinement, EM, the weights and the planar prior stay as set). The geometric passes
+  // start from the photometric pass's planes and judge them by how well the views agree;
+  // there the masks of a built-in segmentation (boundaries that are texture, not depth
+  // edges) and the coarse level's blur cost more than they bring. Measured at 320 px (README
+  // "What the geometric passes use"), --method sdmvs, same -> baseline: temple points inside
+  // the box + 5 mm 37,997 -> 44,203, Middlebury Art within 1 % 61.28 -> 62.36 %, Aloe
+  // 57.20 -> 58.03 %, walnut F1 at 1 mm .9728 -> .9765, textureless synthetic 92.00 -> 90.15 %.
+  std::string geom_parts = "same";
   // View selection (§3.4).
   int num_view_samples = 15;         // Monte-Carlo draws of view weights per pixel
   // Propagation (§3.6) and refinement (§3.10).
@@ -80,8 +91,12 @@ struct PatchMatchOptions {
   float max_output_cost = 1.2f;      // aggregated cost above which the depth is written as 0
   uint64_t seed = 0;                 // RNG key: same seed => identical maps on one device
 
-  // True when the instance masks shape the patch or the propagation.
+  // True when the instance masks shape the patch or the propagation (in any pass: the
+  // photometric pass uses every part, see geom_parts).
   bool UsesInstanceMasks() const { return cost_patch == "deformed" || propagation == "deformed"; }
+  // The options one pass runs with: these for the photometric pass (geometric = false); for a
+  // geometric pass with geom_parts "baseline", these with the baseline's matching parts.
+  PatchMatchOptions ForPass(bool geometric) const;
   void Check() const;   // throws Error("--PatchMatch.<field> ...") for an invalid value
   void Print() const;
 };
@@ -122,6 +137,9 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("weight_rp", o.weight_rp, "w_rp: weight of the reprojection term (geometric passes)");
   visit("weight_pc", o.weight_pc, "w_pc: weight of the truncated Laplacian difference C_pc");
   visit("geom_max_cost", o.geom_max_cost, "pixels, cap of the reprojection term");
+  visit("geom_parts", o.geom_parts,
+        "matching parts of the geometric passes: same (as the photometric pass) | baseline "
+        "(square patch, 1 cost scale, ACMMP propagation at 1 scale)");
   visit("num_view_samples", o.num_view_samples, "Monte-Carlo draws of view weights (1..64)");
   visit("propagation", o.propagation, "propagation domains: acmmp | deformed (by the instance masks)");
   visit("prop_scales", o.prop_scales, "pyramid levels the propagation domains gather from (1..3)");

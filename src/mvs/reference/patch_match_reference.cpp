@@ -161,10 +161,11 @@ PatchMatchReference::PatchMatchReference(const PatchMatchOptions& options) : opt
 
 PatchMatchOutput PatchMatchReference::Run(const PatchMatchInput& in) {
   const auto start = std::chrono::steady_clock::now();
-  const PackedProblem problem = PackProblem(in, options_);
-  ReferenceSteps steps(options_, problem);
+  const PatchMatchOptions options = options_.ForPass(in.geometric);
+  const PackedProblem problem = PackProblem(in, options);
+  ReferenceSteps steps(options, problem);
   PatchMatchOutput out;
-  RunPatchMatchSchedule(steps, problem, options_, in.em_pixels, &out);
+  RunPatchMatchSchedule(steps, problem, options, in.em_pixels, &out);
   out.device_bytes = 0;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
