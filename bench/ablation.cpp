@@ -50,6 +50,8 @@ const std::vector<Row>& Rows() {
       {"no_em_055", "w/o EM (1,0.5,0.5)", [](PatchMatchOptions* o) { o->em = "off"; o->weight_rp = 0.5f; o->weight_pc = 0.5f; }},
       {"no_em_022", "w/o EM (1,0.2,0.2)", [](PatchMatchOptions* o) { o->em = "off"; }},
       {"full", "full", [](PatchMatchOptions*) {}},
+      // Not a Table 3 row: the masks and the coarse levels in the geometric passes too.
+      {"geom_same", "all parts in every pass", [](PatchMatchOptions* o) { o->geom_parts = "same"; }},
       // Not a Table 3 row: every switch at its ACMMP setting, the reference the issues compare to.
       {"baseline", "ACMMP baseline", [](PatchMatchOptions* o) { *o = PatchMatchOptions(); }},
   };
