@@ -1017,7 +1017,7 @@ int Main(int argc, char** argv) {
   s.stage.quiet = s.quiet;
   s.fusion.max_image_size = s.workspace_options.max_image_size;
   // Without geometric passes only photometric maps exist; fuse those unless told otherwise.
-  if (s.patch_match.num_geom_passes == 0 && active != fuse) {
+  if (!s.patch_match.IsGeometricPass(s.patch_match.num_geom_passes) && active != fuse) {
     CLI::Option* input_type = active->get_option_no_throw("--Fusion.input_type");
     if (input_type != nullptr && input_type->count() == 0) s.fusion.input_type = "photometric";
   }

@@ -104,34 +104,39 @@ void WriteDepthPreview(const Workspace& ws, int view, const PatchMatchOutput& ou
   });
 }
 
-bool UserMapsValid(const Workspace& ws, int view, const std::string& kind) {
-  const Camera& c = ws.model.views[view].camera;
+bool UserMapsValid(const Workspace& ws, int view, const std::string& kind, const Camera& c) {
   return IsValidDenseMap(ws.DepthMapPath(view, kind), c.width, c.height, 1) &&
          IsValidDenseMap(ws.NormalMapPath(view, kind), c.width, c.height, 3) &&
          IsValidDenseMap(ws.CostMapPath(view, kind), c.width, c.height, 1);
 }
 
 // A pass is done when its intermediate file (written last) and the maps it makes exist, are
-// complete and have the view's size. (The preview is written before the intermediate file too,
-// but a missing preview alone is no reason to recompute a pass.)
-bool PassDone(const Workspace& ws, int view, int pass, int last_pass, bool planar_prior) {
-  const Camera& c = ws.model.views[view].camera;
+// complete and have the pass's size (PassCamera). (The preview is written before the
+// intermediate file too, but a missing preview alone is no reason to recompute a pass.)
+bool PassDone(const Workspace& ws, int view, int pass, const PatchMatchOptions& options) {
+  const Camera c = PassCamera(ws, view, pass, options);
   if (!IsValidDenseMap(IntermediateMapPath(ws, view, pass), c.width, c.height, 5)) return false;
   // The later passes need the prior the photometric pass wrote before its maps.
-  if (planar_prior && !IsValidDenseMap(PriorMapPath(ws, view), c.width, c.height, 4)) return false;
-  if (pass == 0 && !UserMapsValid(ws, view, "photometric")) return false;
-  if (pass == last_pass && pass > 0 && !UserMapsValid(ws, view, "geometric")) return false;
+  const Camera c0 = PassCamera(ws, view, 0, options);
+  if (options.planar_prior && !IsValidDenseMap(PriorMapPath(ws, view), c0.width, c0.height, 4)) return false;
+  if (pass == options.NumPhotometricPasses() - 1 && !UserMapsValid(ws, view, "photometric", c)) {
+    return false;
+  }
+  const int last_pass = options.num_geom_passes;
+  if (pass == last_pass && options.IsGeometricPass(pass) && !UserMapsValid(ws, view, "geometric", c)) {
+    return false;
+  }
   return true;
 }
 
 // The view passes still to do, in the order the stage runs them.
 std::vector<std::pair<int, int>> PendingPasses(const Workspace& ws, int begin, int end,
-                                               int last_pass, const DepthStageOptions& stage,
-                                               bool planar_prior) {
+                                               const PatchMatchOptions& options,
+                                               const DepthStageOptions& stage) {
   std::vector<std::pair<int, int>> pending;
-  for (int pass = 0; pass <= last_pass; ++pass) {
+  for (int pass = 0; pass <= options.num_geom_passes; ++pass) {
     for (int view = begin; view < end; ++view) {
-      if (stage.overwrite || !PassDone(ws, view, pass, last_pass, planar_prior)) {
+      if (stage.overwrite || !PassDone(ws, view, pass, options)) {
         pending.emplace_back(view, pass);
       }
     }
@@ -167,9 +172,13 @@ PassBytes LargestPass(const Workspace& ws, const PatchMatchOptions& options,
     if (srcs.empty()) continue;
     const size_t count = src_cap > 0 ? std::min<size_t>(srcs.size(), src_cap) : srcs.size();
     std::vector<std::array<int, 2>> sources;
-    for (size_t k = 0; k < count; ++k) sources.push_back(CappedSize(ws.model.views[srcs[k]].camera, side_cap));
-    const std::array<int, 2> ref = CappedSize(ws.model.views[view].camera, side_cap);
-    const PatchMatchOptions pass_options = options.ForPass(pass > 0);
+    const auto size = [&](int v) {
+      const std::array<int, 2> capped = CappedSize(ws.model.views[v].camera, side_cap);
+      return PassSize(capped[0], capped[1], pass, options);
+    };
+    for (size_t k = 0; k < count; ++k) sources.push_back(size(srcs[k]));
+    const std::array<int, 2> ref = size(view);
+    const PatchMatchOptions pass_options = options.ForPass(options.IsGeometricPass(pass));
     const PatchMatchBuffers buffers = PatchMatchBuffers::For(
         PatchMatchPassShape::For(ref[0], ref[1], sources, pass, pass_options), pass_options);
     result.largest = std::max(result.largest, buffers.Largest());
@@ -183,13 +192,17 @@ PassBytes LargestPass(const Workspace& ws, const PatchMatchOptions& options,
   return result;
 }
 
-std::string PassName(int pass) {
-  return pass == 0 ? "photometric pass" : "geometric pass " + std::to_string(pass);
+// Passes are named by kind; with photometric_scale > 1 the first two are "photometric (coarse)"
+// and "photometric", and the geometric ones keep their index (pass 2 = "geometric 2").
+std::string PassLabel(int pass, const PatchMatchOptions& options) {
+  if (options.IsGeometricPass(pass)) return "geometric " + std::to_string(pass);
+  return pass == 0 && options.photometric_scale > 1 ? "photometric (coarse)" : "photometric";
 }
 
-// Short pass name for the progress lines.
-std::string PassLabel(int pass) {
-  return pass == 0 ? "photometric" : "geometric " + std::to_string(pass);
+std::string PassName(int pass, const PatchMatchOptions& options) {
+  const std::string label = PassLabel(pass, options);
+  const size_t space = label.find(' ');
+  return space == std::string::npos ? label + " pass" : label.substr(0, space) + " pass" + label.substr(space);
 }
 
 // What a rank sends rank 0 about one computed view pass.
@@ -278,9 +291,13 @@ class ViewPassRunner {
     } else {
       out = run(in);
     }
-    if (pass == 0) WriteUserMaps(ws_, view, "photometric", out, problem, options_.max_output_cost);
+    if (pass == options_.NumPhotometricPasses() - 1) {
+      WriteUserMaps(ws_, view, "photometric", out, problem, options_.max_output_cost);
+    }
     if (pass == last_pass) {
-      if (pass > 0) WriteUserMaps(ws_, view, "geometric", out, problem, options_.max_output_cost);
+      if (options_.IsGeometricPass(pass)) {
+        WriteUserMaps(ws_, view, "geometric", out, problem, options_.max_output_cost);
+      }
       if (stage_.write_previews) {
         WriteDepthPreview(ws_, view, out, problem, options_.max_output_cost);
       }
@@ -367,7 +384,7 @@ uint64_t DepthStageOptions::DeviceMemoryLimit(const DeviceInfo& info) const {
 std::string DepthStageMemory::Describe() const {
   if (passes == 0) return "nothing to compute (every view pass is done)";
   return "device up to " + FormatBytes(device_bytes) + " per view pass (largest: '" + view + "', " +
-         PassName(pass) + ": " + breakdown + "), largest buffer " + FormatBytes(largest_buffer) +
+         pass_name + ": " + breakdown + "), largest buffer " + FormatBytes(largest_buffer) +
          "; host " + FormatBytes(host_bytes) + " for the depth stage";
 }
 
@@ -377,7 +394,7 @@ DepthStageMemory EstimateDepthStageMemory(const Workspace& ws, const PatchMatchO
   const int begin = std::max(0, stage.view_begin);
   const int end = stage.view_end < 0 ? num_views : std::min(stage.view_end, num_views);
   const std::vector<std::pair<int, int>> pending =
-      PendingPasses(ws, begin, end, options.num_geom_passes, stage, options.planar_prior);
+      PendingPasses(ws, begin, end, options, stage);
   DepthStageMemory memory;
   memory.passes = static_cast<int>(pending.size());
   const PassBytes largest = LargestPass(ws, options, pending, 0, 0);
@@ -389,6 +406,7 @@ DepthStageMemory EstimateDepthStageMemory(const Workspace& ws, const PatchMatchO
   memory.largest_buffer = largest.largest;
   memory.view = ws.model.views[largest.view].name;
   memory.pass = largest.pass;
+  memory.pass_name = PassName(largest.pass, options);
   memory.breakdown = largest.buffers.Describe();
   // Host: every image the shard reads (gray float + RGB), the previous pass's 5-channel maps
   // of those views, instance labels, plus one pass's packed arrays and output copies.
@@ -422,7 +440,7 @@ void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& ws,
   const int begin = std::max(0, stage.view_begin);
   const int end = stage.view_end < 0 ? num_views : std::min(stage.view_end, num_views);
   const std::vector<std::pair<int, int>> pending =
-      PendingPasses(ws, begin, end, options.num_geom_passes, stage, options.planar_prior);
+      PendingPasses(ws, begin, end, options, stage);
   const auto fits = [&](int side_cap, int src_cap) {
     const PassBytes p = LargestPass(ws, options, pending, side_cap, src_cap);
     return p.total <= limit && p.largest <= max_allocation;
@@ -455,7 +473,7 @@ void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& ws,
   source_advice = sources >= 1 ? "--max_src_images " + std::to_string(sources) + " fits"
                                : "no --max_src_images alone fits";
 
-  const std::string where = "view '" + memory.view + "' (" + PassName(memory.pass) + ")";
+  const std::string where = "view '" + memory.view + "' (" + memory.pass_name + ")";
   std::string problem;
   if (memory.device_bytes > limit) {
     problem = where + " needs " + FormatBytes(memory.device_bytes) + " of device memory (" +
@@ -536,8 +554,8 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& req
     std::vector<ClusterTask> tasks;
     if (root) {
       for (int view = begin; view < end; ++view) {
-        const std::string label = ws.model.views[view].name + " (" + PassLabel(pass) + ")";
-        if (!stage.overwrite && PassDone(ws, view, pass, last_pass, options.planar_prior)) {
+        const std::string label = ws.model.views[view].name + " (" + PassLabel(pass, options) + ")";
+        if (!stage.overwrite && PassDone(ws, view, pass, options)) {
           report.skipped.push_back({ws.model.views[view].name, pass, 0, 0.0, 0.0});
           progress.Done(label, 0.0, "skipped: outputs exist");
           continue;
@@ -554,7 +572,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& req
             std::printf("  EM %s pass %d: %s\n", name.c_str(), r.pass, r.em_log.c_str());
           }
           const std::string where = cluster.size() > 1 ? "rank " + std::to_string(rank) : "";
-          progress.Done(name + " (" + PassLabel(r.pass) + ")", r.seconds, where);
+          progress.Done(name + " (" + PassLabel(r.pass, options) + ")", r.seconds, where);
           results.push_back(r);
         });
   }

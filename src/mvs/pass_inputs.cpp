@@ -1,10 +1,12 @@
 #include "mvs/pass_inputs.h"
 
+#include <cmath>
 #include <filesystem>
 
 #include "sdmvs/core/error.h"
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/mvs/em_weights.h"
+#include "sdmvs/mvs/plane_upsampling.h"
 #include "sdmvs/mvs/reliable_pixels.h"
 
 namespace fs = std::filesystem;
@@ -22,16 +24,31 @@ std::string PriorMapPath(const Workspace& ws, int view) {
       .string();
 }
 
-DenseMap LoadPriorMap(const Workspace& ws, int view) {
+Camera PassCamera(const Workspace& ws, int view, int pass, const PatchMatchOptions& options) {
+  const Camera& camera = ws.model.views[view].camera;
+  const std::array<int, 2> size = PassSize(camera.width, camera.height, pass, options);
+  return size[0] == camera.width && size[1] == camera.height ? camera : camera.Resized(size[0], size[1]);
+}
+
+std::array<int, 2> PassSize(int width, int height, int pass, const PatchMatchOptions& options) {
+  if (pass > 0 || options.photometric_scale <= 1) return {width, height};
+  const double s = options.photometric_scale;
+  return {std::max(1, static_cast<int>(std::lround(width / s))),
+          std::max(1, static_cast<int>(std::lround(height / s)))};
+}
+
+DenseMap LoadPriorMap(const Workspace& ws, int view, const PatchMatchOptions& options) {
   const std::string path = PriorMapPath(ws, view);
   if (!fs::exists(path)) {
     throw Error("view '" + ws.model.views[view].name + "' has no planar prior (" + path +
                 "); its photometric pass ran without --PatchMatch.planar_prior: use --overwrite");
   }
   DenseMap map = ReadDenseMap(path);
-  const Camera& c = ws.model.views[view].camera;
+  const Camera c = PassCamera(ws, view, 0, options);
   Require(map.width == c.width && map.height == c.height && map.channels == 4,
           "'" + path + "' does not match view '" + ws.model.views[view].name + "' (use --overwrite)");
+  const Camera& working = ws.model.views[view].camera;
+  if (c.width != working.width || c.height != working.height) map = UpsamplePlaneMaps(map, c, working);
   return map;
 }
 
@@ -44,7 +61,8 @@ Image LoadViewImage(const Workspace& ws, int view) {
   return image;
 }
 
-DenseMap LoadPassMaps(const Workspace& ws, int view, int pass) {
+DenseMap LoadPassMaps(const Workspace& ws, int view, int pass, const PatchMatchOptions& options,
+                      const Camera& camera) {
   const std::string path = IntermediateMapPath(ws, view, pass);
   if (!fs::exists(path)) {
     throw Error("view '" + ws.model.views[view].name + "' has no pass-" + std::to_string(pass) +
@@ -52,10 +70,12 @@ DenseMap LoadPassMaps(const Workspace& ws, int view, int pass) {
                 "); when sharding with --views, run every shard's earlier passes first");
   }
   DenseMap map = ReadDenseMap(path);
-  const Camera& c = ws.model.views[view].camera;
+  const Camera c = PassCamera(ws, view, pass, options);
   Require(map.width == c.width && map.height == c.height && map.channels == 5,
           "'" + path + "' does not match view '" + ws.model.views[view].name +
-              "' (stale output from another --max_image_size? use --overwrite)");
+              "' (stale output from another --max_image_size or --PatchMatch.photometric_scale? "
+              "use --overwrite)");
+  if (c.width != camera.width || c.height != camera.height) map = UpsamplePlaneMaps(map, c, camera);
   return map;
 }
 
@@ -73,6 +93,11 @@ PassInputs::PassInputs(const Workspace& ws, const PatchMatchOptions& options,
       options_(options),
       segmentation_(segmentation),
       images_(CacheCapacity(ws), [&ws](int view) { return LoadViewImage(ws, view); }),
+      coarse_images_(CacheCapacity(ws),
+                     [this](int view) {
+                       const Camera c = PassCamera(ws_, view, 0, options_);
+                       return ResizeImage(images_.Get(view), c.width, c.height);
+                     }),
       labels_(CacheCapacity(ws), [this](int view) {
         return InstanceMaskForView(ws_.root, ws_.model.views[view], images_.Get(view),
                                    segmentation_);
@@ -86,8 +111,10 @@ PassInputs::PassInputs(const Workspace& ws, const PatchMatchOptions& options,
 void PassInputs::StartPass(int pass) {
   const Workspace& ws = ws_;
   pass_ = pass;
-  previous_ = std::make_unique<RecentViews<DenseMap>>(
-      CacheCapacity(ws), [&ws, pass](int view) { return LoadPassMaps(ws, view, pass - 1); });
+  const PatchMatchOptions& options = options_;
+  previous_ = std::make_unique<RecentViews<DenseMap>>(CacheCapacity(ws), [&ws, &options, pass](int view) {
+    return LoadPassMaps(ws, view, pass - 1, options, PassCamera(ws, view, pass, options));
+  });
 }
 
 PatchMatchInput PassInputs::Input(int view, int pass) {
@@ -97,18 +124,32 @@ PatchMatchInput PassInputs::Input(int view, int pass) {
   PatchMatchInput in;
   in.view_id = static_cast<uint32_t>(view);
   in.pass = pass;
-  in.geometric = pass > 0;
+  in.geometric = options_.IsGeometricPass(pass);
   in.depth_min = problem.depth_min;
   in.depth_max = problem.depth_max;
-  in.ref.camera = v.camera;
-  in.ref.gray = images_.Get(view).gray.data();
-  if (options_.ForPass(pass > 0).UsesInstanceMasks()) in.labels = &labels_.Get(view);
+  // The coarse photometric pass (photometric_scale > 1) reads its own, smaller images and
+  // masks; the masks are the working-size ones resampled, so that both sizes see one
+  // segmentation.
+  const auto pass_gray = [&](int index, const Camera& camera) {
+    const bool coarse = camera.width != ws_.model.views[index].camera.width ||
+                        camera.height != ws_.model.views[index].camera.height;
+    return coarse ? coarse_images_.Get(index).gray.data() : images_.Get(index).gray.data();
+  };
+  in.ref.camera = PassCamera(ws_, view, pass, options_);
+  in.ref.gray = pass_gray(view, in.ref.camera);
+  if (options_.ForPass(in.geometric).UsesInstanceMasks()) {
+    in.labels = &labels_.Get(view);
+    if (in.labels->width != in.ref.camera.width || in.labels->height != in.ref.camera.height) {
+      coarse_labels_ = ResampleLabels(*in.labels, in.ref.camera.width, in.ref.camera.height);
+      in.labels = &coarse_labels_;
+    }
+  }
   if (pass > 0) in.init = &previous_->Get(view);
   if (pass > 0 && options_.planar_prior) {
-    prior_ = LoadPriorMap(ws_, view);
+    prior_ = LoadPriorMap(ws_, view, options_);
     in.prior = &prior_;
   }
-  if (options_.em == "on" && pass > 0) {
+  if (options_.em == "on" && in.geometric) {
     auto it = em_pixels_.find(view);
     if (it == em_pixels_.end()) {
       std::vector<const Image*> src_images;
@@ -127,9 +168,9 @@ PatchMatchInput PassInputs::Input(int view, int pass) {
   }
   for (int s : problem.srcs) {
     PatchMatchView src;
-    src.camera = ws_.model.views[s].camera;
-    src.gray = images_.Get(s).gray.data();
-    if (pass > 0) src.depth = &previous_->Get(s);
+    src.camera = PassCamera(ws_, s, pass, options_);
+    src.gray = pass_gray(s, src.camera);
+    if (in.geometric) src.depth = &previous_->Get(s);
     in.sources.push_back(src);
   }
   return in;

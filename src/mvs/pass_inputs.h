@@ -7,6 +7,7 @@
 // two devices.
 #pragma once
 #include <algorithm>
+#include <array>
 #include <functional>
 #include <list>
 #include <map>
@@ -32,14 +33,25 @@ std::string IntermediateMapPath(const Workspace& ws, int view, int pass);
 // depth, nx, ny, nz; --PatchMatch.planar_prior), written by its photometric pass before the
 // pass's maps, read by its geometric passes.
 std::string PriorMapPath(const Workspace& ws, int view);
-DenseMap LoadPriorMap(const Workspace& ws, int view);  // throws Error naming the file
+
+// The camera `view` runs `pass` at: its working camera, except the photometric pass with
+// --PatchMatch.photometric_scale s > 1, which runs on the same camera at 1/s the size (each
+// side rounded, at least 1 pixel). PassSize does the same for a working size.
+Camera PassCamera(const Workspace& ws, int view, int pass, const PatchMatchOptions& options);
+std::array<int, 2> PassSize(int width, int height, int pass, const PatchMatchOptions& options);
+
+// The planar prior at the working size (written at the photometric pass's size, carried up by
+// UpsamplePlaneMaps when that is smaller); throws Error naming the file.
+DenseMap LoadPriorMap(const Workspace& ws, int view, const PatchMatchOptions& options);
 
 // The image of `view` at the working resolution (its camera's size).
 Image LoadViewImage(const Workspace& ws, int view);
 
-// The 5-channel maps of `view` from pass `pass`; throws Error naming the missing or
+// The 5-channel maps of `view` from pass `pass` (at PassCamera's size), carried to `camera`'s
+// size by UpsamplePlaneMaps when that is larger; throws Error naming the missing or
 // mismatched file.
-DenseMap LoadPassMaps(const Workspace& ws, int view, int pass);
+DenseMap LoadPassMaps(const Workspace& ws, int view, int pass, const PatchMatchOptions& options,
+                      const Camera& camera);
 
 // The `capacity` most recently used values, by view index, loaded on demand. One view's input
 // needs its reference and its sources at once (1 + max sources entries, the least capacity);
@@ -94,11 +106,13 @@ class PassInputs {
   const PatchMatchOptions options_;
   SegmentationOptions segmentation_;
   RecentViews<Image> images_;
+  RecentViews<Image> coarse_images_;                       // photometric_scale > 1, pass 0
   RecentViews<LabelMap> labels_;                           // reference views' instance masks
   std::map<int, std::vector<Eigen::Vector2i>> em_pixels_;  // reliable pixels per view (EM)
   int pass_ = -1;                                          // the pass `previous_` serves
   std::unique_ptr<RecentViews<DenseMap>> previous_;        // the previous pass's maps
   DenseMap prior_;  // the planar prior of the latest Input's view (geometric passes)
+  LabelMap coarse_labels_;  // the latest Input's instance masks at the coarse pass's size
 };
 
 }  // namespace sdmvs

@@ -126,10 +126,10 @@ PatchMatchPassShape PatchMatchPassShape::For(int width, int height,
   shape.width = width;
   shape.height = height;
   shape.sources = sources;
-  shape.geometric = pass > 0;
+  shape.geometric = options.IsGeometricPass(pass);
   // The planar prior's second photometric run starts from the first one.
   shape.use_init = pass > 0 || options.planar_prior;
-  shape.em_step = pass > 0 && options.em == "on";
+  shape.em_step = shape.geometric && options.em == "on";
   shape.laplacians = options.weight_pc > 0 || shape.em_step;
   return shape;
 }
@@ -210,8 +210,9 @@ uint64_t PatchMatch::EstimateDeviceBytes(int width, int height, int num_sources,
                                          const PatchMatchOptions& options) {
   const std::vector<std::array<int, 2>> sources(num_sources, {width, height});
   uint64_t largest = 0;
-  for (const int pass : {0, 1}) {  // with geom_parts baseline, either kind can be the larger
-    const PatchMatchOptions o = options.ForPass(pass > 0);
+  // With geom_parts baseline, either kind can be the larger.
+  for (const int pass : {0, options.NumPhotometricPasses()}) {
+    const PatchMatchOptions o = options.ForPass(options.IsGeometricPass(pass));
     largest = std::max(
         largest, PatchMatchBuffers::For(PatchMatchPassShape::For(width, height, sources, pass, o), o).Total());
   }

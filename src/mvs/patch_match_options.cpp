@@ -4,6 +4,7 @@
 #include "sdmvs/mvs/full_method.h"
 
 #include <cmath>
+#include <string>
 #include <iostream>
 #include <sstream>
 #include <vector>
@@ -66,6 +67,12 @@ void PatchMatchOptions::Check() const {
   CheckRange("num_iterations", num_iterations, 1, 1000);
   CheckRange("num_geom_passes", num_geom_passes, 0, 5);
   CheckRange("num_geom_iterations", num_geom_iterations, 1, 1000);
+  Require(photometric_scale == 1 || photometric_scale == 2 || photometric_scale == 4,
+          "--PatchMatch.photometric_scale " + std::to_string(photometric_scale) + ": must be 1, 2 or 4");
+  Require(photometric_scale == 1 || num_geom_passes >= 1,
+          "--PatchMatch.photometric_scale " + std::to_string(photometric_scale) +
+              ": needs --PatchMatch.num_geom_passes >= 1 (the geometric passes bring the maps to "
+              "the working size)");
   CheckNonNegative("weight_ms", weight_ms, "weight");
   CheckNonNegative("weight_rp", weight_rp, "weight");
   CheckNonNegative("weight_pc", weight_pc, "weight");

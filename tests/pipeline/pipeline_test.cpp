@@ -20,6 +20,7 @@
 #include "sdmvs/mvs/depth_stage.h"
 #include "sdmvs/mvs/fusion.h"
 #include "sdmvs/synth/synthetic_scene.h"
+#include "mvs/pass_inputs.h"
 #include "test_support.h"
 
 namespace fs = std::filesystem;
@@ -79,6 +80,49 @@ TEST(Pipeline, SyntheticTexturedSceneMeetsGroundTruth) {
   const DepthStageReport again = RunDepthStage(ws, TestOptions(), test::QuietDepthStage());
   EXPECT_EQ(again.views_computed, 0);
   EXPECT_EQ(again.views_skipped, 12);
+}
+
+// Coarse to fine (--PatchMatch.photometric_scale 2): the photometric pass at half size, then a
+// photometric pass at the working size from its planes, then a geometric one. Only the coarse
+// pass's intermediate maps are small; the maps against the GT are about as good as the
+// full-size schedule's; a resumed run computes nothing.
+TEST(Pipeline, CoarseToFineStartsTheGeometricPassFromTheCoarsePlanes) {
+  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  const std::string dir = test::TempDir();
+  SynthOptions synth;
+  synth.scene = "textured";
+  synth.num_views = 6;
+  synth.width = 200;
+  synth.height = 150;
+  synth.gt_surface_points = 1000;
+  WriteSyntheticScene(RenderSyntheticScene(synth), dir);
+  const Workspace ws = LoadWorkspace(dir, WorkspaceOptions());
+  PatchMatchOptions options = TestOptions();
+  options.photometric_scale = 2;
+  options.num_geom_passes = 2;
+  options.num_geom_iterations = 1;
+  const DepthStageReport report = RunDepthStage(ws, options, test::QuietDepthStage());
+  EXPECT_EQ(report.views_computed, 18);
+  const DenseMap coarse = ReadDenseMap(IntermediateMapPath(ws, 2, 0));
+  EXPECT_EQ(coarse.width, 100);
+  EXPECT_EQ(coarse.height, 75);
+  for (const std::string kind : {"photometric", "geometric"}) {
+    const DenseMap map = ReadDenseMap(ws.DepthMapPath(2, kind));
+    EXPECT_EQ(map.width, 200) << kind;
+    EXPECT_EQ(map.height, 150) << kind;
+  }
+
+  const DepthEvalResult all = EvaluateDepthMaps(dir, "geometric").back();
+  std::printf("synthetic 200x150, photometric pass at 100x75: any depth %.3f, within 1%% %.3f\n",
+              all.valid_share, all.within_1pct);
+  // Measured 2026-12-21: within 1 % = 0.841 (the full-size schedule above: 0.842). On this
+  // well-textured scene one sweep from random planes gets there too (0.840), so whether the
+  // fine pass starts from the coarse planes is checked in tests/mvs/pass_inputs_test.cpp.
+  EXPECT_GE(all.within_1pct, 0.78);
+
+  const DepthStageReport again = RunDepthStage(ws, options, test::QuietDepthStage());
+  EXPECT_EQ(again.views_computed, 0);
+  EXPECT_EQ(again.views_skipped, 18);
 }
 
 TEST(Pipeline, SameSeedGivesByteIdenticalDepthMaps) {

@@ -65,6 +65,7 @@ struct DepthStageMemory {
   uint64_t largest_buffer = 0;    // the largest single buffer of any pass
   std::string view;               // image name of the largest pass ("" when nothing to do)
   int pass = 0;                   // its pass: 0 photometric, 1.. geometric
+  std::string pass_name;          // that pass as the progress lines name it ("geometric pass 1")
   std::string breakdown;          // PatchMatchBuffers::Describe() of that pass
   uint64_t host_bytes = 0;        // host: images and previous-pass maps the stage keeps
   int passes = 0;                 // view passes the estimate covers

@@ -48,6 +48,14 @@ struct PatchMatchOptions {
   int num_iterations = 3;            // red+black sweeps of the photometric pass
   int num_geom_passes = 2;           // geometric passes after the photometric one
   int num_geom_iterations = 2;       // sweeps per geometric pass
+  // Coarse to fine (ACMMP's multi-scale schedule): with photometric_scale s > 1 (2 or 4; 1 =
+  // off) the photometric pass runs on images 1/s the working size, and the first of the
+  // num_geom_passes passes after it matches photometrically at the working size, starting from
+  // the coarse planes carried up by UpsamplePlaneMaps (num_geom_iterations sweeps); only the
+  // passes after that add the reprojection term. (Started geometric, the coarse maps of the
+  // sources lock their errors in: Middlebury Art within 1 % fell from 62 % to 42 %.) Needs
+  // num_geom_passes >= 1. The coarse pass costs ~1/s^2 of a working-size one.
+  int photometric_scale = 1;
   // ACMP's planar prior (include/sdmvs/mvs/planar_prior.h): the photometric pass runs twice,
   // the second time (and every geometric pass) with a per-pixel plane prior triangulated from
   // the first run's reliable pixels, so that textureless areas inherit their neighbours' planes.
@@ -94,6 +102,10 @@ struct PatchMatchOptions {
   // True when the instance masks shape the patch or the propagation (in any pass: the
   // photometric pass uses every part, see geom_parts).
   bool UsesInstanceMasks() const { return cost_patch == "deformed" || propagation == "deformed"; }
+  // Passes 0..num_geom_passes run photometric ones first (pass 0; with photometric_scale > 1
+  // also pass 1, at the working size), then geometric ones (the reprojection term).
+  int NumPhotometricPasses() const { return photometric_scale > 1 ? 2 : 1; }
+  bool IsGeometricPass(int pass) const { return pass >= NumPhotometricPasses(); }
   // The options one pass runs with: these for the photometric pass (geometric = false); for a
   // geometric pass with geom_parts "baseline", these with the baseline's matching parts.
   PatchMatchOptions ForPass(bool geometric) const;
@@ -130,6 +142,10 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("num_iterations", o.num_iterations, "red+black sweeps of the photometric pass");
   visit("num_geom_passes", o.num_geom_passes, "geometric passes after the photometric one (0..5)");
   visit("num_geom_iterations", o.num_geom_iterations, "sweeps per geometric pass");
+  visit("photometric_scale", o.photometric_scale,
+        "image side divisor of the photometric pass (1 | 2 | 4): coarse to fine, the first "
+        "pass after it matches photometrically at the working size from its planes, the later "
+        "ones geometrically (needs num_geom_passes >= 1)");
   visit("planar_prior", o.planar_prior,
         "ACMP planar prior: photometric pass twice, the 2nd and the geometric passes with plane "
         "priors triangulated from reliable pixels (true | false)");
