@@ -196,7 +196,8 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
     app->add_option("--preset", s.preset,
                     "speed/quality preset: fast | default | high; sets --max_image_size, "
                     "--max_src_images, --PatchMatch.cost_scales, num_iterations, num_geom_passes, "
-                    "num_geom_iterations (see README \"Presets\"); flags given explicitly win")
+                    "num_geom_iterations, photometric_scale (see README \"Presets\"); flags given "
+                    "explicitly win")
         ->group(general)
         ->capture_default_str();
     VisitDepthStageOptions(s.stage, [&](const char* name, auto& value, const char* help) {
@@ -328,22 +329,26 @@ ConfigOrigins ApplyConfig(CLI::App* app, const std::string& path) {
   return origins;
 }
 
-// Sets the flags that neither the command line, nor --config, nor an earlier call set.
-void SetUnsetFlags(CLI::App* app, const std::vector<std::pair<std::string, std::string>>& flags) {
+// Sets the flags that neither the command line, nor --config, nor an earlier call set, and
+// records `origin` for each, so that a check error on one names where its value came from.
+void SetUnsetFlags(CLI::App* app, const std::vector<std::pair<std::string, std::string>>& flags,
+                   const std::string& origin, ConfigOrigins* origins) {
   for (const auto& [flag, value] : flags) {
     CLI::Option* option = app->get_option_no_throw(flag);
     if (option == nullptr || option->count() > 0) continue;
     option->add_result(value);
     option->run_callback();
+    (*origins)[flag] = origin;
   }
 }
 
 // The method first, then the preset: an explicit flag beats both, and the method's switches
 // (e.g. sdmvs's 2 cost scales) beat the preset's speed settings.
-void ApplyMethodAndPreset(CLI::App* app, const std::string& method, const std::string& preset) {
+void ApplyMethodAndPreset(CLI::App* app, const std::string& method, const std::string& preset,
+                          ConfigOrigins* origins) {
   try {
-    SetUnsetFlags(app, MethodFlags(method));
-    SetUnsetFlags(app, PresetNamed(preset).Flags());
+    SetUnsetFlags(app, MethodFlags(method), "--method " + method, origins);
+    SetUnsetFlags(app, PresetNamed(preset).Flags(), "--preset " + preset, origins);
   } catch (const Error& e) {
     throw UsageError(e.what());
   }
@@ -1012,7 +1017,7 @@ int Main(int argc, char** argv) {
   CLI::App* active = *run ? run : (*depth ? depth : (*clean ? clean : (*mesh ? mesh : fuse)));
   ConfigOrigins origins;
   if (!s.config_path.empty()) origins = ApplyConfig(active, s.config_path);
-  if (active == run || active == depth) ApplyMethodAndPreset(active, s.method, s.preset);
+  if (active == run || active == depth) ApplyMethodAndPreset(active, s.method, s.preset, &origins);
   ParseViews(s.views, &s.stage);
   s.stage.quiet = s.quiet;
   s.fusion.max_image_size = s.workspace_options.max_image_size;

@@ -45,7 +45,9 @@ void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
   }
   out->weights = {w_ms, w_rp, w_pc};
 
-  const int iterations = problem.geometric ? opt.num_geom_iterations : opt.num_iterations;
+  // Pass 0 starts from random planes; every later pass (the geometric ones, and the
+  // working-size photometric pass of the coarse-to-fine schedule) from the previous pass's.
+  const int iterations = problem.pass > 0 ? opt.num_geom_iterations : opt.num_iterations;
   for (int it = 0; it < iterations; ++it) {
     for (int color = 0; color < 2; ++color) {
       steps.DomainArgmin(color);

@@ -54,8 +54,9 @@ class PatchMatchSteps {
 
 // The pass: init with the problem's weights; with an M-step, the cost terms of the init
 // hypotheses at `em_pixels`, SolveWeights, and init again with the weights it chose; then
-// `iterations` red/black sweeps (domain argmin, update), the median filter when enabled, and
-// the export. Fills out->depth, normal, cost, evaluations, weights and em_log.
+// red/black sweeps (domain argmin, update; num_iterations in pass 0, num_geom_iterations in the
+// later ones), the median filter when enabled, and the export. Fills out->depth, normal, cost,
+// evaluations, weights and em_log.
 void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
                            const PatchMatchOptions& options,
                            const std::vector<Eigen::Vector2i>* em_pixels, PatchMatchOutput* out);

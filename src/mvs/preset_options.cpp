@@ -11,13 +11,17 @@ PresetOptions PresetNamed(const std::string& name) {
   p.name = name;
   if (name == "default") return p;
   if (name == "fast") {
-    // Temple (16 x 640x480) in about a minute on a 2-vCPU VM (README "Presets"): fewer pixels
-    // (0.56x), half the sources and one geometric pass of two sweeps instead of two.
-    p.max_image_size = 480;
+    // Coarse to fine (README "Presets", "Coarse to fine"): the photometric pass at half size,
+    // then one photometric and one geometric sweep at the working size, capped at 640 pixels,
+    // with half the sources. Against the former 480 px / one geometric pass of two sweeps: the
+    // temple 1.12x the time for 1.59x the points inside its box, the walnut 1.08x the time
+    // for a better F1 at 1 and 2 mm.
+    p.max_image_size = 640;
     p.max_src_images = 5;
     p.num_iterations = 3;
-    p.num_geom_passes = 1;
-    p.num_geom_iterations = 2;
+    p.num_geom_passes = 2;
+    p.num_geom_iterations = 1;
+    p.photometric_scale = 2;
     return p;
   }
   if (name == "high") {
@@ -47,6 +51,12 @@ void PresetOptions::Check() const {
     throw Error("--preset " + name + ": num_geom_passes must be in 0..5");
   }
   if (num_geom_iterations < 1) throw Error("--preset " + name + ": num_geom_iterations must be >= 1");
+  if (photometric_scale != 1 && photometric_scale != 2 && photometric_scale != 4) {
+    throw Error("--preset " + name + ": photometric_scale must be 1, 2 or 4");
+  }
+  if (photometric_scale > 1 && num_geom_passes < 1) {
+    throw Error("--preset " + name + ": photometric_scale > 1 needs num_geom_passes >= 1");
+  }
 }
 
 void PresetOptions::Print() const {
@@ -60,7 +70,8 @@ std::vector<std::pair<std::string, std::string>> PresetOptions::Flags() const {
           {"--PatchMatch.cost_scales", std::to_string(cost_scales)},
           {"--PatchMatch.num_iterations", std::to_string(num_iterations)},
           {"--PatchMatch.num_geom_passes", std::to_string(num_geom_passes)},
-          {"--PatchMatch.num_geom_iterations", std::to_string(num_geom_iterations)}};
+          {"--PatchMatch.num_geom_iterations", std::to_string(num_geom_iterations)},
+          {"--PatchMatch.photometric_scale", std::to_string(photometric_scale)}};
 }
 
 void PresetOptions::Apply(WorkspaceOptions* workspace, PatchMatchOptions* patch_match) const {
@@ -70,6 +81,7 @@ void PresetOptions::Apply(WorkspaceOptions* workspace, PatchMatchOptions* patch_
   patch_match->num_iterations = num_iterations;
   patch_match->num_geom_passes = num_geom_passes;
   patch_match->num_geom_iterations = num_geom_iterations;
+  patch_match->photometric_scale = photometric_scale;
 }
 
 }  // namespace sdmvs

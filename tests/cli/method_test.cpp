@@ -72,7 +72,7 @@ TEST(MethodCli, MethodSetsTheSwitchesAndExplicitFlagsWin) {
   EXPECT_TRUE(Has(b, "cost_patch = deformed")) << b;
   EXPECT_TRUE(Has(b, "cost_scales = 2")) << b;         // the method beats the preset's 1
   EXPECT_TRUE(Has(b, "refine = acmmp")) << b;          // the explicit flag beats the method
-  EXPECT_TRUE(Has(b, "max_image_size = 480")) << b;    // the preset still sets what it alone sets
+  EXPECT_TRUE(Has(b, "max_image_size = 640")) << b;    // the preset still sets what it alone sets
   // From a config file too.
   std::ofstream(dir + "/c.ini") << "[general]\nmethod = sdmvs\n";
   b = Banner("depth ws --config c.ini", dir, &code);

@@ -26,6 +26,7 @@ TEST(Preset, DefaultIsExactlyTheOptionDefaults) {
   EXPECT_EQ(p.num_iterations, pm.num_iterations);
   EXPECT_EQ(p.num_geom_passes, pm.num_geom_passes);
   EXPECT_EQ(p.num_geom_iterations, pm.num_geom_iterations);
+  EXPECT_EQ(p.photometric_scale, pm.photometric_scale);
   // Apply writes every field it names: start from other values and get the defaults back.
   WorkspaceOptions w2;
   PatchMatchOptions pm2;
@@ -35,6 +36,7 @@ TEST(Preset, DefaultIsExactlyTheOptionDefaults) {
   pm2.num_iterations = 9;
   pm2.num_geom_passes = 0;
   pm2.num_geom_iterations = 7;
+  pm2.photometric_scale = 4;
   p.Apply(&w2, &pm2);
   EXPECT_EQ(w2.max_image_size, w.max_image_size);
   EXPECT_EQ(w2.max_src_images, w.max_src_images);
@@ -42,15 +44,21 @@ TEST(Preset, DefaultIsExactlyTheOptionDefaults) {
   EXPECT_EQ(pm2.num_iterations, pm.num_iterations);
   EXPECT_EQ(pm2.num_geom_passes, pm.num_geom_passes);
   EXPECT_EQ(pm2.num_geom_iterations, pm.num_geom_iterations);
+  EXPECT_EQ(pm2.photometric_scale, pm.photometric_scale);
 }
 
 TEST(Preset, NamedPresetsAreValidAndUnknownNamesAreErrors) {
   for (const char* name : {"fast", "default", "high"}) EXPECT_NO_THROW(PresetNamed(name).Check()) << name;
-  // fast is cheaper than default in every field it sets, high more thorough.
+  // fast does fewer sweeps at the working size than default, on capped images and fewer
+  // sources; high more.
   const PresetOptions fast = PresetNamed("fast"), def = PresetNamed("default"), high = PresetNamed("high");
+  const auto working_size_sweeps = [](const PresetOptions& p) {
+    return (p.photometric_scale > 1 ? 0 : p.num_iterations) + p.num_geom_passes * p.num_geom_iterations;
+  };
   EXPECT_GT(fast.max_image_size, 0);
   EXPECT_LT(fast.max_src_images, def.max_src_images);
-  EXPECT_LT(fast.num_geom_passes, def.num_geom_passes);
+  EXPECT_LT(working_size_sweeps(fast), working_size_sweeps(def));
+  EXPECT_GT(working_size_sweeps(high), working_size_sweeps(def));
   EXPECT_GT(high.num_iterations, def.num_iterations);
   try {
     PresetNamed("quick");
@@ -91,13 +99,22 @@ bool Has(const Output& r, const std::string& line) {
 TEST(PresetCli, PresetSetsOptionsAndExplicitFlagsAndConfigWin) {
   if (!fs::exists(test::BinaryPath("sdmvs"))) GTEST_SKIP() << "sdmvs is not built";
   const std::string dir = test::TempDir();
-  Output r = Banner("run ws --preset fast --max_src_images 7 --PatchMatch.num_geom_passes 2", dir);
+  Output r = Banner("run ws --preset fast --max_src_images 7 --PatchMatch.num_geom_passes 3", dir);
   EXPECT_EQ(r.code, 1) << r.err;  // options fine, workspace missing
   EXPECT_TRUE(Has(r, "preset = fast")) << r.out;
-  EXPECT_TRUE(Has(r, "max_image_size = 480")) << r.out;       // from the preset
+  EXPECT_TRUE(Has(r, "max_image_size = 640")) << r.out;       // from the preset
   EXPECT_TRUE(Has(r, "max_src_images = 7")) << r.out;         // explicit flag wins
-  EXPECT_TRUE(Has(r, "num_geom_passes = 2")) << r.out;        // explicit flag wins
-  EXPECT_TRUE(Has(r, "num_geom_iterations = 2")) << r.out;    // from the preset
+  EXPECT_TRUE(Has(r, "num_geom_passes = 3")) << r.out;        // explicit flag wins
+  EXPECT_TRUE(Has(r, "num_geom_iterations = 1")) << r.out;    // from the preset
+  EXPECT_TRUE(Has(r, "photometric_scale = 2")) << r.out;      // from the preset
+
+  // A value the preset set that clashes with an explicit flag is reported with its origin.
+  r = Banner("run ws --preset fast --PatchMatch.num_geom_passes 0", dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("error: --preset fast: --PatchMatch.photometric_scale 2: needs "
+                       "--PatchMatch.num_geom_passes >= 1"),
+            std::string::npos)
+      << r.err;
 
   r = Banner("depth ws --preset high", dir);
   EXPECT_TRUE(Has(r, "num_iterations = 6")) << r.out;
