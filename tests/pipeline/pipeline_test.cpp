@@ -115,10 +115,11 @@ TEST(Pipeline, CoarseToFineStartsTheGeometricPassFromTheCoarsePlanes) {
   const DepthEvalResult all = EvaluateDepthMaps(dir, "geometric").back();
   std::printf("synthetic 200x150, photometric pass at 100x75: any depth %.3f, within 1%% %.3f\n",
               all.valid_share, all.within_1pct);
-  // Measured 2026-12-21: within 1 % = 0.841 (the full-size schedule above: 0.842). On this
-  // well-textured scene one sweep from random planes gets there too (0.840), so whether the
-  // fine pass starts from the coarse planes is checked in tests/mvs/pass_inputs_test.cpp.
-  EXPECT_GE(all.within_1pct, 0.78);
+  // Measured 2026-12-21: within 1 % = 0.835 (the full-size schedule above, 3 + 2 sweeps at
+  // full size: 0.842); with the working-size pass started from random planes instead of the
+  // coarse ones 0.811. The bound sits between the two; tests/mvs/pass_inputs_test.cpp checks
+  // the hand-over itself.
+  EXPECT_GE(all.within_1pct, 0.825);
 
   const DepthStageReport again = RunDepthStage(ws, options, test::QuietDepthStage());
   EXPECT_EQ(again.views_computed, 0);
