@@ -37,16 +37,21 @@ PatchMatchOptions TestOptions() {
   return o;
 }
 
-TEST(Pipeline, SyntheticTexturedSceneMeetsGroundTruth) {
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
-  const std::string dir = test::TempDir();
+// The synthetic textured scene of the GT tests: 6 views of 200x150.
+void WriteTexturedScene(const std::string& dir, int gt_surface_points) {
   SynthOptions synth;
   synth.scene = "textured";
   synth.num_views = 6;
   synth.width = 200;
   synth.height = 150;
-  synth.gt_surface_points = 60000;
+  synth.gt_surface_points = gt_surface_points;
   WriteSyntheticScene(RenderSyntheticScene(synth), dir);
+}
+
+TEST(Pipeline, SyntheticTexturedSceneMeetsGroundTruth) {
+  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  const std::string dir = test::TempDir();
+  WriteTexturedScene(dir, 60000);
 
   WorkspaceOptions wo;
   const Workspace ws = LoadWorkspace(dir, wo);
@@ -89,13 +94,7 @@ TEST(Pipeline, SyntheticTexturedSceneMeetsGroundTruth) {
 TEST(Pipeline, CoarseToFineStartsTheGeometricPassFromTheCoarsePlanes) {
   if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
   const std::string dir = test::TempDir();
-  SynthOptions synth;
-  synth.scene = "textured";
-  synth.num_views = 6;
-  synth.width = 200;
-  synth.height = 150;
-  synth.gt_surface_points = 1000;
-  WriteSyntheticScene(RenderSyntheticScene(synth), dir);
+  WriteTexturedScene(dir, 1000);
   const Workspace ws = LoadWorkspace(dir, WorkspaceOptions());
   PatchMatchOptions options = TestOptions();
   options.photometric_scale = 2;
