@@ -71,8 +71,8 @@ void PatchMatchOptions::Check() const {
           "--PatchMatch.photometric_scale " + std::to_string(photometric_scale) + ": must be 1, 2 or 4");
   Require(photometric_scale == 1 || num_geom_passes >= 1,
           "--PatchMatch.photometric_scale " + std::to_string(photometric_scale) +
-              ": needs --PatchMatch.num_geom_passes >= 1 (the geometric passes bring the maps to "
-              "the working size)");
+              ": needs --PatchMatch.num_geom_passes >= 1 (pass 1 brings the maps to the "
+              "working size)");
   CheckNonNegative("weight_ms", weight_ms, "weight");
   CheckNonNegative("weight_rp", weight_rp, "weight");
   CheckNonNegative("weight_pc", weight_pc, "weight");
