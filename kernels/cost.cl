@@ -72,6 +72,7 @@ typedef struct {
   float mean[COST_SCALES];                 // weighted mean of value
   float var[COST_SCALES];                  // weighted variance of value
   int scales;                              // levels averaged into C_ms at this pixel
+  int matchable;  // 1 unless every level's var < MIN_REF_VARIANCE (then every cost is COST_MAX)
 } RefPatch;
 
 // Centre offset along one axis of a patch whose samples reach `reach` pixels either side, for
@@ -187,9 +188,13 @@ inline void BuildRefPatch(__global const float* images, __global const int* info
     // blur what the fine one already pins down.
     if (level == 0 && patch->var[0] >= MULTISCALE_MAX_VARIANCE) {
       patch->scales = 1;
-      return;
+      break;
     }
 #endif
+  }
+  patch->matchable = 0;
+  for (int level = 0; level < patch->scales; ++level) {
+    patch->matchable |= !(patch->var[level] < MIN_REF_VARIANCE);
   }
 }
 
@@ -198,6 +203,9 @@ inline void BuildRefPatch(__global const float* images, __global const int* info
 // the pixel projects outside the source or behind it, or either window is (almost) flat.
 inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, const float* h,
                               __global const float* src, int src_width, int src_height) {
+  // A flat reference window costs COST_MAX whatever the source shows: decided before sampling
+  // (the same value as testing it last; the temple's black background is ~20 % such pixels).
+  if (patch->var[level] < MIN_REF_VARIANCE) return COST_MAX;
   const float up = (float)(1 << level), down = 1.0f / up;
   const float3 c = ApplyHomography(h, (float)x + 0.5f, (float)y + 0.5f);
   const float cu = c.x * down, cv = c.y * down;
@@ -248,7 +256,7 @@ inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, co
   const float mean = HorizontalSum8(sum_mean), sq = HorizontalSum8(sum_sq),
               cross = HorizontalSum8(sum_cross);
   const float var = sq - mean * mean;
-  if (patch->var[level] < MIN_REF_VARIANCE || var < MIN_VARIANCE) return COST_MAX;
+  if (var < MIN_VARIANCE) return COST_MAX;
   const float cov = cross - mean * patch->mean[level];
   const float ncc = cov / sqrt(patch->var[level] * var);
   return clamp(1.0f - ncc, 0.0f, COST_MAX);
@@ -261,7 +269,7 @@ inline float SourceCost(const RefPatch* patch, float4 Kr, int x, int y, float4 p
                         __global const float* src_params, __global const int* view_info,
                         __global const float* images, int j) {
   float h[9];
-  PlaneHomography(Kr, src_params + j * SRC_PARAM_STRIDE, plane, h);
+  if (patch->matchable) PlaneHomography(Kr, src_params + j * SRC_PARAM_STRIDE, plane, h);
   __global const int* si = view_info + (j + 1) * VIEW_INFO_STRIDE;
   float sum = 0.0f;
   for (int level = 0; level < patch->scales; ++level) {

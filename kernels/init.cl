@@ -73,5 +73,5 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
   planes[center] = plane;
   costs[center] = cost;
   selected[center] = bits;
-  evaluations[center] += (uint)NUM_SOURCES;
+  evaluations[center] += (uint)(NUM_SOURCES * patch.matchable);
 }

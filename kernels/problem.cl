@@ -139,7 +139,7 @@ inline float WeightedSourceSum(const Problem* pb, const RefPatch* patch, int x, 
       const float c = pb->w_ms * SourceCost(patch, pb->K, x, y, plane, pb->src_params, pb->view_info, pb->images, j) +
                       ExtraCost(pb, x, y, plane, j);
       acc += weights[j] * c;
-      *evals += 1u;
+      *evals += (uint)patch->matchable;
       if (acc / weight_sum >= bound) break;
     }
   }

@@ -58,7 +58,7 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
       if (winner[d] >= 0) {
         c = SourceCost(&patch, K, x, y, plane, src_params, view_info, images, j);
         g = ExtraCost(&pb, x, y, plane, j);
-        ++evals;
+        evals += (uint)patch.matchable;
       }
       photo[d * NUM_SOURCES + j] = c;
       extra[d * NUM_SOURCES + j] = g;

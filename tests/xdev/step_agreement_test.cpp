@@ -220,6 +220,74 @@ TEST_F(StepAgreementTest, EqualPlanesAreScoredOnce) {
   }
 }
 
+// A reference window flatter than MIN_REF_VARIANCE at every level costs COST_MAX against any
+// plane and source, so BilateralNccCost decides it before sampling, SourceCost skips the
+// homography, and such a pixel counts no evaluations (the temple's black background is ~20 % of
+// its pixels). The left half of the reference, every level, is set to one gray value: the
+// pixels whose window is flat at every level (by the twin's BuildRefPatch) must count 0
+// evaluations after init and one update, the others some, and kernel and twin must agree on
+// every pixel's count, plane and cost.
+TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
+  const std::string dir = test::TempDir();
+  const Workspace ws = test::SmallSyntheticWorkspace(dir, 4, 128, 96);
+  for (const DeviceInfo& device : devices_) {
+    ocl::ClContext ctx(device);
+    for (const PatchMatchOptions& options : {test::FastOptions(), test::SdMvsOptions()}) {
+      PassInputs inputs(ws, options, SegmentationOptions{});
+      PackedProblem problem = PackProblem(inputs.Input(1, 0), options);
+      const int W = problem.width, H = problem.height;
+      const int flat_until = W / 2;  // level-0 columns [0, flat_until), every level
+      for (int level = 0; level < 3 && problem.info[3 * level] > 0; ++level) {
+        const int w = problem.info[3 * level], h = problem.info[3 * level + 1];
+        for (int y = 0; y < h; ++y) {
+          for (int x = 0; x < (flat_until >> level); ++x) problem.images[problem.info[3 * level + 2] + y * w + x] = 100.0f;
+        }
+      }
+      KernelSteps kernel(ctx, options, problem);
+      kernel.Init();
+      const HypothesisState init = kernel.ReadState();
+      kernel.DomainArgmin(0);
+      const std::vector<int> winners = kernel.ReadWinners();
+      kernel.Update(0, 0);
+      const HypothesisState got = kernel.ReadState();
+
+      reference::HypothesisBuffers h{init.planes, init.costs, init.selected, init.evaluations, winners};
+      const reference::UpdateSettings settings = reference::MakeUpdateSettings(options, problem.view_id);
+      const reference::ProblemView pb = reference::MakeProblemView(problem, options);
+      for (int y = 0; y < H; ++y) {
+        for (int x = y & 1; x < W; x += 2) {
+          reference::CheckerboardUpdatePixel(pb, settings, x, y, 0, RngIteration(problem.pass, 0, 0), &h);
+        }
+      }
+      // Flat pixels: every level of the twin's reference window is flat.
+      uint64_t flat_evals = 0, textured_evals = 0;
+      size_t flat = 0, differ = 0;
+      for (int y = 0; y < H; ++y) {
+        for (int x = 0; x < W; ++x) {
+          const size_t i = static_cast<size_t>(y) * W + x;
+          if (!reference::Matchable(reference::BuildRefPatch(pb, x, y), pb.window.min_ref_variance)) {
+            ++flat;
+            flat_evals += got.evaluations[i];
+          } else {
+            textured_evals += got.evaluations[i];
+          }
+          differ += got.evaluations[i] != h.evaluations[i] ||
+                    std::memcmp(&got.planes[4 * i], &h.planes[4 * i], 4 * sizeof(float)) != 0 ||
+                    std::memcmp(&got.costs[i], &h.costs[i], sizeof(float)) != 0;
+        }
+      }
+      const std::string label = device.Id() + " cost_scales " + std::to_string(options.cost_scales);
+      std::printf("%s: %zu flat pixels of %d, evaluations flat %llu textured %llu\n", label.c_str(), flat,
+                  W * H, static_cast<unsigned long long>(flat_evals),
+                  static_cast<unsigned long long>(textured_evals));
+      EXPECT_GT(flat, static_cast<size_t>(W * H / 16)) << label;
+      EXPECT_EQ(flat_evals, 0u) << label;
+      EXPECT_GT(textured_evals, 0u) << label;
+      if (device.type == "cpu") EXPECT_EQ(differ, 0u) << label;
+    }
+  }
+}
+
 // Refinement scores a candidate with WeightedCostBelow (problem.cl and its twin), which stops
 // summing sources once the partial cost reaches the current cost. On random planes, view
 // weights and bounds of a real problem it must decide `c < bound` exactly as the full

@@ -101,7 +101,7 @@ struct ViewPassRecord {
   int pass = 0;        // 0 photometric, 1.. geometric
   int rank = 0;        // rank that computed it (0 in a single process)
   double seconds = 0;  // PatchMatch seconds; 0 when skipped
-  double evaluations = 0;  // hypothesis x source cost evaluations; 0 when skipped
+  double evaluations = 0;  // hypothesis x source cost evaluations that sample (see PatchMatchOutput); 0 when skipped
 };
 
 struct DepthStageReport {
@@ -110,7 +110,7 @@ struct DepthStageReport {
   int views_skipped = 0;              // resumed: outputs already valid
   double seconds = 0;                 // wall time of the whole stage
   std::vector<double> view_seconds;   // per computed view and pass, in order
-  double evaluations = 0;             // hypothesis x source cost evaluations (all passes)
+  double evaluations = 0;             // hypothesis x source cost evaluations that sample (all passes)
   uint64_t peak_device_bytes = 0;    // counted by the allocator over all passes
   DepthStageMemory memory;            // the estimate checked before the first pass
   std::vector<PassWeights> weights;   // per computed view pass, in order

@@ -57,7 +57,9 @@ struct PatchMatchOutput {
   DenseMap depth;      // 1 channel, unthresholded plane depth
   DenseMap normal;     // 3 channels, camera frame
   DenseMap cost;       // 1 channel, aggregated cost
-  double evaluations = 0;  // hypothesis x source cost evaluations
+  // hypothesis x source cost evaluations, counting only pixels whose reference window is not
+  // flat at every level (a flat one costs COST_MAX without sampling, cost.cl RefPatch::matchable)
+  double evaluations = 0;
   double seconds = 0;
   uint64_t device_bytes = 0;  // bytes this pass allocated on the device (counted by the allocator)
   std::array<float, 3> weights = {0, 0, 0};  // (w_ms, w_rp, w_pc) this pass ran with

@@ -147,8 +147,18 @@ float SampleBilinearLane(const float* image, int width, int height, float u, flo
 
 }  // namespace
 
+bool Matchable(const RefPatch& patch, float min_ref_variance) {
+  bool matchable = false;
+  for (const RefPatchLevel& level : patch) {
+    matchable |= !(level.var < std::max(min_ref_variance, kMinVariance));
+  }
+  return matchable;
+}
+
 float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat3& h,
                        const float* src, int src_width, int src_height, float min_ref_variance) {
+  const RefPatchLevel& p = patch[level];
+  if (p.var < std::max(min_ref_variance, kMinVariance)) return kCostMax;  // as cost.cl: before sampling
   const float up = static_cast<float>(1 << level), down = 1.0f / up;
   const Vec3 c = ApplyHomography(h, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
   const float cu = c.x * down, cv = c.y * down;
@@ -156,7 +166,6 @@ float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat
       !(cv < static_cast<float>(src_height))) {
     return kCostMax;
   }
-  const RefPatchLevel& p = patch[level];
   const float u = (static_cast<float>(x) + 0.5f) * down, v = (static_cast<float>(y) + 0.5f) * down;
   const int count = static_cast<int>(p.ox.size());
   const int chunks = (count + kSampleLanes - 1) / kSampleLanes;
@@ -183,7 +192,7 @@ float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat
   const float mean = HorizontalSum8(sum_mean), sq = HorizontalSum8(sum_sq),
               cross = HorizontalSum8(sum_cross);
   const float var = sq - mean * mean;
-  if (p.var < std::max(min_ref_variance, kMinVariance) || var < kMinVariance) return kCostMax;
+  if (var < kMinVariance) return kCostMax;
   const float cov = cross - mean * p.mean;
   const float ncc = cov / std::sqrt(p.var * var);
   return std::clamp(1.0f - ncc, 0.0f, kCostMax);
@@ -191,7 +200,8 @@ float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat
 
 float SourceCost(const RefPatch& patch, const WindowParams& window, const Intrinsics& Kr, int x,
                  int y, const Vec4& plane, const float* source_params, const Pyramid& src) {
-  const Mat3 h = PlaneHomography(Kr, source_params, plane);
+  // Every level flat: each BilateralNccCost returns before reading h (cost.cl skips it too).
+  const Mat3 h = Matchable(patch, window.min_ref_variance) ? PlaneHomography(Kr, source_params, plane) : Mat3{};
   float sum = 0.0f;
   const int scales = static_cast<int>(patch.size());
   for (int level = 0; level < scales; ++level) {

@@ -52,6 +52,9 @@ void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,
 // boundaries[l]: the reference's boundary distances at level l (only read when deformed).
 RefPatch BuildRefPatch(const Pyramid& ref, const std::vector<std::vector<std::array<uint8_t, 4>>>& boundaries,
                        int x, int y, const WindowParams& window);
+// False when every level's window is flatter than min_ref_variance (cost.cl RefPatch::matchable):
+// every cost is then kCostMax, nothing is sampled and no evaluation is counted.
+bool Matchable(const RefPatch& patch, float min_ref_variance);
 float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat3& h,
                        const float* src, int src_width, int src_height,
                        float min_ref_variance = 1e-5f);

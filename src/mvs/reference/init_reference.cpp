@@ -62,7 +62,7 @@ InitResult InitHypothesis(const ProblemView& pb, int x, int y, bool use_init, co
   }
   r.cost = cost;
   r.selected = bits;
-  r.evaluations = static_cast<uint32_t>(S);
+  r.evaluations = Matchable(patch, pb.window.min_ref_variance) ? static_cast<uint32_t>(S) : 0u;
   return r;
 }
 

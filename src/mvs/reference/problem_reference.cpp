@@ -120,7 +120,7 @@ float WeightedSourceSum(const ProblemView& pb, const RefPatch& patch, int x, int
     if (weights[j] > 0.0f) {
       const float c = pb.w_ms * SourceCost(pb, patch, x, y, plane, j) + ExtraCost(pb, x, y, plane, j);
       acc += weights[j] * c;
-      *evals += 1u;
+      *evals += Matchable(patch, pb.window.min_ref_variance) ? 1u : 0u;
       if (acc / weight_sum >= bound) break;
     }
   }

@@ -64,7 +64,7 @@ void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settin
       if (winner[d] >= 0) {
         c = SourceCost(pb, patch, x, y, plane, j);
         g = ExtraCost(pb, x, y, plane, j);
-        ++evals;
+        evals += Matchable(patch, pb.window.min_ref_variance) ? 1u : 0u;
       }
       photo[d * S + j] = c;
       extra[d * S + j] = g;
