@@ -26,10 +26,15 @@ PresetOptions PresetNamed(const std::string& name) {
   }
   if (name == "high") {
     // More sweeps so that slow-converging (weakly textured) regions settle; same sources and
-    // resolution as default.
+    // resolution as default. The 6 photometric sweeps run at half size (coarse to fine), then
+    // one photometric and two geometric passes of 3 sweeps at the working size: against the
+    // same sweeps without the coarse pass (6 + 3 x 3 at the working size) the temple keeps as
+    // many points inside its box (187,186 vs 186,919) and Art / Aloe within 1 % move by +0.27 /
+    // -0.13 points, in about 0.6x the time (README "Presets").
     p.num_iterations = 6;
     p.num_geom_passes = 3;
     p.num_geom_iterations = 3;
+    p.photometric_scale = 2;
     return p;
   }
   throw Error("--preset '" + name + "': expected " + PresetNames());

@@ -60,6 +60,7 @@ TEST(Preset, NamedPresetsAreValidAndUnknownNamesAreErrors) {
   EXPECT_LT(working_size_sweeps(fast), working_size_sweeps(def));
   EXPECT_GT(working_size_sweeps(high), working_size_sweeps(def));
   EXPECT_GT(high.num_iterations, def.num_iterations);
+  EXPECT_EQ(high.photometric_scale, 2);  // its 6 photometric sweeps run at half size
   try {
     PresetNamed("quick");
     FAIL() << "no error";
@@ -119,6 +120,7 @@ TEST(PresetCli, PresetSetsOptionsAndExplicitFlagsAndConfigWin) {
   r = Banner("depth ws --preset high", dir);
   EXPECT_TRUE(Has(r, "num_iterations = 6")) << r.out;
   EXPECT_TRUE(Has(r, "num_geom_passes = 3")) << r.out;
+  EXPECT_TRUE(Has(r, "photometric_scale = 2")) << r.out;
 
   // A --config value wins over the preset too; the preset can come from the config.
   std::ofstream(dir + "/c.ini") << "[general]\npreset = fast\nmax_image_size = 320\n";
