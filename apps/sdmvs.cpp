@@ -495,6 +495,11 @@ void PrintDepthReport(const DepthStageReport& report) {
 // The memory estimate, after the workspace is loaded and before any work (part of the banner).
 void PrintMemoryEstimate(const Settings& s, const Workspace& workspace, bool depth, bool fusion) {
   if (s.quiet) return;
+  if (depth && s.patch_match.photometric_scale == "auto") {
+    std::cout << "schedule: --PatchMatch.photometric_scale auto = "
+              << ResolvePhotometricScale(workspace.model, s.patch_match).photometric_scale
+              << " (2 when the largest working image has >= 1 megapixel and num_geom_passes >= 2)\n";
+  }
   if (depth) {
     const DepthStageMemory memory = EstimateDepthStageMemory(workspace, s.patch_match, s.stage);
     std::cout << "memory: " << memory.Describe();
@@ -699,6 +704,7 @@ int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace
   report["device"] = depth.device;
   report["ranks"] = depth.rank_devices;
   if (!depth.deformed_offset.empty()) report["deformed_offset"] = depth.deformed_offset;
+  report["photometric_scale"] = depth.photometric_scale;
   report["options"]["general"] = ToJson(s.workspace_options, [](auto& o, auto&& v) {
     VisitWorkspaceOptions(o, v);
   });
@@ -1022,7 +1028,7 @@ int Main(int argc, char** argv) {
   s.stage.quiet = s.quiet;
   s.fusion.max_image_size = s.workspace_options.max_image_size;
   // Without geometric passes only photometric maps exist; fuse those unless told otherwise.
-  if (!s.patch_match.IsGeometricPass(s.patch_match.num_geom_passes) && active != fuse) {
+  if (!s.patch_match.LastPassIsGeometric() && active != fuse) {
     CLI::Option* input_type = active->get_option_no_throw("--Fusion.input_type");
     if (input_type != nullptr && input_type->count() == 0) s.fusion.input_type = "photometric";
   }

@@ -151,7 +151,9 @@ int Run(int argc, char** argv) {
                               Quote(device) + " --PatchMatch.num_iterations " +
                               std::to_string(iterations) + " --PatchMatch.num_geom_passes " +
                               std::to_string(geom_passes) + " --PatchMatch.num_geom_iterations " +
-                              std::to_string(geom_iterations);
+                              std::to_string(geom_iterations) +
+                              // The model below extrapolates passes at the working size only.
+                              " --PatchMatch.photometric_scale 1";
   // Warm-up: builds the OpenCL programs into the kernel cache, so no timed run pays for it.
   {
     const std::string warm =
@@ -266,6 +268,7 @@ int Run(int argc, char** argv) {
   const double overhead_per_pixel =
       std::max(0.0, (base.depth_seconds * base.ranks - total_seconds) / total_pixels);
   sdmvs::PatchMatchOptions pm;
+  pm.photometric_scale = "1";  // as the runs above
   pm.num_iterations = iterations;
   pm.num_geom_passes = geom_passes;
   pm.num_geom_iterations = geom_iterations;

@@ -196,7 +196,7 @@ PassBytes LargestPass(const Workspace& ws, const PatchMatchOptions& options,
 // and "photometric", and the geometric ones keep their index (pass 2 = "geometric 2").
 std::string PassLabel(int pass, const PatchMatchOptions& options) {
   if (options.IsGeometricPass(pass)) return "geometric " + std::to_string(pass);
-  return pass == 0 && options.photometric_scale > 1 ? "photometric (coarse)" : "photometric";
+  return pass == 0 && options.PhotometricScale() > 1 ? "photometric (coarse)" : "photometric";
 }
 
 std::string PassName(int pass, const PatchMatchOptions& options) {
@@ -388,8 +388,9 @@ std::string DepthStageMemory::Describe() const {
          "; host " + FormatBytes(host_bytes) + " for the depth stage";
 }
 
-DepthStageMemory EstimateDepthStageMemory(const Workspace& ws, const PatchMatchOptions& options,
+DepthStageMemory EstimateDepthStageMemory(const Workspace& ws, const PatchMatchOptions& requested,
                                           const DepthStageOptions& stage) {
+  const PatchMatchOptions options = ResolvePhotometricScale(ws.model, requested);
   const int num_views = static_cast<int>(ws.model.views.size());
   const int begin = std::max(0, stage.view_begin);
   const int end = stage.view_end < 0 ? num_views : std::min(stage.view_end, num_views);
@@ -429,9 +430,10 @@ DepthStageMemory EstimateDepthStageMemory(const Workspace& ws, const PatchMatchO
 }
 
 void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& ws,
-                           const PatchMatchOptions& options, const DepthStageOptions& stage,
+                           const PatchMatchOptions& requested, const DepthStageOptions& stage,
                            const DeviceInfo& device) {
   if (memory.passes == 0) return;
+  const PatchMatchOptions options = ResolvePhotometricScale(ws.model, requested);
   const uint64_t limit = stage.DeviceMemoryLimit(device);
   const uint64_t max_allocation = device.max_allocation > 0 ? device.max_allocation : limit;
   if (memory.device_bytes <= limit && memory.largest_buffer <= max_allocation) return;
@@ -496,6 +498,17 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& opt
   return RunDepthStage(ws, options, stage, *single);
 }
 
+PatchMatchOptions ResolvePhotometricScale(const Model& model, PatchMatchOptions options) {
+  if (options.photometric_scale != "auto") return options;
+  int64_t largest = 0;
+  for (const View& view : model.views) {
+    largest = std::max(largest, static_cast<int64_t>(view.camera.width) * view.camera.height);
+  }
+  options.photometric_scale =
+      largest >= kCoarseToFineMinPixels && options.num_geom_passes >= 2 ? "2" : "1";
+  return options;
+}
+
 PatchMatchOptions ResolveDeformedOffset(const Workspace& ws, PatchMatchOptions options,
                                         const SegmentationOptions& segmentation) {
   if (options.deformed_offset != "auto") return options;
@@ -520,8 +533,10 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& req
   const bool root = cluster.IsRoot();
 
   stage.Check();
-  const PatchMatchOptions options = ResolveDeformedOffset(ws, requested, stage.segmentation);
+  const PatchMatchOptions options =
+      ResolvePhotometricScale(ws.model, ResolveDeformedOffset(ws, requested, stage.segmentation));
   DepthStageReport report;
+  report.photometric_scale = options.PhotometricScale();
   if (options.cost_patch == "deformed") report.deformed_offset = options.deformed_offset;
   report.ranks = cluster.size();
   std::unique_ptr<ViewPassRunner> runner;

@@ -5,6 +5,7 @@
 
 #include "sdmvs/core/error.h"
 #include "sdmvs/io/dense_map_io.h"
+#include "sdmvs/mvs/depth_stage.h"
 #include "sdmvs/mvs/em_weights.h"
 #include "sdmvs/mvs/plane_upsampling.h"
 #include "sdmvs/mvs/reliable_pixels.h"
@@ -31,8 +32,8 @@ Camera PassCamera(const Workspace& ws, int view, int pass, const PatchMatchOptio
 }
 
 std::array<int, 2> PassSize(int width, int height, int pass, const PatchMatchOptions& options) {
-  if (pass > 0 || options.photometric_scale <= 1) return {width, height};
-  const double s = options.photometric_scale;
+  if (pass > 0 || options.PhotometricScale() <= 1) return {width, height};
+  const double s = options.PhotometricScale();
   return {std::max(1, static_cast<int>(std::lround(width / s))),
           std::max(1, static_cast<int>(std::lround(height / s)))};
 }
@@ -90,7 +91,7 @@ size_t CacheCapacity(const Workspace& ws) {
 PassInputs::PassInputs(const Workspace& ws, const PatchMatchOptions& options,
                        const SegmentationOptions& segmentation)
     : ws_(ws),
-      options_(options),
+      options_(ResolvePhotometricScale(ws.model, options)),
       segmentation_(segmentation),
       images_(CacheCapacity(ws), [&ws](int view) { return LoadViewImage(ws, view); }),
       coarse_images_(CacheCapacity(ws),

@@ -55,6 +55,15 @@ void CheckNamed(const char* field, const std::string& value,
 
 }  // namespace
 
+int PatchMatchOptions::PhotometricScale() const {
+  if (photometric_scale == "1") return 1;
+  if (photometric_scale == "2") return 2;
+  if (photometric_scale == "4") return 4;
+  throw Error("--PatchMatch.photometric_scale '" + photometric_scale +
+              "': not a number of a workspace's schedule (auto is resolved by "
+              "ResolvePhotometricScale; allowed values are auto, 1, 2, 4)");
+}
+
 void PatchMatchOptions::Check() const {
   CheckRange("window_radius", window_radius, 1, 15);
   CheckRange("window_step", window_step, 1, 4);
@@ -67,10 +76,9 @@ void PatchMatchOptions::Check() const {
   CheckRange("num_iterations", num_iterations, 1, 1000);
   CheckRange("num_geom_passes", num_geom_passes, 0, 5);
   CheckRange("num_geom_iterations", num_geom_iterations, 1, 1000);
-  Require(photometric_scale == 1 || photometric_scale == 2 || photometric_scale == 4,
-          "--PatchMatch.photometric_scale " + std::to_string(photometric_scale) + ": must be 1, 2 or 4");
-  Require(photometric_scale == 1 || num_geom_passes >= 1,
-          "--PatchMatch.photometric_scale " + std::to_string(photometric_scale) +
+  CheckNamed("photometric_scale", photometric_scale, {"auto", "1", "2", "4"});
+  Require(photometric_scale == "auto" || photometric_scale == "1" || num_geom_passes >= 1,
+          "--PatchMatch.photometric_scale " + photometric_scale +
               ": needs --PatchMatch.num_geom_passes >= 1 (pass 1 brings the maps to the "
               "working size)");
   CheckNonNegative("weight_ms", weight_ms, "weight");

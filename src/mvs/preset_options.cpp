@@ -21,7 +21,7 @@ PresetOptions PresetNamed(const std::string& name) {
     p.num_iterations = 3;
     p.num_geom_passes = 2;
     p.num_geom_iterations = 1;
-    p.photometric_scale = 2;
+    p.photometric_scale = "2";
     return p;
   }
   if (name == "high") {
@@ -34,7 +34,7 @@ PresetOptions PresetNamed(const std::string& name) {
     p.num_iterations = 6;
     p.num_geom_passes = 3;
     p.num_geom_iterations = 3;
-    p.photometric_scale = 2;
+    p.photometric_scale = "2";
     return p;
   }
   throw Error("--preset '" + name + "': expected " + PresetNames());
@@ -56,11 +56,13 @@ void PresetOptions::Check() const {
     throw Error("--preset " + name + ": num_geom_passes must be in 0..5");
   }
   if (num_geom_iterations < 1) throw Error("--preset " + name + ": num_geom_iterations must be >= 1");
-  if (photometric_scale != 1 && photometric_scale != 2 && photometric_scale != 4) {
-    throw Error("--preset " + name + ": photometric_scale must be 1, 2 or 4");
+  if (photometric_scale != "auto" && photometric_scale != "1" && photometric_scale != "2" &&
+      photometric_scale != "4") {
+    throw Error("--preset " + name + ": photometric_scale must be auto, 1, 2 or 4");
   }
-  if (photometric_scale > 1 && num_geom_passes < 1) {
-    throw Error("--preset " + name + ": photometric_scale > 1 needs num_geom_passes >= 1");
+  if ((photometric_scale == "2" || photometric_scale == "4") && num_geom_passes < 1) {
+    throw Error("--preset " + name + ": photometric_scale " + photometric_scale +
+                " needs num_geom_passes >= 1");
   }
 }
 
@@ -76,7 +78,7 @@ std::vector<std::pair<std::string, std::string>> PresetOptions::Flags() const {
           {"--PatchMatch.num_iterations", std::to_string(num_iterations)},
           {"--PatchMatch.num_geom_passes", std::to_string(num_geom_passes)},
           {"--PatchMatch.num_geom_iterations", std::to_string(num_geom_iterations)},
-          {"--PatchMatch.photometric_scale", std::to_string(photometric_scale)}};
+          {"--PatchMatch.photometric_scale", photometric_scale}};
 }
 
 void PresetOptions::Apply(WorkspaceOptions* workspace, PatchMatchOptions* patch_match) const {

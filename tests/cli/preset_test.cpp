@@ -36,7 +36,7 @@ TEST(Preset, DefaultIsExactlyTheOptionDefaults) {
   pm2.num_iterations = 9;
   pm2.num_geom_passes = 0;
   pm2.num_geom_iterations = 7;
-  pm2.photometric_scale = 4;
+  pm2.photometric_scale = "4";
   p.Apply(&w2, &pm2);
   EXPECT_EQ(w2.max_image_size, w.max_image_size);
   EXPECT_EQ(w2.max_src_images, w.max_src_images);
@@ -53,14 +53,17 @@ TEST(Preset, NamedPresetsAreValidAndUnknownNamesAreErrors) {
   // sources; high more.
   const PresetOptions fast = PresetNamed("fast"), def = PresetNamed("default"), high = PresetNamed("high");
   const auto working_size_sweeps = [](const PresetOptions& p) {
-    return (p.photometric_scale > 1 ? 0 : p.num_iterations) + p.num_geom_passes * p.num_geom_iterations;
+    // auto is 1 below a megapixel (the temple-sized images these counts are about).
+    return (p.photometric_scale == "2" || p.photometric_scale == "4" ? 0 : p.num_iterations) +
+           p.num_geom_passes * p.num_geom_iterations;
   };
   EXPECT_GT(fast.max_image_size, 0);
   EXPECT_LT(fast.max_src_images, def.max_src_images);
   EXPECT_LT(working_size_sweeps(fast), working_size_sweeps(def));
   EXPECT_GT(working_size_sweeps(high), working_size_sweeps(def));
   EXPECT_GT(high.num_iterations, def.num_iterations);
-  EXPECT_EQ(high.photometric_scale, 2);  // its 6 photometric sweeps run at half size
+  EXPECT_EQ(high.photometric_scale, "2");  // its 6 photometric sweeps run at half size
+  EXPECT_EQ(def.photometric_scale, "auto");
   try {
     PresetNamed("quick");
     FAIL() << "no error";

@@ -22,6 +22,7 @@ namespace {
 TEST(MemoryEstimate, PyramidAndBufferSizesByHand) {
   // 64x48, 2 sources of 64x48 and 32x24, 3 levels, a geometric pass with deformed patches.
   PatchMatchOptions options;
+  options.photometric_scale = "1";  // pass 1 geometric
   options.cost_scales = 3;
   options.cost_patch = "deformed";
   options.weight_pc = 0.2f;

@@ -1,16 +1,20 @@
 // PassInputs under the coarse-to-fine schedule (--PatchMatch.photometric_scale 2): pass 0 reads
 // half-size cameras and images; pass 1 is photometric at the working size and starts from pass
 // 0's planes carried up (no source depths); pass 2 is geometric and reads the sources' pass-1
-// maps. Without the option every pass is at the working size and pass 1 is geometric.
+// maps. Without the option (auto, on images below a megapixel) every pass is at the working
+// size and pass 1 is geometric. ResolvePhotometricScale: what auto picks for which sizes.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "mvs/pass_inputs.h"
 #include "sdmvs/core/error.h"
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/io/workspace.h"
+#include "sdmvs/mvs/depth_stage.h"
 #include "sdmvs/synth/synthetic_scene.h"
 #include "test_support.h"
 
@@ -52,7 +56,7 @@ TEST(PassInputs, CoarseToFineSchedule) {
   const std::string dir = test::TempDir();
   const Workspace ws = SmallScene(dir);
   PatchMatchOptions options;
-  options.photometric_scale = 2;
+  options.photometric_scale = "2";
   options.num_geom_passes = 2;
   ASSERT_EQ(options.NumPhotometricPasses(), 2);
   PassInputs inputs(ws, options, SegmentationOptions{});
@@ -105,12 +109,14 @@ TEST(PassInputs, CoarseToFineSchedule) {
   }
 }
 
+// The default (auto) on 64x48 images is no coarse pass; PassInputs resolves auto itself.
 TEST(PassInputs, WithoutTheOptionEveryPassIsAtTheWorkingSize) {
   const std::string dir = test::TempDir();
   const Workspace ws = SmallScene(dir);
-  PatchMatchOptions options;
+  const PatchMatchOptions options = ResolvePhotometricScale(ws.model, PatchMatchOptions());
+  EXPECT_EQ(options.photometric_scale, "1");
   EXPECT_EQ(options.NumPhotometricPasses(), 1);
-  PassInputs inputs(ws, options, SegmentationOptions{});
+  PassInputs inputs(ws, PatchMatchOptions(), SegmentationOptions{});
   EXPECT_EQ(inputs.Input(2, 0).ref.camera.width, 64);
   WritePassMaps(ws, 0, options);
   const PatchMatchInput in = inputs.Input(2, 1);
@@ -127,9 +133,11 @@ TEST(PassInputs, WithoutTheOptionEveryPassIsAtTheWorkingSize) {
 TEST(PassInputs, StaleFullSizePassMapsAreRefused) {
   const std::string dir = test::TempDir();
   const Workspace ws = SmallScene(dir);
-  WritePassMaps(ws, 0, PatchMatchOptions());
+  PatchMatchOptions without;
+  without.photometric_scale = "1";
+  WritePassMaps(ws, 0, without);
   PatchMatchOptions options;
-  options.photometric_scale = 2;
+  options.photometric_scale = "2";
   options.num_geom_passes = 1;
   PassInputs inputs(ws, options, SegmentationOptions{});
   try {
@@ -139,6 +147,56 @@ TEST(PassInputs, StaleFullSizePassMapsAreRefused) {
     const std::string message = e.what();
     EXPECT_NE(message.find(".pass0.bin' does not match view"), std::string::npos) << message;
     EXPECT_NE(message.find("photometric_scale"), std::string::npos) << message;
+  }
+}
+
+Model ModelOfSizes(const std::vector<std::array<int, 2>>& sizes) {
+  Model model;
+  for (const auto& [width, height] : sizes) {
+    View view;
+    view.camera.width = width;
+    view.camera.height = height;
+    model.views.push_back(view);
+  }
+  return model;
+}
+
+// auto: coarse to fine from 1 megapixel (the largest view decides, so every shard agrees) and
+// only with a geometric pass left after the working-size photometric one; explicit values stay.
+TEST(PassInputs, AutoPhotometricScaleFollowsTheLargestWorkingImage) {
+  const auto resolved = [](const Model& model, const std::string& scale, int geom_passes) {
+    PatchMatchOptions options;
+    options.photometric_scale = scale;
+    options.num_geom_passes = geom_passes;
+    return ResolvePhotometricScale(model, options).photometric_scale;
+  };
+  EXPECT_EQ(resolved(ModelOfSizes({{640, 480}, {640, 480}}), "auto", 2), "1");      // the temple
+  EXPECT_EQ(resolved(ModelOfSizes({{1280, 1024}, {1280, 1024}}), "auto", 2), "2");  // the walnut
+  EXPECT_EQ(resolved(ModelOfSizes({{1000, 1000}}), "auto", 2), "2");                // the bound
+  EXPECT_EQ(resolved(ModelOfSizes({{1000, 999}}), "auto", 2), "1");
+  EXPECT_EQ(resolved(ModelOfSizes({{640, 480}, {2000, 1500}, {640, 480}}), "auto", 2), "2");
+  EXPECT_EQ(resolved(ModelOfSizes({{2000, 1500}}), "auto", 5), "2");
+  // With one pass after pass 0 coarse to fine would leave no geometric pass; with none it is
+  // not allowed.
+  EXPECT_EQ(resolved(ModelOfSizes({{2000, 1500}}), "auto", 1), "1");
+  EXPECT_EQ(resolved(ModelOfSizes({{2000, 1500}}), "auto", 0), "1");
+  for (const char* explicit_scale : {"1", "2", "4"}) {
+    EXPECT_EQ(resolved(ModelOfSizes({{640, 480}}), explicit_scale, 2), explicit_scale);
+    EXPECT_EQ(resolved(ModelOfSizes({{2000, 1500}}), explicit_scale, 2), explicit_scale);
+  }
+  // An unresolved auto has no number, so nothing can run a schedule it did not resolve.
+  EXPECT_THROW(PatchMatchOptions().NumPhotometricPasses(), Error);
+  // Whether geometric maps come out is known before the workspace is read.
+  for (int geom_passes : {0, 1, 2, 3}) {
+    PatchMatchOptions options;
+    options.num_geom_passes = geom_passes;
+    EXPECT_EQ(options.LastPassIsGeometric(), geom_passes >= 1) << geom_passes;
+    for (const char* scale : {"1", "2"}) {
+      options.photometric_scale = scale;
+      if (geom_passes > 0 || std::string(scale) == "1") {
+        EXPECT_EQ(options.LastPassIsGeometric(), options.IsGeometricPass(geom_passes)) << scale;
+      }
+    }
   }
 }
 

@@ -149,25 +149,27 @@ TEST(PatchMatchOptions, SigmasMustBePositiveAndFinite) {
 
 // Coarse to fine needs a geometric pass to bring the maps back to the working size.
 TEST(PatchMatchOptions, PhotometricScaleIsAPowerOfTwoAndNeedsAGeometricPass) {
-  for (int scale : {1, 2, 4}) {
+  for (const char* scale : {"auto", "1", "2", "4"}) {
     PatchMatchOptions options;
     options.photometric_scale = scale;
     EXPECT_EQ(CheckMessage(options), "") << scale;
   }
-  for (int scale : {0, 3, 8, -2}) {
+  for (const char* scale : {"0", "3", "8", "-2", "two", ""}) {
     PatchMatchOptions options;
     options.photometric_scale = scale;
-    EXPECT_EQ(CheckMessage(options),
-              "--PatchMatch.photometric_scale " + std::to_string(scale) + ": must be 1, 2 or 4");
+    EXPECT_EQ(CheckMessage(options), std::string("--PatchMatch.photometric_scale '") + scale +
+                                         "': allowed values are auto, 1, 2, 4");
   }
   PatchMatchOptions options;
-  options.photometric_scale = 2;
+  options.photometric_scale = "2";
   options.num_geom_passes = 0;
   EXPECT_EQ(CheckMessage(options).rfind("--PatchMatch.photometric_scale 2: needs "
                                         "--PatchMatch.num_geom_passes >= 1", 0),
             0u)
       << CheckMessage(options);
-  options.photometric_scale = 1;
+  options.photometric_scale = "1";
+  EXPECT_EQ(CheckMessage(options), "");
+  options.photometric_scale = "auto";  // resolves to 1 without geometric passes
   EXPECT_EQ(CheckMessage(options), "");
 }
 

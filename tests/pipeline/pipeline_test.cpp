@@ -97,7 +97,7 @@ TEST(Pipeline, CoarseToFineStartsTheGeometricPassFromTheCoarsePlanes) {
   WriteTexturedScene(dir, 1000);
   const Workspace ws = LoadWorkspace(dir, WorkspaceOptions());
   PatchMatchOptions options = TestOptions();
-  options.photometric_scale = 2;
+  options.photometric_scale = "2";
   options.num_geom_passes = 2;
   options.num_geom_iterations = 1;
   const DepthStageReport report = RunDepthStage(ws, options, test::QuietDepthStage());

@@ -74,7 +74,8 @@ struct DepthStageMemory {
 };
 
 // Covers the view passes of [view_begin, view_end) that are still to do (all with
-// overwrite). Throws nothing for big numbers; see CheckDepthStageMemory.
+// overwrite). Throws nothing for big numbers; see CheckDepthStageMemory. This, the check and
+// RunDepthStage resolve --PatchMatch.photometric_scale auto for `workspace` themselves.
 DepthStageMemory EstimateDepthStageMemory(const Workspace& workspace,
                                           const PatchMatchOptions& options,
                                           const DepthStageOptions& stage);
@@ -122,6 +123,7 @@ struct DepthStageReport {
   int ranks = 1;                         // processes of the job
   std::vector<std::string> rank_devices;  // per rank: "<host>: <device>"
   std::string deformed_offset;  // the deformed cost patch's offset rule used (auto resolved), or ""
+  int photometric_scale = 1;    // the photometric pass's image side divisor used (auto resolved)
 };
 
 // True for --device reference (one entry of a device list, see DeviceSpecForRank).
@@ -132,6 +134,15 @@ DeviceInfo SelectDepthDevice(const std::string& spec);
 // The banner line of the depth stage's device: DeviceInfo::Describe() of the OpenCL device
 // `spec` selects, or the reference's description.
 std::string DescribeDepthDevice(const std::string& spec);
+// Working images of at least this many pixels (the largest view's) get coarse to fine from
+// --PatchMatch.photometric_scale auto: 1 megapixel, between the 640x480 temple (where the
+// coarse pass costs 4 % of the points inside its box) and the 1280x1024 walnut (where it
+// raises F1 at 1 and 2 mm and takes ~0.6x the time; README "Coarse to fine").
+inline constexpr int64_t kCoarseToFineMinPixels = 1000000;
+// `options` with --PatchMatch.photometric_scale auto resolved for the whole model (every
+// shard and rank of a run gets the same schedule): "2" when the largest working image has at
+// least kCoarseToFineMinPixels pixels and num_geom_passes >= 2, else "1". Other values stay.
+PatchMatchOptions ResolvePhotometricScale(const Model& model, PatchMatchOptions options);
 // `options` with --PatchMatch.deformed_offset auto resolved for this workspace: "paper" when
 // the instance masks come from files (ResolveSegmentationMethod gives sam), else "minimal".
 PatchMatchOptions ResolveDeformedOffset(const Workspace& workspace, PatchMatchOptions options,

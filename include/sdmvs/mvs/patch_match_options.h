@@ -55,7 +55,11 @@ struct PatchMatchOptions {
   // passes after that add the reprojection term. (Started geometric, the coarse maps of the
   // sources lock their errors in: Middlebury Art within 1 % fell from 62 % to 42 %.) Needs
   // num_geom_passes >= 1. The coarse pass costs ~1/s^2 of a working-size one.
-  int photometric_scale = 1;
+  // "auto" (ResolvePhotometricScale, include/sdmvs/mvs/depth_stage.h): 2 when the largest
+  // working image has at least kCoarseToFineMinPixels pixels and num_geom_passes >= 2 (so a
+  // geometric pass still follows), else 1. Measured: the full-size walnut (1280x1024) gains F1
+  // and takes ~0.6x the time at 2; the 640x480 temple keeps 4 % fewer points inside its box.
+  std::string photometric_scale = "auto";  // auto | 1 | 2 | 4
   // ACMP's planar prior (include/sdmvs/mvs/planar_prior.h): the photometric pass runs twice,
   // the second time (and every geometric pass) with a per-pixel plane prior triangulated from
   // the first run's reliable pixels, so that textureless areas inherit their neighbours' planes.
@@ -102,10 +106,18 @@ struct PatchMatchOptions {
   // True when the instance masks shape the patch or the propagation (in any pass: the
   // photometric pass uses every part, see geom_parts).
   bool UsesInstanceMasks() const { return cost_patch == "deformed" || propagation == "deformed"; }
+  // photometric_scale as a number (1, 2 or 4); throws Error when it is still "auto", which
+  // only a workspace resolves (ResolvePhotometricScale).
+  int PhotometricScale() const;
   // Passes 0..num_geom_passes run photometric ones first (pass 0; with photometric_scale > 1
   // also pass 1, at the working size), then geometric ones (the reprojection term).
-  int NumPhotometricPasses() const { return photometric_scale > 1 ? 2 : 1; }
+  int NumPhotometricPasses() const { return PhotometricScale() > 1 ? 2 : 1; }
   bool IsGeometricPass(int pass) const { return pass >= NumPhotometricPasses(); }
+  // Whether the last pass (num_geom_passes) is geometric, i.e. geometric maps are written;
+  // also for photometric_scale auto, which never takes away the last geometric pass.
+  bool LastPassIsGeometric() const {
+    return photometric_scale == "auto" ? num_geom_passes >= 1 : IsGeometricPass(num_geom_passes);
+  }
   // The options one pass runs with: these for the photometric pass (geometric = false); for a
   // geometric pass with geom_parts "baseline", these with the baseline's matching parts.
   PatchMatchOptions ForPass(bool geometric) const;
@@ -143,7 +155,8 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("num_geom_passes", o.num_geom_passes, "geometric passes after the photometric one (0..5)");
   visit("num_geom_iterations", o.num_geom_iterations, "sweeps per geometric pass");
   visit("photometric_scale", o.photometric_scale,
-        "image side divisor of the photometric pass (1 | 2 | 4): coarse to fine, the first "
+        "image side divisor of the photometric pass: auto (2 for working images of at least "
+        "1 megapixel when num_geom_passes >= 2, else 1) | 1 | 2 | 4: coarse to fine, the first "
         "pass after it matches photometrically at the working size from its planes, the later "
         "ones geometrically (needs num_geom_passes >= 1)");
   visit("planar_prior", o.planar_prior,

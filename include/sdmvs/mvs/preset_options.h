@@ -19,7 +19,7 @@ struct PresetOptions {
   int num_iterations = 3;        // photometric sweeps (red + black)
   int num_geom_passes = 2;       // geometric passes after the photometric one
   int num_geom_iterations = 2;   // sweeps per geometric pass
-  int photometric_scale = 1;     // image side divisor of the photometric pass (1 = off, 2, 4)
+  std::string photometric_scale = "auto";  // photometric pass's image side divisor: auto | 1 (off) | 2 | 4
 
   void Check() const;  // throws Error naming --preset
   void Print() const;  // to stdout, one "  name = value" line per field
