@@ -120,6 +120,13 @@ TEST(PresetCli, PresetSetsOptionsAndExplicitFlagsAndConfigWin) {
             std::string::npos)
       << r.err;
 
+  // A bad value is the option check's error (not a later one about resolving auto).
+  r = Banner("depth ws --PatchMatch.photometric_scale 3", dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("error: --PatchMatch.photometric_scale '3': allowed values are auto, 1, 2, 4"),
+            std::string::npos)
+      << r.err;
+
   r = Banner("depth ws --preset high", dir);
   EXPECT_TRUE(Has(r, "num_iterations = 6")) << r.out;
   EXPECT_TRUE(Has(r, "num_geom_passes = 3")) << r.out;

@@ -115,8 +115,10 @@ struct PatchMatchOptions {
   bool IsGeometricPass(int pass) const { return pass >= NumPhotometricPasses(); }
   // Whether the last pass (num_geom_passes) is geometric, i.e. geometric maps are written;
   // also for photometric_scale auto, which never takes away the last geometric pass.
+  // (Any string: the CLI asks before Check.)
   bool LastPassIsGeometric() const {
-    return photometric_scale == "auto" ? num_geom_passes >= 1 : IsGeometricPass(num_geom_passes);
+    const bool coarse = photometric_scale == "2" || photometric_scale == "4";
+    return num_geom_passes >= (coarse ? 2 : 1);
   }
   // The options one pass runs with: these for the photometric pass (geometric = false); for a
   // geometric pass with geom_parts "baseline", these with the baseline's matching parts.
