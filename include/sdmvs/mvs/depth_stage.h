@@ -137,7 +137,7 @@ std::string DescribeDepthDevice(const std::string& spec);
 // Working images of at least this many pixels (the largest view's) get coarse to fine from
 // --PatchMatch.photometric_scale auto: 1 megapixel, between the 640x480 temple (where the
 // coarse pass costs 4 % of the points inside its box) and the 1280x1024 walnut (where it
-// raises F1 at 1 and 2 mm and takes ~0.6x the time; README "Coarse to fine").
+// raises F1 at 1 and 2 mm and takes ~0.7x the time; README "Coarse to fine").
 inline constexpr int64_t kCoarseToFineMinPixels = 1000000;
 // `options` with --PatchMatch.photometric_scale auto resolved for the whole model (every
 // shard and rank of a run gets the same schedule): "2" when the largest working image has at

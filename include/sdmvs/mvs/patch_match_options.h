@@ -58,7 +58,7 @@ struct PatchMatchOptions {
   // "auto" (ResolvePhotometricScale, include/sdmvs/mvs/depth_stage.h): 2 when the largest
   // working image has at least kCoarseToFineMinPixels pixels and num_geom_passes >= 2 (so a
   // geometric pass still follows), else 1. Measured: the full-size walnut (1280x1024) gains F1
-  // and takes ~0.6x the time at 2; the 640x480 temple keeps 4 % fewer points inside its box.
+  // and takes ~0.7x the time at 2; the 640x480 temple keeps 4 % fewer points inside its box.
   std::string photometric_scale = "auto";  // auto | 1 | 2 | 4
   // ACMP's planar prior (include/sdmvs/mvs/planar_prior.h): the photometric pass runs twice,
   // the second time (and every geometric pass) with a per-pixel plane prior triangulated from
