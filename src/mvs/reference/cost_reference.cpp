@@ -145,20 +145,23 @@ float SampleBilinearLane(const float* image, int width, int height, float u, flo
   return top * (1.0f - ay) + bottom * ay;
 }
 
+// A level whose reference window is too flat to match (cost.cl: var < MIN_REF_VARIANCE).
+bool FlatLevel(const RefPatchLevel& level, float min_ref_variance) {
+  return level.var < std::max(min_ref_variance, kMinVariance);
+}
+
 }  // namespace
 
 bool Matchable(const RefPatch& patch, float min_ref_variance) {
   bool matchable = false;
-  for (const RefPatchLevel& level : patch) {
-    matchable |= !(level.var < std::max(min_ref_variance, kMinVariance));
-  }
+  for (const RefPatchLevel& level : patch) matchable |= !FlatLevel(level, min_ref_variance);
   return matchable;
 }
 
 float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat3& h,
                        const float* src, int src_width, int src_height, float min_ref_variance) {
   const RefPatchLevel& p = patch[level];
-  if (p.var < std::max(min_ref_variance, kMinVariance)) return kCostMax;  // as cost.cl: before sampling
+  if (FlatLevel(p, min_ref_variance)) return kCostMax;  // as cost.cl: before sampling
   const float up = static_cast<float>(1 << level), down = 1.0f / up;
   const Vec3 c = ApplyHomography(h, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
   const float cu = c.x * down, cv = c.y * down;
