@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <iomanip>
 #include <iostream>
 #include <map>
 #include <set>
@@ -95,6 +96,10 @@ void VisitWorkspaceOptions(WorkspaceOptions& o, Visitor&& visit) {
   visit("bbox", o.bbox,
         "region of interest xmin,ymin,zmin,xmax,ymax,zmax: depth ranges from its corners, fused "
         "points outside it dropped");
+  visit("roi", o.roi,
+        "without --bbox: sparse (fusion keeps points inside the sparse points' box, outermost "
+        "0.5 % per axis cut, grown by --roi_margin per side) | none (keep every fused point)");
+  visit("roi_margin", o.roi_margin, "--roi sparse: growth per side, fraction of the box's extent");
 }
 
 template <typename Visitor>
@@ -471,6 +476,26 @@ nlohmann::json MeshJson(const MeshReport& report) {
           {"seconds", report.seconds}, {"path", report.path}};
 }
 
+// Where fusion crops, for the banner: the box, and where it came from.
+std::string DescribeRoi(const Workspace& workspace, const WorkspaceOptions& options) {
+  if (!workspace.has_roi) {
+    return options.roi == "none" ? std::string("none (--roi none: fused points are not cropped)")
+                                 : "none (fused points are not cropped: " +
+                                       std::to_string(workspace.roi_points) +
+                                       " sparse points are too few for --roi sparse)";
+  }
+  std::ostringstream out;
+  out << std::setprecision(6) << "fused points kept inside " << workspace.roi_min.x() << ","
+      << workspace.roi_min.y() << "," << workspace.roi_min.z() << "," << workspace.roi_max.x()
+      << "," << workspace.roi_max.y() << "," << workspace.roi_max.z();
+  if (workspace.roi_source == "sparse") {
+    out << " (from " << workspace.roi_points << " sparse points; --roi none keeps all)";
+  } else {
+    out << " (--bbox)";
+  }
+  return out.str();
+}
+
 Workspace LoadAndDescribe(const Settings& s) {
   const auto start = Clock::now();
   Workspace workspace = LoadWorkspace(s.workspace, s.workspace_options);
@@ -479,6 +504,7 @@ Workspace LoadAndDescribe(const Settings& s) {
               << workspace.model.views.size() << " views, " << workspace.model.points.size()
               << " sparse points), loaded in " << Seconds(SecondsSince(start)) << "\n"
               << "output: " << workspace.output_root << "\n"
+              << "roi: " << DescribeRoi(workspace, s.workspace_options) << "\n"
               << std::flush;
   }
   return workspace;
@@ -705,6 +731,11 @@ int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace
   report["ranks"] = depth.rank_devices;
   if (!depth.deformed_offset.empty()) report["deformed_offset"] = depth.deformed_offset;
   report["photometric_scale"] = depth.photometric_scale;
+  report["roi"]["source"] = workspace.has_roi ? workspace.roi_source : std::string("none");
+  if (workspace.has_roi) {
+    report["roi"]["min"] = {workspace.roi_min.x(), workspace.roi_min.y(), workspace.roi_min.z()};
+    report["roi"]["max"] = {workspace.roi_max.x(), workspace.roi_max.y(), workspace.roi_max.z()};
+  }
   report["options"]["general"] = ToJson(s.workspace_options, [](auto& o, auto&& v) {
     VisitWorkspaceOptions(o, v);
   });

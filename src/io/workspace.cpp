@@ -12,6 +12,7 @@
 #include "sdmvs/io/colmap_model.h"
 #include "sdmvs/io/middlebury.h"
 #include "sdmvs/io/mvsnet.h"
+#include "sdmvs/io/region_of_interest.h"
 #include "sdmvs/mvs/view_selection.h"
 
 namespace fs = std::filesystem;
@@ -158,6 +159,11 @@ void WorkspaceOptions::Check() const {
     Eigen::Vector3d lo, hi;
     ParseBoundingBox(bbox, &lo, &hi);
   }
+  Require(roi == "sparse" || roi == "none",
+          "--roi must be one of sparse, none; got '" + roi + "'");
+  SparseRoiOptions sparse_roi;
+  sparse_roi.margin = roi_margin;
+  sparse_roi.Check();
   Require(depth_min == 0 || depth_max == 0 || depth_min < depth_max,
           "--depth_min (" + std::to_string(depth_min) + ") must be below --depth_max (" +
               std::to_string(depth_max) + ")");
@@ -176,6 +182,8 @@ void WorkspaceOptions::Print() const {
             << "  depth_min = " << depth_min << "\n"
             << "  depth_max = " << depth_max << "\n"
             << "  bbox = " << bbox << "\n"
+            << "  roi = " << roi << "\n"
+            << "  roi_margin = " << roi_margin << "\n"
             << "  max_image_size = " << max_image_size << "\n";
 }
 
@@ -227,8 +235,21 @@ Workspace LoadWorkspace(const std::string& root_in, const WorkspaceOptions& opti
     }
   }
 
+  if (options.bbox.empty() && options.roi == "sparse") {
+    SparseRoiOptions sparse_roi;
+    sparse_roi.margin = options.roi_margin;
+    const SparseRoi roi = EstimateSparseRoi(model.points, sparse_roi);
+    ws.roi_points = roi.points;
+    if (roi.found) {
+      ws.has_roi = true;
+      ws.roi_source = "sparse";
+      ws.roi_min = roi.min;
+      ws.roi_max = roi.max;
+    }
+  }
   if (!options.bbox.empty()) {
     ws.has_roi = true;
+    ws.roi_source = "bbox";
     ParseBoundingBox(options.bbox, &ws.roi_min, &ws.roi_max);
     // Depth range of each view: the box corners' camera depths, 2 % margin either side.
     model.depth_min.assign(model.views.size(), 0.0);

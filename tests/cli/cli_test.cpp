@@ -238,12 +238,30 @@ TEST_F(Cli, RunFuseAndResumeOnATinyScene) {
   EXPECT_EQ(report["options"]["Fusion"]["min_consistent"], 1);
   EXPECT_GT(report["seconds"]["depth"].get<double>(), 0);
   EXPECT_EQ(report["depth"]["views_computed"], 6);
+  // Fusion kept only the points inside the sparse points' box (region_of_interest.h).
+  EXPECT_NE(r.out.find("roi: fused points kept inside "), std::string::npos) << r.out;
+  ASSERT_EQ(report["roi"]["source"], "sparse");
+  for (const Eigen::Vector3f& p : cloud.points) {
+    for (int a = 0; a < 3; ++a) {
+      ASSERT_GE(p[a], report["roi"]["min"][a].get<double>());
+      ASSERT_LE(p[a], report["roi"]["max"][a].get<double>());
+    }
+  }
 
   // Resume: nothing is recomputed.
   r = Sdmvs("run ws --output_path out --quiet" + fast, dir_);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("0 view passes computed, 6 skipped"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("fused.ply exists, skipped"), std::string::npos) << r.out;
+
+  // The same maps uncropped give more points, a box without margin fewer.
+  r = Sdmvs("fuse ws --output_path out --overwrite --quiet --roi none --Fusion.min_consistent 1", dir_);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  const size_t uncropped = ReadPly(dir_ + "/out/fused.ply").points.size();
+  EXPECT_GE(uncropped, cloud.points.size());
+  r = Sdmvs("fuse ws --output_path out --overwrite --quiet --roi_margin 0 --Fusion.min_consistent 1", dir_);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_LT(ReadPly(dir_ + "/out/fused.ply").points.size(), cloud.points.size());
 
   // Re-fusing with a stricter rule gives fewer points; only fused.ply changes.
   r = Sdmvs("fuse ws --output_path out --overwrite --Fusion.min_consistent 2", dir_);

@@ -23,6 +23,11 @@ struct WorkspaceOptions {
   // published bounding box); "" = none. Sets each view's depth range from the box corners
   // (unless --depth_min/--depth_max are given) and fusion keeps only points inside it.
   std::string bbox;
+  // Without --bbox: "sparse" = fusion keeps only points inside the sparse points' box grown by
+  // roi_margin on each side (region_of_interest.h; depth ranges stay the sparse points'
+  // per-view ones); "none" = keep every fused point. Fewer than 50 sparse points: none.
+  std::string roi = "sparse";
+  double roi_margin = 0.25;            // fraction of the sparse box's extent, per side
 
   void Check() const;   // throws Error naming the option
   void Print() const;   // to stdout, one "  name = value" line per field
@@ -34,7 +39,9 @@ struct Workspace {
   std::string format;             // the detected or forced input format
   Model model;                    // cameras at the working resolution (max_image_size)
   std::vector<Problem> problems;  // one per view, same order as model.views
-  bool has_roi = false;           // --bbox given
+  bool has_roi = false;           // fusion crops to [roi_min, roi_max]
+  std::string roi_source;         // "bbox" (--bbox), "sparse" (--roi sparse) or "" (none)
+  int roi_points = 0;             // sparse points the "sparse" box came from
   Eigen::Vector3d roi_min = Eigen::Vector3d::Zero(), roi_max = Eigen::Vector3d::Zero();
 
   std::string DepthMapPath(int view, const std::string& kind) const;   // kind: photometric|geometric
