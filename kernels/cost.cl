@@ -66,6 +66,12 @@
 typedef struct {
   float ox[COST_SCALES][NUM_SAMPLES_PADDED];      // sample offset from the pixel, level pixels
   float oy[COST_SCALES][NUM_SAMPLES_PADDED];
+  // The sample positions in level-0 pixels, (u + ox) * 2^level with u the pixel centre at the
+  // level: what BilateralNccCost puts through every hypothesis's homography, computed once
+  // per pixel here instead of once per hypothesis and source (the same operations, so the
+  // same bits as the C++ twin, which computes them in place).
+  float sx[COST_SCALES][NUM_SAMPLES_PADDED];
+  float sy[COST_SCALES][NUM_SAMPLES_PADDED];
   float value[COST_SCALES][NUM_SAMPLES_PADDED];   // I_r(sample) - I_r(pixel)
   float weight[COST_SCALES][NUM_SAMPLES_PADDED];  // bilateral weights normalised to sum 1
   int count[COST_SCALES];                  // samples used at the level
@@ -181,6 +187,11 @@ inline void BuildRefPatch(__global const float* images, __global const int* info
       patch->value[level][k] = 0.0f;
       patch->weight[level][k] = 0.0f;
     }
+    const float up = (float)(1 << level);
+    for (int k = 0; k < NUM_SAMPLES_PADDED; ++k) {
+      patch->sx[level][k] = (u + patch->ox[level][k]) * up;
+      patch->sy[level][k] = (v + patch->oy[level][k]) * up;
+    }
     patch->mean[level] = mean;
     patch->var[level] = sq - mean * mean;
 #ifdef MULTISCALE_MAX_VARIANCE
@@ -206,14 +217,13 @@ inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, co
   // A flat reference window costs COST_MAX whatever the source shows: decided before sampling
   // (the same value as testing it last; the temple's black background is ~20 % such pixels).
   if (patch->var[level] < MIN_REF_VARIANCE) return COST_MAX;
-  const float up = (float)(1 << level), down = 1.0f / up;
+  const float down = 1.0f / (float)(1 << level);
   const float3 c = ApplyHomography(h, (float)x + 0.5f, (float)y + 0.5f);
   const float cu = c.x * down, cv = c.y * down;
   if (!(c.z > 0.0f) || !(cu >= 0.0f) || !(cu < (float)src_width) || !(cv >= 0.0f) ||
       !(cv < (float)src_height)) {
     return COST_MAX;
   }
-  const float u = ((float)x + 0.5f) * down, v = ((float)y + 0.5f) * down;
   // Whole chunks of 8 samples, then the rest: a rest of at most 4 samples runs as float4 on
   // lanes 0..3 only. Lanes 4..7 of such a chunk are zero-weight padding, which would add exactly
   // +-0 to sums that are never -0, so skipping them gives the same bits (the C++ twin still
@@ -225,8 +235,8 @@ inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, co
   float8 sum_mean = (float8)(0.0f), sum_sq = (float8)(0.0f), sum_cross = (float8)(0.0f);
   float shift = 0.0f;
   for (int c = 0; c < full_chunks; ++c) {
-    const float8 pu = (u + vload8(c, patch->ox[level])) * up;
-    const float8 pv = (v + vload8(c, patch->oy[level])) * up;
+    const float8 pu = vload8(c, patch->sx[level]);
+    const float8 pv = vload8(c, patch->sy[level]);
     const float8 iw = down / (h[6] * pu + h[7] * pv + h[8]);
     float8 s = SampleBilinear8(src, src_width, src_height, (h[0] * pu + h[1] * pv + h[2]) * iw,
                                (h[3] * pu + h[4] * pv + h[5]) * iw);
@@ -240,8 +250,8 @@ inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, co
   }
   if (half_tail) {
     const int c = chunks - 1;
-    const float4 pu = (u + vload4(2 * c, patch->ox[level])) * up;
-    const float4 pv = (v + vload4(2 * c, patch->oy[level])) * up;
+    const float4 pu = vload4(2 * c, patch->sx[level]);
+    const float4 pv = vload4(2 * c, patch->sy[level]);
     const float4 iw = down / (h[6] * pu + h[7] * pv + h[8]);
     float4 s = SampleBilinear4(src, src_width, src_height, (h[0] * pu + h[1] * pv + h[2]) * iw,
                                (h[3] * pu + h[4] * pv + h[5]) * iw);
