@@ -82,10 +82,12 @@ inline float3 Cross3(float3 a, float3 b) {
 
 inline float3 Normalize3(float3 v) { return v * (1.0f / sqrt(Dot3(v, v))); }
 
-// Source-camera parameter block (host: src/mvs/patch_match.cpp, PackSourceParams):
+// Source-camera parameter block (host: src/mvs/source_params.cpp, PackSourceParams):
 //   [0..8] R_rs row-major (ref camera -> source camera), [9..11] t_rs,
-//   [12..15] fx, fy, cx, cy of the source.
-#define SRC_PARAM_STRIDE 16
+//   [12..15] fx, fy, cx, cy of the source,
+//   [16..24] B = K_s R_rs K_r^-1 row-major, [25..27] k = K_s t_rs (PlaneHomography),
+//   [28..31] the reference's K_r^-1 as 1/fx, 1/fy, -cx/fx, -cy/fy.
+#define SRC_PARAM_STRIDE 32
 
 // ---------------------------------------------------------------------------------------------
 // Philox4x32-10 (Salmon et al., SC'11). The 10 rounds use the published multipliers and Weyl
@@ -169,30 +171,20 @@ inline float PlaneDistance(float4 K, float3 normal, float u, float v, float dept
   return -(normal.x * X.x + normal.y * X.y + normal.z * X.z);
 }
 
-// H = K_s (R_rs - t_rs n^T / d) K_r^-1, row-major 3x3 into h[9].
-inline void PlaneHomography(float4 Kr, __global const float* sp, float4 plane, float* h) {
+// H = K_s (R_rs - t_rs n^T / d) K_r^-1, row-major 3x3 into h[9], as B - k m^T with
+// m = K_r^-T n / d: B and k are the source's (packed in double on the host), m is the plane's.
+// One division and 15 products and sums per plane and source (the product of the three
+// matrices took three divisions and about 50).
+inline void PlaneHomography(__global const float* sp, float4 plane, float* h) {
   const float inv_d = 1.0f / plane.w;
-  float M[9];
+  const float m0 = plane.x * sp[28] * inv_d;
+  const float m1 = plane.y * sp[29] * inv_d;
+  const float m2 = (plane.x * sp[30] + plane.y * sp[31] + plane.z) * inv_d;
   for (int r = 0; r < 3; ++r) {
-    const float tr = sp[9 + r] * inv_d;
-    M[3 * r + 0] = sp[3 * r + 0] - tr * plane.x;
-    M[3 * r + 1] = sp[3 * r + 1] - tr * plane.y;
-    M[3 * r + 2] = sp[3 * r + 2] - tr * plane.z;
-  }
-  // M * K_r^-1 with K_r^-1 = [1/fx 0 -cx/fx; 0 1/fy -cy/fy; 0 0 1].
-  const float ifx = 1.0f / Kr.x, ify = 1.0f / Kr.y;
-  float A[9];
-  for (int r = 0; r < 3; ++r) {
-    A[3 * r + 0] = M[3 * r + 0] * ifx;
-    A[3 * r + 1] = M[3 * r + 1] * ify;
-    A[3 * r + 2] = M[3 * r + 2] - M[3 * r + 0] * Kr.z * ifx - M[3 * r + 1] * Kr.w * ify;
-  }
-  // K_s * A with K_s = [fx 0 cx; 0 fy cy; 0 0 1].
-  const float fx = sp[12], fy = sp[13], cx = sp[14], cy = sp[15];
-  for (int c = 0; c < 3; ++c) {
-    h[0 + c] = fx * A[0 + c] + cx * A[6 + c];
-    h[3 + c] = fy * A[3 + c] + cy * A[6 + c];
-    h[6 + c] = A[6 + c];
+    const float k = sp[25 + r];
+    h[3 * r + 0] = sp[16 + 3 * r + 0] - k * m0;
+    h[3 * r + 1] = sp[16 + 3 * r + 1] - k * m1;
+    h[3 * r + 2] = sp[16 + 3 * r + 2] - k * m2;
   }
 }
 

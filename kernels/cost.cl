@@ -275,11 +275,11 @@ inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, co
 // Photometric cost C_ms of `plane` at (x, y) against source j: the mean over the pixel's
 // levels (patch->scales).
 // view_info holds the reference's block first, then source j's at j + 1.
-inline float SourceCost(const RefPatch* patch, float4 Kr, int x, int y, float4 plane,
+inline float SourceCost(const RefPatch* patch, int x, int y, float4 plane,
                         __global const float* src_params, __global const int* view_info,
                         __global const float* images, int j) {
   float h[9];
-  if (patch->matchable) PlaneHomography(Kr, src_params + j * SRC_PARAM_STRIDE, plane, h);
+  if (patch->matchable) PlaneHomography(src_params + j * SRC_PARAM_STRIDE, plane, h);
   __global const int* si = view_info + (j + 1) * VIEW_INFO_STRIDE;
   float sum = 0.0f;
   for (int level = 0; level < patch->scales; ++level) {

@@ -44,7 +44,7 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
   float c[NUM_SOURCES];
   int valid = 0;
   for (int j = 0; j < NUM_SOURCES; ++j) {
-    const float ms = SourceCost(&patch, K, x, y, plane, src_params, view_info, images, j);
+    const float ms = SourceCost(&patch, x, y, plane, src_params, view_info, images, j);
     if (ms < COST_MAX) ++valid;
     c[j] = w_ms * ms + ExtraCost(&pb, x, y, plane, j);
   }

@@ -42,7 +42,7 @@ inline float SourceGeometricCost(const Problem* pb, int x, int y, float4 plane, 
 // C_pc of `plane` at (x, y) against source j.
 inline float SourcePhotoConsistency(const Problem* pb, int x, int y, float4 plane, int j) {
   float h[9];
-  PlaneHomography(pb->K, pb->src_params + j * SRC_PARAM_STRIDE, plane, h);
+  PlaneHomography(pb->src_params + j * SRC_PARAM_STRIDE, plane, h);
   const float3 c = ApplyHomography(h, (float)x + 0.5f, (float)y + 0.5f);
   __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
   if (!(c.z > 0.0f)) return PHOTO_CONSISTENCY_CAP;
@@ -136,7 +136,7 @@ inline float WeightedSourceSum(const Problem* pb, const RefPatch* patch, int x, 
   float acc = 0.0f;
   for (int j = 0; j < NUM_SOURCES; ++j) {
     if (weights[j] > 0.0f) {
-      const float c = pb->w_ms * SourceCost(patch, pb->K, x, y, plane, pb->src_params, pb->view_info, pb->images, j) +
+      const float c = pb->w_ms * SourceCost(patch, x, y, plane, pb->src_params, pb->view_info, pb->images, j) +
                       ExtraCost(pb, x, y, plane, j);
       acc += weights[j] * c;
       *evals += (uint)patch->matchable;

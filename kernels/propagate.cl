@@ -56,7 +56,7 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
     for (int j = 0; j < NUM_SOURCES; ++j) {
       float c = COST_MAX, g = 0.0f;
       if (winner[d] >= 0) {
-        c = SourceCost(&patch, K, x, y, plane, src_params, view_info, images, j);
+        c = SourceCost(&patch, x, y, plane, src_params, view_info, images, j);
         g = ExtraCost(&pb, x, y, plane, j);
         evals += (uint)patch.matchable;
       }

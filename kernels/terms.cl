@@ -19,7 +19,7 @@ __kernel void ExportCostTerms(PROBLEM_ARGS, __global const float4* planes,
   int n = 0;
   for (int j = 0; j < NUM_SOURCES; ++j) {
     if (bits != 0u && !((bits >> j) & 1u)) continue;
-    ms += SourceCost(&patch, K, x, y, plane, src_params, view_info, images, j);
+    ms += SourceCost(&patch, x, y, plane, src_params, view_info, images, j);
     if (geometric) rp += SourceGeometricCost(&pb, x, y, plane, j);
     pc += SourcePhotoConsistency(&pb, x, y, plane, j);
     ++n;

@@ -23,7 +23,7 @@ __kernel void TestGeometry(float4 K, __global const float* src_params,
                            __global float* out) {
   const int i = get_global_id(0);
   float h[9];
-  PlaneHomography(K, src_params, planes[i], h);
+  PlaneHomography(src_params, planes[i], h);
   const float3 q = ApplyHomography(h, uv[i].x, uv[i].y);
   const float depth = DepthFromPlane(K, planes[i], uv[i].x, uv[i].y);
   const float3 n = (float3)(planes[i].x, planes[i].y, planes[i].z);
@@ -49,7 +49,7 @@ __kernel void TestCosts(__global const float* images, float4 K, __global const f
   const int i = get_global_id(0);
   RefPatch patch;
   BuildRefPatch(images, view_info, boundaries, pixels[i].x, pixels[i].y, &patch);
-  out[2 * i] = SourceCost(&patch, K, pixels[i].x, pixels[i].y, planes[i], src_params, view_info,
+  out[2 * i] = SourceCost(&patch, pixels[i].x, pixels[i].y, planes[i], src_params, view_info,
                           images, 0);
   __global const int* si = view_info + VIEW_INFO_STRIDE;
   out[2 * i + 1] = GeometricCost(K, pixels[i].x, pixels[i].y, planes[i], src_params,

@@ -1,5 +1,7 @@
 #include "mvs/source_params.h"
 
+#include <Eigen/LU>
+
 namespace sdmvs {
 
 std::array<float, kSourceParamStride> PackSourceParams(const Camera& ref, const Camera& src) {
@@ -14,6 +16,16 @@ std::array<float, kSourceParamStride> PackSourceParams(const Camera& ref, const 
   p[13] = static_cast<float>(src.fy());
   p[14] = static_cast<float>(src.cx());
   p[15] = static_cast<float>(src.cy());
+  const Eigen::Matrix3d B = src.K * R_rs * ref.K.inverse();
+  const Eigen::Vector3d k = src.K * t_rs;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) p[16 + 3 * r + c] = static_cast<float>(B(r, c));
+    p[25 + r] = static_cast<float>(k(r));
+  }
+  p[28] = static_cast<float>(1.0 / ref.fx());
+  p[29] = static_cast<float>(1.0 / ref.fy());
+  p[30] = static_cast<float>(-ref.cx() / ref.fx());
+  p[31] = static_cast<float>(-ref.cy() / ref.fy());
   return p;
 }
 

@@ -162,7 +162,7 @@ TEST(KernelBlocks, HomographyDepthAndBilinearMatchTwinAndDoublePrecision) {
   // Double-precision check of the homography: the plane point seen from the source.
   for (int i = 0; i < n; ++i) {
     const reference::Vec4 p{planes[i].s[0], planes[i].s[1], planes[i].s[2], planes[i].s[3]};
-    const auto h = reference::PlaneHomography(K, params.data(), p);
+    const auto h = reference::PlaneHomography(params.data(), p);
     const auto q = reference::ApplyHomography(h, uvs[i].s[0], uvs[i].s[1]);
     const double depth = reference::DepthFromPlane(K, p, uvs[i].s[0], uvs[i].s[1]);
     const Eigen::Vector3d Xr = views.ref.K.inverse() * Eigen::Vector3d(uvs[i].s[0], uvs[i].s[1], 1) * depth;
@@ -189,7 +189,7 @@ TEST(KernelBlocks, HomographyDepthAndBilinearMatchTwinAndDoublePrecision) {
     const auto got = Download<float>(ctx, out, n * 14);
     for (int i = 0; i < n; ++i) {
       const reference::Vec4 p{planes[i].s[0], planes[i].s[1], planes[i].s[2], planes[i].s[3]};
-      const auto h = reference::PlaneHomography(K, params.data(), p);
+      const auto h = reference::PlaneHomography(params.data(), p);
       for (int c = 0; c < 9; ++c) ExpectRelative(got[i * 14 + c], h[c], 1e-4f, "h");
       const auto q = reference::ApplyHomography(h, uvs[i].s[0], uvs[i].s[1]);
       ExpectRelative(got[i * 14 + 9], q.x, 1e-4f, "u'");
@@ -346,7 +346,7 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
         const int x = pixels[i].s[0], y = pixels[i].s[1];
         const reference::Vec4 p{planes[i].s[0], planes[i].s[1], planes[i].s[2], planes[i].s[3]};
         const auto patch = reference::BuildRefPatch(ref, boundaries, x, y, window);
-        const float want = reference::SourceCost(patch, window, K, x, y, p, params.data(), src);
+        const float want = reference::SourceCost(patch, window, x, y, p, params.data(), src);
         ExpectRelative(got[2 * i], want, 1e-4f, "ncc cost");
         const float geom = reference::GeometricCost(K, x, y, p, params.data(), src_depth.data(), W, H, 3.0f);
         ExpectRelative(got[2 * i + 1], geom, 1e-4f, "geometric cost");

@@ -201,10 +201,10 @@ float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat
   return std::clamp(1.0f - ncc, 0.0f, kCostMax);
 }
 
-float SourceCost(const RefPatch& patch, const WindowParams& window, const Intrinsics& Kr, int x,
+float SourceCost(const RefPatch& patch, const WindowParams& window, int x,
                  int y, const Vec4& plane, const float* source_params, const Pyramid& src) {
   // Every level flat: each BilateralNccCost returns before reading h (cost.cl skips it too).
-  const Mat3 h = Matchable(patch, window.min_ref_variance) ? PlaneHomography(Kr, source_params, plane) : Mat3{};
+  const Mat3 h = Matchable(patch, window.min_ref_variance) ? PlaneHomography(source_params, plane) : Mat3{};
   float sum = 0.0f;
   const int scales = static_cast<int>(patch.size());
   for (int level = 0; level < scales; ++level) {

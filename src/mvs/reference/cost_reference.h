@@ -59,7 +59,7 @@ float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat
                        const float* src, int src_width, int src_height,
                        float min_ref_variance = 1e-5f);
 // C_ms: the mean over the window's levels.
-float SourceCost(const RefPatch& patch, const WindowParams& window, const Intrinsics& Kr, int x,
+float SourceCost(const RefPatch& patch, const WindowParams& window, int x,
                  int y, const Vec4& plane, const float* source_params, const Pyramid& src);
 float GeometricCost(const Intrinsics& Kr, int x, int y, const Vec4& plane,
                     const float* source_params, const float* src_depth, int src_width,

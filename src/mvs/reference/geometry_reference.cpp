@@ -30,28 +30,17 @@ float PlaneDistance(const Intrinsics& K, const Vec3& n, float u, float v, float 
   return -(n.x * X.x + n.y * X.y + n.z * X.z);
 }
 
-Mat3 PlaneHomography(const Intrinsics& Kr, const float* sp, const Vec4& plane) {
+Mat3 PlaneHomography(const float* sp, const Vec4& plane) {
   const float inv_d = 1.0f / plane.w;
-  float M[9];
-  for (int r = 0; r < 3; ++r) {
-    const float tr = sp[9 + r] * inv_d;
-    M[3 * r + 0] = sp[3 * r + 0] - tr * plane.x;
-    M[3 * r + 1] = sp[3 * r + 1] - tr * plane.y;
-    M[3 * r + 2] = sp[3 * r + 2] - tr * plane.z;
-  }
-  const float ifx = 1.0f / Kr.fx, ify = 1.0f / Kr.fy;
-  float A[9];
-  for (int r = 0; r < 3; ++r) {
-    A[3 * r + 0] = M[3 * r + 0] * ifx;
-    A[3 * r + 1] = M[3 * r + 1] * ify;
-    A[3 * r + 2] = M[3 * r + 2] - M[3 * r + 0] * Kr.cx * ifx - M[3 * r + 1] * Kr.cy * ify;
-  }
-  const float fx = sp[12], fy = sp[13], cx = sp[14], cy = sp[15];
+  const float m0 = plane.x * sp[28] * inv_d;
+  const float m1 = plane.y * sp[29] * inv_d;
+  const float m2 = (plane.x * sp[30] + plane.y * sp[31] + plane.z) * inv_d;
   Mat3 h;
-  for (int c = 0; c < 3; ++c) {
-    h[0 + c] = fx * A[0 + c] + cx * A[6 + c];
-    h[3 + c] = fy * A[3 + c] + cy * A[6 + c];
-    h[6 + c] = A[6 + c];
+  for (int r = 0; r < 3; ++r) {
+    const float k = sp[25 + r];
+    h[3 * r + 0] = sp[16 + 3 * r + 0] - k * m0;
+    h[3 * r + 1] = sp[16 + 3 * r + 1] - k * m1;
+    h[3 * r + 2] = sp[16 + 3 * r + 2] - k * m2;
   }
   return h;
 }

@@ -27,7 +27,7 @@ Vec3 PixelRay(const Intrinsics& K, float u, float v);
 float DepthFromPlane(const Intrinsics& K, const Vec4& plane, float u, float v);
 float PlaneDistance(const Intrinsics& K, const Vec3& normal, float u, float v, float depth);
 // `source_params` is the 16-float block of src/mvs/source_params.h.
-Mat3 PlaneHomography(const Intrinsics& Kr, const float* source_params, const Vec4& plane);
+Mat3 PlaneHomography(const float* source_params, const Vec4& plane);
 Vec3 ApplyHomography(const Mat3& h, float u, float v);
 float SampleBilinear(const float* image, int width, int height, float u, float v);
 Vec3 RandomNormal(RandomStream* rng, const Vec3& ray);

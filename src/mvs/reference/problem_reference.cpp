@@ -89,7 +89,7 @@ RefPatch BuildRefPatch(const ProblemView& pb, int x, int y) {
 }
 
 float SourceCost(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane, int j) {
-  return SourceCost(patch, pb.window, pb.K, x, y, plane, pb.SourceParams(j), pb.pyramids[j + 1]);
+  return SourceCost(patch, pb.window, x, y, plane, pb.SourceParams(j), pb.pyramids[j + 1]);
 }
 
 float SourceGeometricCost(const ProblemView& pb, int x, int y, const Vec4& plane, int j) {
@@ -98,7 +98,7 @@ float SourceGeometricCost(const ProblemView& pb, int x, int y, const Vec4& plane
 }
 
 float SourcePhotoConsistency(const ProblemView& pb, int x, int y, const Vec4& plane, int j) {
-  const Mat3 h = PlaneHomography(pb.K, pb.SourceParams(j), plane);
+  const Mat3 h = PlaneHomography(pb.SourceParams(j), plane);
   const Vec3 c = ApplyHomography(h, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
   if (!(c.z > 0.0f)) return kPhotoConsistencyCap;
   const float ls = SampleBilinear(pb.Laplacian(j + 1), pb.SourceWidth(j), pb.SourceHeight(j), c.x, c.y);
