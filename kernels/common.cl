@@ -211,15 +211,12 @@ inline float SampleBilinear(__global const float* image, int width, int height, 
   return top * (1.0f - ay) + bottom * ay;
 }
 
-// SampleBilinear at 8 positions at once: the same value lane by lane, with the 2 x 2
-// neighbourhood of each lane read by two vload2 from one base index (there is no vector gather
-// in OpenCL C, so every lane's index has to be moved to a scalar register: one per lane, not one
-// per row and lane). The top-left corner (x0, y0) stops one short of the last column and row, so
-// the right and lower neighbours are always x0 + 1 and y0 + 1: at px = width - 1 exactly this
-// gives ax = 1 and top = a * 0 + b * 1 = b = I(width - 1), the same bits as the corner at
-// width - 1 with ax = 0 (a * 1 + b * 0) for finite non-negative images; likewise for rows. A
-// 1-pixel-wide level keeps x0 = 0 and ax = 0 (the neighbour read is weighted by 0; the host
-// pads the image buffer by one finite float so it stays inside), a 1-pixel-high one reads row
+// The 2 x 2 neighbourhoods of 8 lanes, each read by two vload2 from one base index (there is
+// no vector gather in OpenCL C, so every lane's index has to be moved to a scalar register: one
+// per lane, not one per row and lane). The top-left corner (x0, y0) stops one short of the last
+// column and row (SampleCorner8), so the right and lower neighbours are always x0 + 1 and
+// y0 + 1. A 1-pixel-wide level keeps x0 = 0 and ax = 0 (the neighbour read is weighted by 0; the
+// host pads the image buffer by one finite float so it stays inside), a 1-pixel-high one reads row
 // y0 twice.
 inline void GatherQuads8(__global const float* image, int8 i, int row, float8* a, float8* b,
                          float8* c, float8* d) {
@@ -239,26 +236,32 @@ inline void GatherQuads8(__global const float* image, int8 i, int row, float8* a
   *d = (float8)(b0.y, b1.y, b2.y, b3.y, b4.y, b5.y, b6.y, b7.y);
 }
 
-inline float8 SampleBilinear8(__global const float* image, int width, int height, float8 u,
-                              float8 v) {
-  const float8 px = clamp(u - 0.5f, 0.0f, (float)(width - 1));
-  const float8 py = clamp(v - 0.5f, 0.0f, (float)(height - 1));
+// Bilinear samples of the matching cost's inner loop at 8 positions (qx, qy) given relative to
+// the pixel corners, i.e. u - 0.5 and v - 0.5 of SampleBilinear's centre convention (cost.cl
+// folds the half-pixel shift into the homography). Each interpolation is one fused
+// multiply-add, a + t (b - a): fma rounds once, the same on every device and in the C++ twin
+// (std::fma), and it is 2 operations instead of 3 with contraction off. At px = width - 1
+// exactly (ax = 1) this gives a + (b - a), b to within rounding.
+inline float8 SampleCorner8(__global const float* image, int width, int height, float8 qx,
+                            float8 qy) {
+  const float8 px = clamp(qx, 0.0f, (float)(width - 1));
+  const float8 py = clamp(qy, 0.0f, (float)(height - 1));
   const int8 x0 = min(convert_int8(px), (int8)(max(width - 2, 0)));
   const int8 y0 = min(convert_int8(py), (int8)(max(height - 2, 0)));
   const float8 ax = px - convert_float8(x0);
   const float8 ay = py - convert_float8(y0);
   float8 a, b, c, d;
   GatherQuads8(image, y0 * width + x0, height > 1 ? width : 0, &a, &b, &c, &d);
-  const float8 top = a * (1.0f - ax) + b * ax;
-  const float8 bottom = c * (1.0f - ax) + d * ax;
-  return top * (1.0f - ay) + bottom * ay;
+  const float8 top = fma(ax, b - a, a);
+  const float8 bottom = fma(ax, d - c, c);
+  return fma(ay, bottom - top, top);
 }
 
-// SampleBilinear8 on 4 positions (the last, half-full chunk of a window, see cost.cl).
-inline float4 SampleBilinear4(__global const float* image, int width, int height, float4 u,
-                              float4 v) {
-  const float4 px = clamp(u - 0.5f, 0.0f, (float)(width - 1));
-  const float4 py = clamp(v - 0.5f, 0.0f, (float)(height - 1));
+// SampleCorner8 on 4 positions (the last, half-full chunk of a window, see cost.cl).
+inline float4 SampleCorner4(__global const float* image, int width, int height, float4 qx,
+                            float4 qy) {
+  const float4 px = clamp(qx, 0.0f, (float)(width - 1));
+  const float4 py = clamp(qy, 0.0f, (float)(height - 1));
   const int4 x0 = min(convert_int4(px), (int4)(max(width - 2, 0)));
   const int4 y0 = min(convert_int4(py), (int4)(max(height - 2, 0)));
   const float4 ax = px - convert_float4(x0);
@@ -272,9 +275,9 @@ inline float4 SampleBilinear4(__global const float* image, int width, int height
                b3 = vload2(0, p3 + row);
   const float4 a = (float4)(t0.x, t1.x, t2.x, t3.x), b = (float4)(t0.y, t1.y, t2.y, t3.y);
   const float4 c = (float4)(b0.x, b1.x, b2.x, b3.x), d = (float4)(b0.y, b1.y, b2.y, b3.y);
-  const float4 top = a * (1.0f - ax) + b * ax;
-  const float4 bottom = c * (1.0f - ax) + d * ax;
-  return top * (1.0f - ay) + bottom * ay;
+  const float4 top = fma(ax, b - a, a);
+  const float4 bottom = fma(ax, d - c, c);
+  return fma(ay, bottom - top, top);
 }
 
 inline float HorizontalSum8(float8 a) {

@@ -232,36 +232,43 @@ inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, co
   const int chunks = (count + SAMPLE_LANES - 1) / SAMPLE_LANES;
   const bool half_tail = count - (chunks - 1) * SAMPLE_LANES <= SAMPLE_LANES / 2;
   const int full_chunks = half_tail ? chunks - 1 : chunks;
+  // The first two rows of h with the bilinear lookup's half-pixel shift folded in:
+  // (row0 - 2^level / 2 row2) . p * iw = row0 . p * iw - 0.5 with iw = 2^-level / (row2 . p), so
+  // the loop yields corner-relative level coordinates (SampleCorner8) directly. Products and sums
+  // of the loop are fused multiply-adds (exact rounding, as the twin's std::fma).
+  const float half_up = 0.5f * (float)(1 << level);
+  const float g0 = h[0] - half_up * h[6], g1 = h[1] - half_up * h[7], g2 = h[2] - half_up * h[8];
+  const float g3 = h[3] - half_up * h[6], g4 = h[4] - half_up * h[7], g5 = h[5] - half_up * h[8];
   float8 sum_mean = (float8)(0.0f), sum_sq = (float8)(0.0f), sum_cross = (float8)(0.0f);
   float shift = 0.0f;
   for (int c = 0; c < full_chunks; ++c) {
     const float8 pu = vload8(c, patch->sx[level]);
     const float8 pv = vload8(c, patch->sy[level]);
-    const float8 iw = down / (h[6] * pu + h[7] * pv + h[8]);
-    float8 s = SampleBilinear8(src, src_width, src_height, (h[0] * pu + h[1] * pv + h[2]) * iw,
-                               (h[3] * pu + h[4] * pv + h[5]) * iw);
+    const float8 iw = down / fma(h[6], pu, fma(h[7], pv, h[8]));
+    float8 s = SampleCorner8(src, src_width, src_height, fma(g0, pu, fma(g1, pv, g2)) * iw,
+                             fma(g3, pu, fma(g4, pv, g5)) * iw);
     if (c == 0) shift = s.s0;  // shifting by a constant keeps the float sums well conditioned
     s -= shift;
     const float8 w = vload8(c, patch->weight[level]);
     const float8 ws = w * s;
     sum_mean += ws;
-    sum_sq += ws * s;
-    sum_cross += ws * vload8(c, patch->value[level]);
+    sum_sq = fma(ws, s, sum_sq);
+    sum_cross = fma(ws, vload8(c, patch->value[level]), sum_cross);
   }
   if (half_tail) {
     const int c = chunks - 1;
     const float4 pu = vload4(2 * c, patch->sx[level]);
     const float4 pv = vload4(2 * c, patch->sy[level]);
-    const float4 iw = down / (h[6] * pu + h[7] * pv + h[8]);
-    float4 s = SampleBilinear4(src, src_width, src_height, (h[0] * pu + h[1] * pv + h[2]) * iw,
-                               (h[3] * pu + h[4] * pv + h[5]) * iw);
+    const float4 iw = down / fma(h[6], pu, fma(h[7], pv, h[8]));
+    float4 s = SampleCorner4(src, src_width, src_height, fma(g0, pu, fma(g1, pv, g2)) * iw,
+                             fma(g3, pu, fma(g4, pv, g5)) * iw);
     if (c == 0) shift = s.s0;
     s -= shift;
     const float4 w = vload4(2 * c, patch->weight[level]);
     const float4 ws = w * s;
     sum_mean.lo += ws;
-    sum_sq.lo += ws * s;
-    sum_cross.lo += ws * vload4(2 * c, patch->value[level]);
+    sum_sq.lo = fma(ws, s, sum_sq.lo);
+    sum_cross.lo = fma(ws, vload4(2 * c, patch->value[level]), sum_cross.lo);
   }
   const float mean = HorizontalSum8(sum_mean), sq = HorizontalSum8(sum_sq),
               cross = HorizontalSum8(sum_cross);

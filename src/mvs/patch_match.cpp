@@ -150,7 +150,7 @@ PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
       boundary_levels > 0
           ? PyramidFloats(shape.width, shape.height, std::max(boundary_levels, options.prop_scales))
           : 1;
-  // + 1: the finite tail float that keeps SampleBilinear8's paired right-neighbour read of the
+  // + 1: the finite tail float that keeps SampleCorner8's paired right-neighbour read of the
   // last pixel inside the buffer (kernels/common.cl).
   image_floats += 1;
   PatchMatchBuffers b;

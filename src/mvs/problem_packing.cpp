@@ -65,7 +65,7 @@ PackedProblem PackProblem(const PatchMatchInput& in, const PatchMatchOptions& op
     p.info[v * kViewInfoStride + kViewInfoExtra] = static_cast<int>(depth_floats);
     if (in.geometric) depth_floats += static_cast<size_t>(pv.camera.width) * pv.camera.height;
   }
-  // SampleBilinear8 (kernels/common.cl) reads the right-hand neighbour pair with one load even
+  // SampleCorner8 (kernels/common.cl) reads the right-hand neighbour pair with one load even
   // at a level's last column (weighted by exactly 0 there); this finite tail keeps that read
   // inside the buffer. PatchMatchBuffers::For counts it.
   p.images.push_back(0.0f);

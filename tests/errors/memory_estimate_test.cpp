@@ -30,7 +30,7 @@ TEST(MemoryEstimate, PyramidAndBufferSizesByHand) {
   EXPECT_TRUE(shape.geometric && shape.use_init && shape.laplacians && !shape.em_step);
   const PatchMatchBuffers b = PatchMatchBuffers::For(shape, options);
   const uint64_t ref_levels = 64 * 48 + 32 * 24 + 16 * 12, small_levels = 32 * 24 + 16 * 12 + 8 * 6;
-  // + 1 float: the tail that keeps SampleBilinear8's paired last-column read inside the buffer.
+  // + 1 float: the tail that keeps SampleCorner8's paired last-column read inside the buffer.
   EXPECT_EQ(b.images, (2 * ref_levels + small_levels + 1) * 4);
   EXPECT_EQ(b.laplacians, b.images);
   EXPECT_EQ(b.depths, (64 * 48 + 32 * 24) * 4u);

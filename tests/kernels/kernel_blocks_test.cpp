@@ -268,7 +268,7 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
     const Pyramid src = BuildPyramid(src_image.data(), W, H, config.scales);
     std::vector<float> images = ref.data;
     images.insert(images.end(), src.data.begin(), src.data.end());
-    // The finite tail float PatchMatch packs too: SampleBilinear8's paired read of a level's
+    // The finite tail float PatchMatch packs too: SampleCorner8's paired read of a level's
     // last pixel (weighted by 0) reaches one float past the source's last level.
     images.push_back(0.0f);
     std::vector<int> info(24, 0);

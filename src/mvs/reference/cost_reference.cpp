@@ -125,24 +125,26 @@ float HorizontalSum8(const Lanes& a) {
   return c0 + c1;
 }
 
-// One lane of kernels/common.cl SampleBilinear8. OpenCL's clamp is fmin(fmax(x, lo), hi), so a
-// NaN coordinate samples the first column/row, as on the device. The corner stops one short of
-// the last column and row as in the kernel (at the last one ax or ay is exactly 1). The
-// right-hand neighbour is read at x0 + 1 only where x0 + 1 is inside the row, which gives the
-// same value as the kernel's paired load: on a 1-pixel-wide level ax is exactly 0 and the
-// neighbour is weighted by 0.
-float SampleBilinearLane(const float* image, int width, int height, float u, float v) {
-  const float px = std::fmin(std::fmax(u - 0.5f, 0.0f), static_cast<float>(width - 1));
-  const float py = std::fmin(std::fmax(v - 0.5f, 0.0f), static_cast<float>(height - 1));
+// One lane of kernels/common.cl SampleCorner8: (qx, qy) relative to the pixel corners, each
+// interpolation one fused multiply-add. OpenCL's clamp is fmin(fmax(x, lo), hi), so a NaN
+// coordinate samples the first column/row, as on the device. The corner stops one short of the
+// last column and row as in the kernel (at the last one ax or ay is exactly 1). The right-hand
+// neighbour is read at x0 + 1 only where x0 + 1 is inside the row, which gives the same value
+// as the kernel's paired load: on a 1-pixel-wide level ax is exactly 0 and fma(0, b - a, a) = a.
+float SampleCornerLane(const float* image, int width, int height, float qx, float qy) {
+  const float px = std::fmin(std::fmax(qx, 0.0f), static_cast<float>(width - 1));
+  const float py = std::fmin(std::fmax(qy, 0.0f), static_cast<float>(height - 1));
   const int x0 = std::min(static_cast<int>(px), std::max(width - 2, 0));
   const int y0 = std::min(static_cast<int>(py), std::max(height - 2, 0));
   const int x1 = std::min(x0 + 1, width - 1);
   const int y1 = std::min(y0 + 1, height - 1);
   const float ax = px - static_cast<float>(x0);
   const float ay = py - static_cast<float>(y0);
-  const float top = image[y0 * width + x0] * (1.0f - ax) + image[y0 * width + x1] * ax;
-  const float bottom = image[y1 * width + x0] * (1.0f - ax) + image[y1 * width + x1] * ax;
-  return top * (1.0f - ay) + bottom * ay;
+  const float a = image[y0 * width + x0], b = image[y0 * width + x1];
+  const float c = image[y1 * width + x0], d = image[y1 * width + x1];
+  const float top = std::fma(ax, b - a, a);
+  const float bottom = std::fma(ax, d - c, c);
+  return std::fma(ay, bottom - top, top);
 }
 
 // A level whose reference window is too flat to match (cost.cl: var < MIN_REF_VARIANCE).
@@ -170,6 +172,10 @@ float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat
     return kCostMax;
   }
   const float u = (static_cast<float>(x) + 0.5f) * down, v = (static_cast<float>(y) + 0.5f) * down;
+  // cost.cl: h's first two rows with the half-pixel shift folded in.
+  const float half_up = 0.5f * up;
+  const float g0 = h[0] - half_up * h[6], g1 = h[1] - half_up * h[7], g2 = h[2] - half_up * h[8];
+  const float g3 = h[3] - half_up * h[6], g4 = h[4] - half_up * h[7], g5 = h[5] - half_up * h[8];
   const int count = static_cast<int>(p.ox.size());
   const int chunks = (count + kSampleLanes - 1) / kSampleLanes;
   Lanes sum_mean{}, sum_sq{}, sum_cross{};
@@ -181,15 +187,16 @@ float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat
       const float ox = sample ? p.ox[k] : 0.0f, oy = sample ? p.oy[k] : 0.0f;
       const float w = sample ? p.weight[k] : 0.0f, value = sample ? p.value[k] : 0.0f;
       const float pu = (u + ox) * up, pv = (v + oy) * up;
-      const float iw = down / (h[6] * pu + h[7] * pv + h[8]);
-      float s = SampleBilinearLane(src, src_width, src_height, (h[0] * pu + h[1] * pv + h[2]) * iw,
-                                   (h[3] * pu + h[4] * pv + h[5]) * iw);
+      const float iw = down / std::fma(h[6], pu, std::fma(h[7], pv, h[8]));
+      float s = SampleCornerLane(src, src_width, src_height,
+                                 std::fma(g0, pu, std::fma(g1, pv, g2)) * iw,
+                                 std::fma(g3, pu, std::fma(g4, pv, g5)) * iw);
       if (k == 0) shift = s;  // shifting by a constant keeps the float sums well conditioned
       s -= shift;
       const float ws = w * s;
       sum_mean[lane] += ws;
-      sum_sq[lane] += ws * s;
-      sum_cross[lane] += ws * value;
+      sum_sq[lane] = std::fma(ws, s, sum_sq[lane]);
+      sum_cross[lane] = std::fma(ws, value, sum_cross[lane]);
     }
   }
   const float mean = HorizontalSum8(sum_mean), sq = HorizontalSum8(sum_sq),
