@@ -224,16 +224,17 @@ inline void GatherQuads8(__global const float* image, int8 i, int row, float8* a
   __global const float* p2 = image + i.s2; __global const float* p3 = image + i.s3;
   __global const float* p4 = image + i.s4; __global const float* p5 = image + i.s5;
   __global const float* p6 = image + i.s6; __global const float* p7 = image + i.s7;
-  const float2 t0 = vload2(0, p0), t1 = vload2(0, p1), t2 = vload2(0, p2), t3 = vload2(0, p3);
-  const float2 t4 = vload2(0, p4), t5 = vload2(0, p5), t6 = vload2(0, p6), t7 = vload2(0, p7);
-  const float2 b0 = vload2(0, p0 + row), b1 = vload2(0, p1 + row), b2 = vload2(0, p2 + row),
-               b3 = vload2(0, p3 + row);
-  const float2 b4 = vload2(0, p4 + row), b5 = vload2(0, p5 + row), b6 = vload2(0, p6 + row),
-               b7 = vload2(0, p7 + row);
-  *a = (float8)(t0.x, t1.x, t2.x, t3.x, t4.x, t5.x, t6.x, t7.x);
-  *b = (float8)(t0.y, t1.y, t2.y, t3.y, t4.y, t5.y, t6.y, t7.y);
-  *c = (float8)(b0.x, b1.x, b2.x, b3.x, b4.x, b5.x, b6.x, b7.x);
-  *d = (float8)(b0.y, b1.y, b2.y, b3.y, b4.y, b5.y, b6.y, b7.y);
+  // The pairs go into one float16 per row (8 64-bit inserts) and are split by even / odd lanes
+  // (2 permutes), instead of 16 single-float inserts per row.
+  const float16 top = (float16)(vload2(0, p0), vload2(0, p1), vload2(0, p2), vload2(0, p3),
+                                vload2(0, p4), vload2(0, p5), vload2(0, p6), vload2(0, p7));
+  const float16 bottom =
+      (float16)(vload2(0, p0 + row), vload2(0, p1 + row), vload2(0, p2 + row), vload2(0, p3 + row),
+                vload2(0, p4 + row), vload2(0, p5 + row), vload2(0, p6 + row), vload2(0, p7 + row));
+  *a = top.even;
+  *b = top.odd;
+  *c = bottom.even;
+  *d = bottom.odd;
 }
 
 // Bilinear samples of the matching cost's inner loop at 8 positions (qx, qy) given relative to
