@@ -86,8 +86,10 @@ inline float3 Normalize3(float3 v) { return v * (1.0f / sqrt(Dot3(v, v))); }
 //   [0..8] R_rs row-major (ref camera -> source camera), [9..11] t_rs,
 //   [12..15] fx, fy, cx, cy of the source,
 //   [16..24] B = K_s R_rs K_r^-1 row-major, [25..27] k = K_s t_rs (PlaneHomography),
-//   [28..31] the reference's K_r^-1 as 1/fx, 1/fy, -cx/fx, -cy/fy.
-#define SRC_PARAM_STRIDE 32
+//   [28..31] the reference's K_r^-1 as 1/fx, 1/fy, -cx/fx, -cy/fy,
+//   [32..40] C = K_r R_rs^T K_s^-1 row-major, [41..43] e = K_r R_rs^T t_rs (GeometricCost's
+//   way back), [44..47] unused (0).
+#define SRC_PARAM_STRIDE 48
 
 // ---------------------------------------------------------------------------------------------
 // Philox4x32-10 (Salmon et al., SC'11). The 10 rounds use the published multipliers and Weyl

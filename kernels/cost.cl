@@ -298,33 +298,32 @@ inline float SourceCost(const RefPatch* patch, int x, int y, float4 plane,
 
 // Forward-backward reprojection error (pixels) of the plane point at (x, y) through source j's
 // depth map, capped at max_cost; an invalid (0) or missing source depth gives max_cost.
+// Forward, K_s X_s = B (u, v, 1) depth + k; back, K_r X_r = C (u_s, v_s, 1) d_s - e (the
+// source's packed matrices, in double on the host): one division per projection instead of
+// the chain through camera coordinates (eight). The third coordinates are X_s.z and X_r.z, so
+// "in front of the camera" is tested on them. Products and sums are fused multiply-adds (the
+// C++ twin uses std::fma).
 inline float GeometricCost(float4 Kr, int x, int y, float4 plane, __global const float* sp,
                            __global const float* src_depth, int src_width, int src_height,
                            float max_cost) {
   const float u = (float)x + 0.5f, v = (float)y + 0.5f;
   const float depth = DepthFromPlane(Kr, plane, u, v);
   if (!(depth > 0.0f)) return max_cost;
-  const float3 X = PixelRay(Kr, u, v) * depth;
-  const float3 Xs = (float3)(sp[0] * X.x + sp[1] * X.y + sp[2] * X.z + sp[9],
-                             sp[3] * X.x + sp[4] * X.y + sp[5] * X.z + sp[10],
-                             sp[6] * X.x + sp[7] * X.y + sp[8] * X.z + sp[11]);
-  if (!(Xs.z > 0.0f)) return max_cost;
-  const float us = sp[12] * Xs.x / Xs.z + sp[14];
-  const float vs = sp[13] * Xs.y / Xs.z + sp[15];
+  const float qz = fma(fma(sp[22], u, fma(sp[23], v, sp[24])), depth, sp[27]);
+  if (!(qz > 0.0f)) return max_cost;
+  const float iq = 1.0f / qz;
+  const float us = fma(fma(sp[16], u, fma(sp[17], v, sp[18])), depth, sp[25]) * iq;
+  const float vs = fma(fma(sp[19], u, fma(sp[20], v, sp[21])), depth, sp[26]) * iq;
   if (!(us >= 0.0f) || !(us < (float)src_width) || !(vs >= 0.0f) || !(vs < (float)src_height)) {
     return max_cost;
   }
   const float ds = src_depth[(int)vs * src_width + (int)us];
   if (!(ds > 0.0f)) return max_cost;
-  const float3 Y = (float3)((us - sp[14]) / sp[12] * ds, (vs - sp[15]) / sp[13] * ds, ds);
-  // Back to the reference frame: X = R_rs^T (Y - t_rs).
-  const float3 Z = (float3)(Y.x - sp[9], Y.y - sp[10], Y.z - sp[11]);
-  const float3 Xr = (float3)(sp[0] * Z.x + sp[3] * Z.y + sp[6] * Z.z,
-                             sp[1] * Z.x + sp[4] * Z.y + sp[7] * Z.z,
-                             sp[2] * Z.x + sp[5] * Z.y + sp[8] * Z.z);
-  if (!(Xr.z > 0.0f)) return max_cost;
-  const float ub = Kr.x * Xr.x / Xr.z + Kr.z;
-  const float vb = Kr.y * Xr.y / Xr.z + Kr.w;
+  const float wz = fma(fma(sp[38], us, fma(sp[39], vs, sp[40])), ds, -sp[43]);
+  if (!(wz > 0.0f)) return max_cost;
+  const float iw = 1.0f / wz;
+  const float ub = fma(fma(sp[32], us, fma(sp[33], vs, sp[34])), ds, -sp[41]) * iw;
+  const float vb = fma(fma(sp[35], us, fma(sp[36], vs, sp[37])), ds, -sp[42]) * iw;
   const float err = sqrt((u - ub) * (u - ub) + (v - vb) * (v - vb));
   return fmin(err, max_cost);
 }

@@ -26,6 +26,12 @@ std::array<float, kSourceParamStride> PackSourceParams(const Camera& ref, const 
   p[29] = static_cast<float>(1.0 / ref.fy());
   p[30] = static_cast<float>(-ref.cx() / ref.fx());
   p[31] = static_cast<float>(-ref.cy() / ref.fy());
+  const Eigen::Matrix3d C = ref.K * R_rs.transpose() * src.K.inverse();
+  const Eigen::Vector3d e = ref.K * R_rs.transpose() * t_rs;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) p[32 + 3 * r + c] = static_cast<float>(C(r, c));
+    p[41 + r] = static_cast<float>(e(r));
+  }
   return p;
 }
 

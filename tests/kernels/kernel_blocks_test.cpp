@@ -246,6 +246,36 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
     planes[i] = {{normal.x, normal.y, normal.z,
                   reference::PlaneDistance(K, normal, pixels[i].s[0] + 0.5f, pixels[i].s[1] + 0.5f, ud(rng))}};
   }
+  // Double-precision check of the twin's reprojection error (the kernel is held to the twin
+  // below): the plane point to the source, its depth there, and back into the reference.
+  int geom_checked = 0;
+  for (int i = 0; i < n; ++i) {
+    const int x = pixels[i].s[0], y = pixels[i].s[1];
+    const reference::Vec4 p{planes[i].s[0], planes[i].s[1], planes[i].s[2], planes[i].s[3]};
+    const double u = x + 0.5, v = y + 0.5;
+    const double depth = reference::DepthFromPlane(K, p, static_cast<float>(u), static_cast<float>(v));
+    const Eigen::Vector3d X = views.ref.R.transpose() *
+                              (views.ref.K.inverse() * Eigen::Vector3d(u, v, 1) * depth - views.ref.t);
+    const Eigen::Vector2d q = views.src.Project(X);
+    // Away from the image border and from pixel edges, where float and double may pick
+    // different source pixels.
+    const double fx = q.x() - std::floor(q.x()), fy = q.y() - std::floor(q.y());
+    if (!(q.x() >= 1 && q.x() < W - 1 && q.y() >= 1 && q.y() < H - 1) || fx < 1e-3 || fx > 1 - 1e-3 ||
+        fy < 1e-3 || fy > 1 - 1e-3) {
+      continue;
+    }
+    const float ds = src_depth[static_cast<int>(q.y()) * W + static_cast<int>(q.x())];
+    if (!(ds > 0)) continue;
+    const Eigen::Vector3d Y = views.src.R.transpose() *
+                              (views.src.K.inverse() * Eigen::Vector3d(q.x(), q.y(), 1) * ds - views.src.t);
+    const Eigen::Vector2d back = views.ref.Project(Y);
+    const double want = std::min(std::hypot(u - back.x(), v - back.y()), 3.0);
+    const float got = reference::GeometricCost(K, x, y, p, params.data(), src_depth.data(), W, H, 3.0f);
+    EXPECT_NEAR(got, want, 2e-3) << "pixel " << x << "," << y;
+    ++geom_checked;
+  }
+  EXPECT_GT(geom_checked, n / 4);
+
   struct Config {
     int scales;
     bool deformed;

@@ -224,30 +224,26 @@ float SourceCost(const RefPatch& patch, const WindowParams& window, int x,
 
 float GeometricCost(const Intrinsics& Kr, int x, int y, const Vec4& plane, const float* sp,
                     const float* src_depth, int src_width, int src_height, float max_cost) {
+  // cost.cl GeometricCost: through the packed B, k (forward) and C, e (back).
   const float u = static_cast<float>(x) + 0.5f, v = static_cast<float>(y) + 0.5f;
   const float depth = DepthFromPlane(Kr, plane, u, v);
   if (!(depth > 0.0f)) return max_cost;
-  const Vec3 r = PixelRay(Kr, u, v);
-  const Vec3 X{r.x * depth, r.y * depth, r.z * depth};
-  const Vec3 Xs{sp[0] * X.x + sp[1] * X.y + sp[2] * X.z + sp[9],
-                sp[3] * X.x + sp[4] * X.y + sp[5] * X.z + sp[10],
-                sp[6] * X.x + sp[7] * X.y + sp[8] * X.z + sp[11]};
-  if (!(Xs.z > 0.0f)) return max_cost;
-  const float us = sp[12] * Xs.x / Xs.z + sp[14];
-  const float vs = sp[13] * Xs.y / Xs.z + sp[15];
+  const float qz = std::fma(std::fma(sp[22], u, std::fma(sp[23], v, sp[24])), depth, sp[27]);
+  if (!(qz > 0.0f)) return max_cost;
+  const float iq = 1.0f / qz;
+  const float us = std::fma(std::fma(sp[16], u, std::fma(sp[17], v, sp[18])), depth, sp[25]) * iq;
+  const float vs = std::fma(std::fma(sp[19], u, std::fma(sp[20], v, sp[21])), depth, sp[26]) * iq;
   if (!(us >= 0.0f) || !(us < static_cast<float>(src_width)) || !(vs >= 0.0f) ||
       !(vs < static_cast<float>(src_height))) {
     return max_cost;
   }
   const float ds = src_depth[static_cast<int>(vs) * src_width + static_cast<int>(us)];
   if (!(ds > 0.0f)) return max_cost;
-  const Vec3 Y{(us - sp[14]) / sp[12] * ds, (vs - sp[15]) / sp[13] * ds, ds};
-  const Vec3 Z{Y.x - sp[9], Y.y - sp[10], Y.z - sp[11]};
-  const Vec3 Xr{sp[0] * Z.x + sp[3] * Z.y + sp[6] * Z.z, sp[1] * Z.x + sp[4] * Z.y + sp[7] * Z.z,
-                sp[2] * Z.x + sp[5] * Z.y + sp[8] * Z.z};
-  if (!(Xr.z > 0.0f)) return max_cost;
-  const float ub = Kr.fx * Xr.x / Xr.z + Kr.cx;
-  const float vb = Kr.fy * Xr.y / Xr.z + Kr.cy;
+  const float wz = std::fma(std::fma(sp[38], us, std::fma(sp[39], vs, sp[40])), ds, -sp[43]);
+  if (!(wz > 0.0f)) return max_cost;
+  const float iw = 1.0f / wz;
+  const float ub = std::fma(std::fma(sp[32], us, std::fma(sp[33], vs, sp[34])), ds, -sp[41]) * iw;
+  const float vb = std::fma(std::fma(sp[35], us, std::fma(sp[36], vs, sp[37])), ds, -sp[42]) * iw;
   const float err = std::sqrt((u - ub) * (u - ub) + (v - vb) * (v - vb));
   return std::fmin(err, max_cost);
 }
