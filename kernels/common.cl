@@ -83,13 +83,11 @@ inline float3 Cross3(float3 a, float3 b) {
 inline float3 Normalize3(float3 v) { return v * (1.0f / sqrt(Dot3(v, v))); }
 
 // Source-camera parameter block (host: src/mvs/source_params.cpp, PackSourceParams):
-//   [0..8] R_rs row-major (ref camera -> source camera), [9..11] t_rs,
-//   [12..15] fx, fy, cx, cy of the source,
-//   [16..24] B = K_s R_rs K_r^-1 row-major, [25..27] k = K_s t_rs (PlaneHomography),
-//   [28..31] the reference's K_r^-1 as 1/fx, 1/fy, -cx/fx, -cy/fy,
-//   [32..40] C = K_r R_rs^T K_s^-1 row-major, [41..43] e = K_r R_rs^T t_rs (GeometricCost's
-//   way back), [44..47] unused (0).
-#define SRC_PARAM_STRIDE 48
+//   [0..8] B = K_s R_rs K_r^-1 row-major, [9..11] k = K_s t_rs (PlaneHomography),
+//   [12..15] the reference's K_r^-1 as 1/fx, 1/fy, -cx/fx, -cy/fy,
+//   [16..24] C = K_r R_rs^T K_s^-1 row-major, [25..27] e = K_r R_rs^T t_rs (GeometricCost's
+//   way back), [28..31] unused (0).
+#define SRC_PARAM_STRIDE 32
 
 // ---------------------------------------------------------------------------------------------
 // Philox4x32-10 (Salmon et al., SC'11). The 10 rounds use the published multipliers and Weyl
@@ -179,14 +177,14 @@ inline float PlaneDistance(float4 K, float3 normal, float u, float v, float dept
 // matrices took three divisions and about 50).
 inline void PlaneHomography(__global const float* sp, float4 plane, float* h) {
   const float inv_d = 1.0f / plane.w;
-  const float m0 = plane.x * sp[28] * inv_d;
-  const float m1 = plane.y * sp[29] * inv_d;
-  const float m2 = (plane.x * sp[30] + plane.y * sp[31] + plane.z) * inv_d;
+  const float m0 = plane.x * sp[12] * inv_d;
+  const float m1 = plane.y * sp[13] * inv_d;
+  const float m2 = (plane.x * sp[14] + plane.y * sp[15] + plane.z) * inv_d;
   for (int r = 0; r < 3; ++r) {
-    const float k = sp[25 + r];
-    h[3 * r + 0] = sp[16 + 3 * r + 0] - k * m0;
-    h[3 * r + 1] = sp[16 + 3 * r + 1] - k * m1;
-    h[3 * r + 2] = sp[16 + 3 * r + 2] - k * m2;
+    const float k = sp[9 + r];
+    h[3 * r + 0] = sp[3 * r + 0] - k * m0;
+    h[3 * r + 1] = sp[3 * r + 1] - k * m1;
+    h[3 * r + 2] = sp[3 * r + 2] - k * m2;
   }
 }
 

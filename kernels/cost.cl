@@ -309,21 +309,21 @@ inline float GeometricCost(float4 Kr, int x, int y, float4 plane, __global const
   const float u = (float)x + 0.5f, v = (float)y + 0.5f;
   const float depth = DepthFromPlane(Kr, plane, u, v);
   if (!(depth > 0.0f)) return max_cost;
-  const float qz = fma(fma(sp[22], u, fma(sp[23], v, sp[24])), depth, sp[27]);
+  const float qz = fma(fma(sp[6], u, fma(sp[7], v, sp[8])), depth, sp[11]);
   if (!(qz > 0.0f)) return max_cost;
   const float iq = 1.0f / qz;
-  const float us = fma(fma(sp[16], u, fma(sp[17], v, sp[18])), depth, sp[25]) * iq;
-  const float vs = fma(fma(sp[19], u, fma(sp[20], v, sp[21])), depth, sp[26]) * iq;
+  const float us = fma(fma(sp[0], u, fma(sp[1], v, sp[2])), depth, sp[9]) * iq;
+  const float vs = fma(fma(sp[3], u, fma(sp[4], v, sp[5])), depth, sp[10]) * iq;
   if (!(us >= 0.0f) || !(us < (float)src_width) || !(vs >= 0.0f) || !(vs < (float)src_height)) {
     return max_cost;
   }
   const float ds = src_depth[(int)vs * src_width + (int)us];
   if (!(ds > 0.0f)) return max_cost;
-  const float wz = fma(fma(sp[38], us, fma(sp[39], vs, sp[40])), ds, -sp[43]);
+  const float wz = fma(fma(sp[22], us, fma(sp[23], vs, sp[24])), ds, -sp[27]);
   if (!(wz > 0.0f)) return max_cost;
   const float iw = 1.0f / wz;
-  const float ub = fma(fma(sp[32], us, fma(sp[33], vs, sp[34])), ds, -sp[41]) * iw;
-  const float vb = fma(fma(sp[35], us, fma(sp[36], vs, sp[37])), ds, -sp[42]) * iw;
+  const float ub = fma(fma(sp[16], us, fma(sp[17], vs, sp[18])), ds, -sp[25]) * iw;
+  const float vb = fma(fma(sp[19], us, fma(sp[20], vs, sp[21])), ds, -sp[26]) * iw;
   const float err = sqrt((u - ub) * (u - ub) + (v - vb) * (v - vb));
   return fmin(err, max_cost);
 }

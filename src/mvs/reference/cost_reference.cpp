@@ -228,22 +228,22 @@ float GeometricCost(const Intrinsics& Kr, int x, int y, const Vec4& plane, const
   const float u = static_cast<float>(x) + 0.5f, v = static_cast<float>(y) + 0.5f;
   const float depth = DepthFromPlane(Kr, plane, u, v);
   if (!(depth > 0.0f)) return max_cost;
-  const float qz = std::fma(std::fma(sp[22], u, std::fma(sp[23], v, sp[24])), depth, sp[27]);
+  const float qz = std::fma(std::fma(sp[6], u, std::fma(sp[7], v, sp[8])), depth, sp[11]);
   if (!(qz > 0.0f)) return max_cost;
   const float iq = 1.0f / qz;
-  const float us = std::fma(std::fma(sp[16], u, std::fma(sp[17], v, sp[18])), depth, sp[25]) * iq;
-  const float vs = std::fma(std::fma(sp[19], u, std::fma(sp[20], v, sp[21])), depth, sp[26]) * iq;
+  const float us = std::fma(std::fma(sp[0], u, std::fma(sp[1], v, sp[2])), depth, sp[9]) * iq;
+  const float vs = std::fma(std::fma(sp[3], u, std::fma(sp[4], v, sp[5])), depth, sp[10]) * iq;
   if (!(us >= 0.0f) || !(us < static_cast<float>(src_width)) || !(vs >= 0.0f) ||
       !(vs < static_cast<float>(src_height))) {
     return max_cost;
   }
   const float ds = src_depth[static_cast<int>(vs) * src_width + static_cast<int>(us)];
   if (!(ds > 0.0f)) return max_cost;
-  const float wz = std::fma(std::fma(sp[38], us, std::fma(sp[39], vs, sp[40])), ds, -sp[43]);
+  const float wz = std::fma(std::fma(sp[22], us, std::fma(sp[23], vs, sp[24])), ds, -sp[27]);
   if (!(wz > 0.0f)) return max_cost;
   const float iw = 1.0f / wz;
-  const float ub = std::fma(std::fma(sp[32], us, std::fma(sp[33], vs, sp[34])), ds, -sp[41]) * iw;
-  const float vb = std::fma(std::fma(sp[35], us, std::fma(sp[36], vs, sp[37])), ds, -sp[42]) * iw;
+  const float ub = std::fma(std::fma(sp[16], us, std::fma(sp[17], vs, sp[18])), ds, -sp[25]) * iw;
+  const float vb = std::fma(std::fma(sp[19], us, std::fma(sp[20], vs, sp[21])), ds, -sp[26]) * iw;
   const float err = std::sqrt((u - ub) * (u - ub) + (v - vb) * (v - vb));
   return std::fmin(err, max_cost);
 }

@@ -32,15 +32,15 @@ float PlaneDistance(const Intrinsics& K, const Vec3& n, float u, float v, float 
 
 Mat3 PlaneHomography(const float* sp, const Vec4& plane) {
   const float inv_d = 1.0f / plane.w;
-  const float m0 = plane.x * sp[28] * inv_d;
-  const float m1 = plane.y * sp[29] * inv_d;
-  const float m2 = (plane.x * sp[30] + plane.y * sp[31] + plane.z) * inv_d;
+  const float m0 = plane.x * sp[12] * inv_d;
+  const float m1 = plane.y * sp[13] * inv_d;
+  const float m2 = (plane.x * sp[14] + plane.y * sp[15] + plane.z) * inv_d;
   Mat3 h;
   for (int r = 0; r < 3; ++r) {
-    const float k = sp[25 + r];
-    h[3 * r + 0] = sp[16 + 3 * r + 0] - k * m0;
-    h[3 * r + 1] = sp[16 + 3 * r + 1] - k * m1;
-    h[3 * r + 2] = sp[16 + 3 * r + 2] - k * m2;
+    const float k = sp[9 + r];
+    h[3 * r + 0] = sp[3 * r + 0] - k * m0;
+    h[3 * r + 1] = sp[3 * r + 1] - k * m1;
+    h[3 * r + 2] = sp[3 * r + 2] - k * m2;
   }
   return h;
 }
