@@ -17,10 +17,15 @@
 // Argmin, chosen by -D:
 //  * DOMAIN_SEARCH_SERIAL: one work-item per pixel scans its 8 domains.
 //  * otherwise (load balanced): a work-group of DOMAIN_TILE pixels flattens its (pixel,
-//    domain, candidate) triples with a local-memory prefix sum, splits them evenly over its
-//    work-items in chunks of DOMAIN_CHUNK, and finds each (pixel, domain) minimum with a
-//    segmented local-memory argmin reduction (barriers; OpenCL C 1.2 has no work-group
-//    collectives). Both variants return identical winners (tests/kernels/domains_test.cpp).
+//    domain, candidate) triples with a local-memory prefix sum, splits each round of
+//    DOMAIN_CHUNK triples into one contiguous run per work-item, and finds each (pixel, domain)
+//    minimum in two levels: every work-item reduces the pieces of the segments in its run, then
+//    after a barrier each pixel's work-item folds its segments' pieces from __local memory
+//    (OpenCL C 1.2 has no work-group collectives). Until session 16 the second level was a
+//    log-step segmented tree over the whole round (10 barrier steps, each visiting every
+//    triple); the two-level form picks the same winners and took a full-method photometric
+//    pass of a full-size temple view from 16.5 to 9.8 s on PoCL (bench/README.md). Both
+//    variants return identical winners (tests/kernels/domains_test.cpp).
 //
 // Defines: PROPAGATION_ACMMP or PROPAGATION_DEFORMED; PROP_SCALES (1..3); PROP_PATCH_SIDE
 //          (pixels, 47); DOMAIN_SEARCH_SERIAL; DOMAIN_TILE (work-group size, power of two);
@@ -31,6 +36,18 @@
 #pragma OPENCL FP_CONTRACT OFF
 
 #define NUM_DOMAINS 8
+
+// The per-candidate helpers are forced inline: PoCL's inliner left them as calls, and perf put
+// ~10 % of the full method's photometric pass in DomainPartOffset alone (call and struct
+// traffic around a few integer operations). Inlining changes no value.
+#if defined(__has_attribute)
+#if __has_attribute(always_inline)
+#define CANDIDATE_INLINE inline __attribute__((always_inline))
+#endif
+#endif
+#ifndef CANDIDATE_INLINE
+#define CANDIDATE_INLINE inline
+#endif
 #define MAX_PROP_LEVELS 3
 
 // One domain at one level: candidates [own_start, own_n) of the own branch, then [0, opp_take)
@@ -54,7 +71,7 @@ typedef struct {
 __constant int kAcmmpNearUp[7][2] = {{0, -1}, {-1, -2}, {1, -2}, {-2, -3}, {2, -3}, {-3, -4}, {3, -4}};
 
 // ACMMP domain d, candidate k, as an offset in level pixels (0..3 near, 4..7 far).
-inline int2 AcmmpOffset(int d, int k) {
+CANDIDATE_INLINE int2 AcmmpOffset(int d, int k) {
   int a, b;
   if (d < 4) {
     a = kAcmmpNearUp[k][0];
@@ -72,13 +89,13 @@ inline int2 AcmmpOffset(int d, int k) {
 }
 
 // Number of candidates of a branch ending at e: odd steps 1, 3, 5, ... along its major axis.
-inline int BranchCount(float2 e) {
+CANDIDATE_INLINE int BranchCount(float2 e) {
   const float major = fmax(fabs(e.x), fabs(e.y));
   return major >= 1.0f ? (int)((major + 1.0f) * 0.5f) : 0;
 }
 
 // Candidate i of the branch ending at e, as an offset in level pixels.
-inline int2 BranchOffset(float2 e, int i) {
+CANDIDATE_INLINE int2 BranchOffset(float2 e, int i) {
   const float m = (float)(2 * i + 1);
   if (fabs(e.x) >= fabs(e.y)) {
     const int minor = (int)rint(m * e.y / fabs(e.x));
@@ -89,7 +106,7 @@ inline int2 BranchOffset(float2 e, int i) {
 }
 
 // Level-l offset -> level-0 offset of the other colour.
-inline int2 ToLevelZero(int2 o, int level) {
+CANDIDATE_INLINE int2 ToLevelZero(int2 o, int level) {
   int2 q = (int2)(o.x << level, o.y << level);
   if (((q.x + q.y) & 1) == 0) {
     if (abs(q.x) >= abs(q.y)) q.x += q.x < 0 ? -1 : 1;
@@ -151,11 +168,11 @@ inline DomainPart MakeDomainPart(const float2* ends, int d, int level) {
   return part;
 }
 
-inline int DomainPartCount(const DomainPart* part) {
+CANDIDATE_INLINE int DomainPartCount(const DomainPart* part) {
   return part->own_n - part->own_start + part->opp_take;
 }
 
-inline int2 DomainPartOffset(const DomainPart* part, int k) {
+CANDIDATE_INLINE int2 DomainPartOffset(const DomainPart* part, int k) {
   const int own = part->own_n - part->own_start;
   const int2 o = k < own ? BranchOffset(part->own_end, part->own_start + k)
                          : BranchOffset(part->opp_end, k - own);
@@ -176,9 +193,9 @@ inline DomainPart MakeDomainPart(const float2* ends, int d, int level) {
   return part;
 }
 
-inline int DomainPartCount(const DomainPart* part) { return part->own_n; }
+CANDIDATE_INLINE int DomainPartCount(const DomainPart* part) { return part->own_n; }
 
-inline int2 DomainPartOffset(const DomainPart* part, int k) {
+CANDIDATE_INLINE int2 DomainPartOffset(const DomainPart* part, int k) {
   return ToLevelZero(AcmmpOffset(part->own_start, k), part->level);
 }
 
@@ -199,7 +216,7 @@ inline void PixelDomains(const DomainImage* img, int x, int y, DomainPart* parts
 
 // Level-0 pixel index of candidate k of `part` around (x, y), or -1 when it is outside the
 // image or (deformed propagation) carries another label than the centre.
-inline int CandidatePixel(const DomainImage* img, const DomainPart* part, int k, int x, int y,
+CANDIDATE_INLINE int CandidatePixel(const DomainImage* img, const DomainPart* part, int k, int x, int y,
                           ushort label) {
   const int2 o = DomainPartOffset(part, k);
   const int xx = x + o.x, yy = y + o.y;
@@ -284,7 +301,6 @@ __kernel __attribute__((reqd_work_group_size(DOMAIN_TILE, 1, 1))) void DomainArg
   __local ushort pixel_label[DOMAIN_TILE];
   __local float chunk_cost[DOMAIN_CHUNK];
   __local int chunk_pixel[DOMAIN_CHUNK];
-  __local int chunk_seg[DOMAIN_CHUNK];
   __local float best_cost[SEGMENTS];
   __local int best_pixel[SEGMENTS];
 
@@ -337,61 +353,74 @@ __kernel __attribute__((reqd_work_group_size(DOMAIN_TILE, 1, 1))) void DomainArg
   barrier(CLK_LOCAL_MEM_FENCE);
   const int total = seg_begin[SEGMENTS];
 
-  // 3. Rounds of DOMAIN_CHUNK triples, spread evenly over the work-items.
+  // 3. Rounds of DOMAIN_CHUNK triples, split evenly over the work-items: each takes one
+  //    contiguous run of the round's triples, finds where its first triple lies (the segment
+  //    by binary search, then the level and the candidate) and walks on from there. It reduces
+  //    every segment's piece of the run as it goes (the first lowest cost wins) and leaves the
+  //    piece's minimum at the piece's first element.
   for (int base = 0; base < total; base += DOMAIN_CHUNK) {
     const int n = min(DOMAIN_CHUNK, total - base);
-    for (int i = lid; i < n; i += DOMAIN_TILE) {
-      const int t = base + i;
+    const int per = (n + DOMAIN_TILE - 1) / DOMAIN_TILE;
+    const int run_begin = min(lid * per, n), run_end = min(run_begin + per, n);
+    if (run_begin < run_end) {
+      const int t = base + run_begin;
       int lo = 0, hi = SEGMENTS - 1;  // last segment whose begin <= t
       while (lo < hi) {
         const int mid = (lo + hi + 1) >> 1;
         if (seg_begin[mid] <= t) lo = mid; else hi = mid - 1;
       }
-      const int seg = lo;
-      const int owner = seg / NUM_DOMAINS, d = seg % NUM_DOMAINS;
-      int k = t - seg_begin[seg];
-      int c = -1;
-      for (int level = 0; level < PROP_SCALES; ++level) {
-        const DomainPart part = parts[owner * PROP_SCALES * NUM_DOMAINS + level * NUM_DOMAINS + d];
-        const int count = DomainPartCount(&part);
-        if (k < count) {
-          c = CandidatePixel(&img, &part, k, pixel_x[owner], pixel_y[owner], pixel_label[owner]);
-          break;
+      int seg = lo, level = 0, k = t - seg_begin[seg];
+      DomainPart part = parts[(seg / NUM_DOMAINS) * PROP_SCALES * NUM_DOMAINS + seg % NUM_DOMAINS];
+      int count = DomainPartCount(&part);
+      int piece = run_begin, piece_seg = seg, piece_pixel = -1;
+      float piece_cost = FLT_MAX;
+      for (int i = run_begin; i < run_end; ++i) {
+        // Move to the part that holds candidate k: the segment's next level, or the next
+        // non-empty segment (every triple < total lies in one).
+        while (k >= count) {
+          k -= count;
+          if (++level == PROP_SCALES) {
+            level = 0;
+            ++seg;
+          }
+          part = parts[(seg / NUM_DOMAINS) * PROP_SCALES * NUM_DOMAINS + level * NUM_DOMAINS + seg % NUM_DOMAINS];
+          count = DomainPartCount(&part);
         }
-        k -= count;
+        if (seg != piece_seg) {
+          chunk_cost[piece] = piece_cost;
+          chunk_pixel[piece] = piece_pixel;
+          piece = i;
+          piece_seg = seg;
+          piece_cost = FLT_MAX;
+          piece_pixel = -1;
+        }
+        const int owner = seg / NUM_DOMAINS;
+        const int c = CandidatePixel(&img, &part, k, pixel_x[owner], pixel_y[owner], pixel_label[owner]);
+        const float v = c >= 0 ? costs[c] : FLT_MAX;
+        if (v < piece_cost) {
+          piece_cost = v;
+          piece_pixel = c;
+        }
+        ++k;
       }
-      chunk_cost[i] = c >= 0 ? costs[c] : FLT_MAX;
-      chunk_pixel[i] = c;
-      chunk_seg[i] = seg;
+      chunk_cost[piece] = piece_cost;
+      chunk_pixel[piece] = piece_pixel;
     }
     barrier(CLK_LOCAL_MEM_FENCE);
 
-    // 4. Segmented argmin: element r (relative to its segment's first element in this chunk)
-    //    absorbs r + stride; the left element wins ties, so the lowest index wins overall.
-    for (int stride = 1; stride < DOMAIN_CHUNK; stride <<= 1) {
-      for (int i = lid; i < n; i += DOMAIN_TILE) {
-        const int seg = chunk_seg[i];
-        const int first = max(seg_begin[seg], base) - base;
-        const int r = i - first;
-        const int j = i + stride;
-        if ((r & (2 * stride - 1)) == 0 && j < n && chunk_seg[j] == seg &&
-            chunk_cost[j] < chunk_cost[i]) {
-          chunk_cost[i] = chunk_cost[j];
-          chunk_pixel[i] = chunk_pixel[j];
-        }
-      }
-      barrier(CLK_LOCAL_MEM_FENCE);
-    }
-
-    // 5. Fold each segment's chunk minimum into its running best (earlier chunks win ties).
+    // 4. Each pixel's work-item folds its segments' pieces into their running best, in order
+    //    (earlier pieces and chunks win ties): a segment's pieces start at its first triple in
+    //    this round and at every run start inside it.
     for (int d = 0; d < NUM_DOMAINS; ++d) {
       const int seg = lid * NUM_DOMAINS + d;
       const int b = seg_begin[seg], e = seg_begin[seg + 1];
       if (b < base + n && e > base && b < e) {
-        const int first = max(b, base) - base;
-        if (chunk_cost[first] < best_cost[seg]) {
-          best_cost[seg] = chunk_cost[first];
-          best_pixel[seg] = chunk_pixel[first];
+        const int end = min(e, base + n) - base;
+        for (int p = max(b, base) - base; p < end; p = (p / per + 1) * per) {
+          if (chunk_cost[p] < best_cost[seg]) {
+            best_cost[seg] = chunk_cost[p];
+            best_pixel[seg] = chunk_pixel[p];
+          }
         }
       }
     }

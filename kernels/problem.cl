@@ -59,6 +59,55 @@ inline float ExtraCost(const Problem* pb, int x, int y, float4 plane, int j) {
   return extra;
 }
 
+// Cache hints for ExtraCost. Each of its terms reads one or two pixels far from anything the
+// matching window touches (the source Laplacian at the projected centre, the source depth at
+// the projected point), and on a CPU those reads miss the caches: perf put ~10 % of the full
+// method's photometric pass on the stall after the Laplacian read. Touching the lines of every
+// source before the sources are scored overlaps those misses with the window's samples. A hint
+// only: no value depends on it (the C++ twin has none), and without __builtin_prefetch (a
+// compiler that lacks it, e.g. not clang-based) it compiles to nothing.
+#if defined(__has_builtin)
+#if __has_builtin(__builtin_prefetch)
+#define CACHE_HINT(p) __builtin_prefetch(p)
+#endif
+#endif
+#ifndef CACHE_HINT
+#define CACHE_HINT(p) ((void)(p))
+#endif
+
+// The lines ExtraCost(pb, x, y, plane, j) will read, for every source j with weights[j] > 0
+// (weights 0: every source). The positions are computed as SourcePhotoConsistency and
+// GeometricCost compute them, clamped into the image so no hint points outside a buffer.
+inline void HintExtraTerms(const Problem* pb, int x, int y, float4 plane, const float* weights) {
+  if (!pb->geometric && !(pb->w_pc > 0.0f)) return;
+  const float u = (float)x + 0.5f, v = (float)y + 0.5f;
+  const float depth = DepthFromPlane(pb->K, plane, u, v);
+  for (int j = 0; j < NUM_SOURCES; ++j) {
+    if (weights && !(weights[j] > 0.0f)) continue;
+    __global const float* sp = pb->src_params + j * SRC_PARAM_STRIDE;
+    __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
+    const int w = si[0], h = si[1];
+    if (pb->w_pc > 0.0f) {
+      float hom[9];
+      PlaneHomography(sp, plane, hom);
+      const float3 c = ApplyHomography(hom, u, v);
+      const int x0 = (int)clamp(c.x - 0.5f, 0.0f, (float)(w - 1));
+      const int y0 = (int)clamp(c.y - 0.5f, 0.0f, (float)(h - 1));
+      __global const float* lap = pb->laplacians + si[2] + y0 * w + x0;
+      CACHE_HINT(lap);
+      CACHE_HINT(lap + (y0 + 1 < h ? w : 0));
+    }
+    if (pb->geometric && depth > 0.0f) {
+      const float qz = fma(fma(sp[6], u, fma(sp[7], v, sp[8])), depth, sp[11]);
+      const float iq = 1.0f / qz;
+      const float us = fma(fma(sp[0], u, fma(sp[1], v, sp[2])), depth, sp[9]) * iq;
+      const float vs = fma(fma(sp[3], u, fma(sp[4], v, sp[5])), depth, sp[10]) * iq;
+      const int xs = (int)clamp(us, 0.0f, (float)(w - 1)), ys = (int)clamp(vs, 0.0f, (float)(h - 1));
+      CACHE_HINT(pb->src_depths + si[VIEW_INFO_EXTRA] + ys * w + xs);
+    }
+  }
+}
+
 // ACMP's planar prior (Xu & Tao, AAAI 2020), our formulation. A pixel with a prior plane
 // (n_p, d_p) scores hypothesis (n, d) as
 //   C' = C + PRIOR_WEIGHT * g(C) * (1 - exp(-E)),
@@ -133,6 +182,7 @@ inline float PriorAdjustedCost(const Problem* pb, const RefPatch* patch, int x, 
 inline float WeightedSourceSum(const Problem* pb, const RefPatch* patch, int x, int y,
                                float4 plane, const float* weights, float weight_sum, float bound,
                                uint* evals) {
+  HintExtraTerms(pb, x, y, plane, weights);
   float acc = 0.0f;
   for (int j = 0; j < NUM_SOURCES; ++j) {
     if (weights[j] > 0.0f) {

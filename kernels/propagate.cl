@@ -53,6 +53,7 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
       }
       continue;
     }
+    if (winner[d] >= 0) HintExtraTerms(&pb, x, y, plane, 0);
     for (int j = 0; j < NUM_SOURCES; ++j) {
       float c = COST_MAX, g = 0.0f;
       if (winner[d] >= 0) {
