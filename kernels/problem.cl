@@ -11,7 +11,7 @@
 // (WeightedCost, the propagation candidates, the init cost) goes through PriorAdjustedCost,
 // see PlanarPriorCost below.
 //
-// Defines: NUM_SOURCES; PLANAR_PRIOR (optional).
+// Defines: NUM_SOURCES; PLANAR_PRIOR (optional); CACHE_HINTS (optional: prefetch hints, CPUs).
 
 #define PHOTO_CONSISTENCY_CAP 2.0f
 
@@ -64,9 +64,10 @@ inline float ExtraCost(const Problem* pb, int x, int y, float4 plane, int j) {
 // the projected point), and on a CPU those reads miss the caches: perf put ~10 % of the full
 // method's photometric pass on the stall after the Laplacian read. Touching the lines of every
 // source before the sources are scored overlaps those misses with the window's samples. A hint
-// only: no value depends on it (the C++ twin has none), and without __builtin_prefetch (a
-// compiler that lacks it, e.g. not clang-based) it compiles to nothing.
-#if defined(__has_builtin)
+// only: no value depends on it (the C++ twin has none). The host defines CACHE_HINTS for CPU
+// devices (CacheHintOption, src/mvs/patch_match.cpp); elsewhere, or without __builtin_prefetch,
+// the hints compile to nothing.
+#if defined(CACHE_HINTS) && defined(__has_builtin)
 #if __has_builtin(__builtin_prefetch)
 #define CACHE_HINT(p) __builtin_prefetch(p)
 #endif

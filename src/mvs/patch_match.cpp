@@ -71,6 +71,10 @@ std::string DomainProgramOptions(const PatchMatchOptions& options, const std::st
   return s;
 }
 
+std::string CacheHintOption(const std::string& device_type) {
+  return device_type == "cpu" ? " -DCACHE_HINTS" : "";
+}
+
 std::string CorrectlyRoundedOption(const cl::Device& device) {
   try {
     const cl_device_fp_config config = device.getInfo<CL_DEVICE_SINGLE_FP_CONFIG>();

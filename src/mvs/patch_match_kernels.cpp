@@ -35,7 +35,8 @@ KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, 
   // Correctly rounded division and sqrt where the device has them: with the portable math of
   // kernels/common.cl every such device computes the same bits as the C++ reference.
   const std::string exact = CorrectlyRoundedOption(ctx.device());
-  cl::Program& program = ctx.Program(kPatchMatchFiles, PatchMatchProgramOptions(options, p.num_sources) + exact);
+  cl::Program& program = ctx.Program(
+      kPatchMatchFiles, PatchMatchProgramOptions(options, p.num_sources) + exact + CacheHintOption(ctx.info().type));
   init_ = ctx.Kernel(program, "InitHypotheses");
   update_ = ctx.Kernel(program, "CheckerboardUpdate");
   filter_ = ctx.Kernel(program, "CheckerboardMedianFilter");

@@ -24,6 +24,10 @@ std::string DomainProgramOptions(const PatchMatchOptions& options, const std::st
 // with the flag they round like the host's (and every other such device's).
 std::string CorrectlyRoundedOption(const cl::Device& device);
 
+// " -DCACHE_HINTS" for a CPU device (`device_type` "cpu"), else "": kernels/problem.cl then
+// prefetches the lines its one-pixel reads will need; values do not change.
+std::string CacheHintOption(const std::string& device_type);
+
 // Binds the arguments of kernels/domains.cl DomainArgmin except the colour (argument 8):
 // level-0 costs and labels, the boundary distances of up to 3 levels (per-level width, height
 // and offset into `boundaries`), and the winners buffer (8 ints per pixel).
