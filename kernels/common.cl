@@ -49,6 +49,26 @@ inline float PortableExp(float x) {
   return p * as_float(((int)n + 127) << 23);
 }
 
+// PortableExp on 8 lanes: the same operations lane by lane, so the same bits as 8 scalar calls;
+// the out-of-range lanes are selected at the end (their polynomial runs on a clamped x).
+inline float8 PortableExp8(float8 x) {
+  const float8 xc = clamp(x, -86.0f, 88.0f);  // NaN lanes become something finite here
+  const float8 n = rint(xc * 1.44269502f);
+  const float8 r = (xc - n * 0.693115234375f) - n * 3.19461833e-05f;
+  float8 p = (float8)(1.98412701e-04f);
+  p = p * r + 1.38888892e-03f;
+  p = p * r + 8.33333377e-03f;
+  p = p * r + 4.16666679e-02f;
+  p = p * r + 1.66666672e-01f;
+  p = p * r + 0.5f;
+  p = p * r + 1.0f;
+  p = p * r + 1.0f;
+  float8 e = p * as_float8((convert_int8(n) + 127) << 23);
+  e = select(e, (float8)(INFINITY), x > 88.0f);
+  e = select(e, (float8)(0.0f), x < -86.0f);
+  return select(e, x, isnan(x));
+}
+
 // (sin x, cos x) to a few ulps for |x| <= 1000: x = k pi/2 + r with |r| <= pi/4 (pi/2 in three
 // parts), Taylor series of sin r to r^9 and cos r to r^10, then the quadrant k mod 4.
 inline float2 PortableSinCos(float x) {

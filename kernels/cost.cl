@@ -166,14 +166,21 @@ inline void BuildRefPatch(__global const float* images, __global const int* info
     const int n = WindowLayout(b, patch->ox[level], patch->oy[level], dist);
     patch->count[level] = n;
     const float centre = SampleBilinear(image, w, h, u, v);
-    float sum_w = 0.0f;
+    // The bilateral exponents first, then their exp 8 at a time (PortableExp8, the same bits
+    // as PortableExp per sample; the scalar chain was most of this function's time), then the
+    // sum in sample order as before. Lanes past n are zeroed below.
+    float arg[NUM_SAMPLES_PADDED];
     for (int k = 0; k < n; ++k) {
       const float val = SampleBilinear(image, w, h, u + patch->ox[level][k], v + patch->oy[level][k]) - centre;
-      const float wgt = PortableExp(-dist[k] * spatial_scale - fabs(val) * color_scale);
       patch->value[level][k] = val;
-      patch->weight[level][k] = wgt;
-      sum_w += wgt;
+      arg[k] = -dist[k] * spatial_scale - fabs(val) * color_scale;
     }
+    for (int k = n; k < NUM_SAMPLES_PADDED; ++k) arg[k] = 0.0f;
+    for (int c = 0; c < (n + SAMPLE_LANES - 1) / SAMPLE_LANES; ++c) {
+      vstore8(PortableExp8(vload8(c, arg)), c, patch->weight[level]);
+    }
+    float sum_w = 0.0f;
+    for (int k = 0; k < n; ++k) sum_w += patch->weight[level][k];
     const float inv = 1.0f / sum_w;
     float mean = 0.0f, sq = 0.0f;
     for (int k = 0; k < n; ++k) {

@@ -17,6 +17,13 @@ __kernel void TestStream(uint seed_lo, uint seed_hi, uint view, uint iteration, 
   for (int k = 0; k < draws; ++k) out[i * draws + k] = NextUniform(&s);
 }
 
+// PortableExp8 on the 8 values of item i (BuildRefPatch's weights), and PortableExp on each.
+__kernel void TestExp(__global const float* x, __global float* out8, __global float* out1) {
+  const int i = get_global_id(0);
+  vstore8(PortableExp8(vload8(i, x)), i, out8);
+  for (int k = 0; k < 8; ++k) out1[8 * i + k] = PortableExp(x[8 * i + k]);
+}
+
 // Per item: h[9], ApplyHomography(h, uv) (3), DepthFromPlane (1), PlaneDistance back (1).
 __kernel void TestGeometry(float4 K, __global const float* src_params,
                            __global const float4* planes, __global const float2* uv,

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <iomanip>
 #include <random>
 #include <sstream>
@@ -18,6 +19,7 @@
 #include "mvs/pyramid.h"
 #include "mvs/reference/cost_reference.h"
 #include "mvs/reference/geometry_reference.h"
+#include "mvs/reference/math_reference.h"
 #include "mvs/reference/rng_reference.h"
 #include "mvs/reference/view_selection_reference.h"
 #include "mvs/source_params.h"
@@ -141,6 +143,48 @@ TEST(KernelBlocks, PhiloxAndStreamsAreBitExact) {
         ASSERT_LT(want, 1.0f);
       }
     }
+  }
+}
+
+// BuildRefPatch takes its bilateral weights from PortableExp8; it must give the bits of the
+// scalar PortableExp and of the twin lane by lane, including the range ends, 0, NaN, +-inf.
+TEST(KernelBlocks, PortableExpOnEightLanesIsTheScalarOne) {
+  std::vector<float> x = {-86.0f, std::nextafter(-86.0f, -100.0f), 88.0f, std::nextafter(88.0f, 100.0f),
+                          0.0f, -0.0f, std::nanf(""), -INFINITY, INFINITY, 1e-30f, -1e-30f, 0.5f, -0.5f,
+                          -0.34657359f, 0.34657359f, -1.0f};
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> wide(-100.0f, 100.0f), weights(-12.0f, 0.0f);
+  while (x.size() < 512) x.push_back(x.size() % 2 ? wide(rng) : weights(rng));
+  const int items = static_cast<int>(x.size()) / 8;
+  for (const DeviceInfo& device : test::TestDevices()) {
+    ocl::ClContext ctx(device);
+    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Buffer d_x = Upload(ctx, x);
+    cl::Buffer out8(ctx.context(), CL_MEM_WRITE_ONLY, x.size() * sizeof(float));
+    cl::Buffer out1(ctx.context(), CL_MEM_WRITE_ONLY, x.size() * sizeof(float));
+    cl::Kernel k = ctx.Kernel(program, "TestExp");
+    k.setArg(0, d_x);
+    k.setArg(1, out8);
+    k.setArg(2, out1);
+    ctx.Launch(k, cl::NDRange(items), cl::NDRange(1));
+    const auto v8 = Download<float>(ctx, out8, x.size());
+    const auto v1 = Download<float>(ctx, out1, x.size());
+    for (size_t i = 0; i < x.size(); ++i) {
+      const float want = reference::PortableExp(x[i]);
+      if (std::isnan(want)) {
+        EXPECT_TRUE(std::isnan(v8[i]) && std::isnan(v1[i])) << device.Id() << " x=" << x[i];
+        continue;
+      }
+      uint32_t a, b, c;
+      std::memcpy(&a, &v8[i], 4);
+      std::memcpy(&b, &v1[i], 4);
+      std::memcpy(&c, &want, 4);
+      ASSERT_EQ(a, c) << device.Id() << " PortableExp8 at x=" << x[i];
+      ASSERT_EQ(b, c) << device.Id() << " PortableExp at x=" << x[i];
+    }
+    EXPECT_EQ(v8[0], reference::PortableExp(-86.0f));
+    EXPECT_EQ(v8[1], 0.0f);
+    EXPECT_EQ(v8[3], INFINITY);
   }
 }
 
