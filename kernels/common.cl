@@ -30,6 +30,13 @@
 // compute the same bits; the builtins differ by a few ulps between PoCL, GPUs and libm, and
 // PatchMatch's argmins turn a few ulps into other winners.
 
+// e^r for |r| <= ln2 / 2: Horner's form of the Taylor series to r^7 (1/7!, 1/6!, ..., 1, 1), for
+// a float or a floatN r; one expression for PortableExp and PortableExp8, the same operations
+// in the same order as the twin's.
+#define EXP_TAYLOR7(r)                                                                        \
+  (((((((1.98412701e-04f * (r) + 1.38888892e-03f) * (r) + 8.33333377e-03f) * (r) +            \
+       4.16666679e-02f) * (r) + 1.66666672e-01f) * (r) + 0.5f) * (r) + 1.0f) * (r) + 1.0f)
+
 // e^x to ~2 ulps: x = n ln2 + r with |r| <= ln2 / 2 (ln2 split so that n * hi is exact), e^r by
 // its Taylor series to r^7 (remainder < 6e-9 relative), times 2^n from the exponent bits.
 // Below -86 the result is 0 (no subnormals: devices may flush them), NaN stays NaN.
@@ -38,15 +45,7 @@ inline float PortableExp(float x) {
   if (x > 88.0f) return INFINITY;
   const float n = rint(x * 1.44269502f);
   const float r = (x - n * 0.693115234375f) - n * 3.19461833e-05f;
-  float p = 1.98412701e-04f;  // 1/7!
-  p = p * r + 1.38888892e-03f;
-  p = p * r + 8.33333377e-03f;
-  p = p * r + 4.16666679e-02f;
-  p = p * r + 1.66666672e-01f;
-  p = p * r + 0.5f;
-  p = p * r + 1.0f;
-  p = p * r + 1.0f;
-  return p * as_float(((int)n + 127) << 23);
+  return EXP_TAYLOR7(r) * as_float(((int)n + 127) << 23);
 }
 
 // PortableExp on 8 lanes: the same operations lane by lane, so the same bits as 8 scalar calls;
@@ -55,15 +54,7 @@ inline float8 PortableExp8(float8 x) {
   const float8 xc = clamp(x, -86.0f, 88.0f);  // NaN lanes become something finite here
   const float8 n = rint(xc * 1.44269502f);
   const float8 r = (xc - n * 0.693115234375f) - n * 3.19461833e-05f;
-  float8 p = (float8)(1.98412701e-04f);
-  p = p * r + 1.38888892e-03f;
-  p = p * r + 8.33333377e-03f;
-  p = p * r + 4.16666679e-02f;
-  p = p * r + 1.66666672e-01f;
-  p = p * r + 0.5f;
-  p = p * r + 1.0f;
-  p = p * r + 1.0f;
-  float8 e = p * as_float8((convert_int8(n) + 127) << 23);
+  float8 e = EXP_TAYLOR7(r) * as_float8((convert_int8(n) + 127) << 23);
   e = select(e, (float8)(INFINITY), x > 88.0f);
   e = select(e, (float8)(0.0f), x < -86.0f);
   return select(e, x, isnan(x));
