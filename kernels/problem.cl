@@ -72,14 +72,14 @@ inline float ExtraCost(const Problem* pb, int x, int y, float4 plane, int j) {
 #define CACHE_HINT(p) __builtin_prefetch(p)
 #endif
 #endif
-#ifndef CACHE_HINT
-#define CACHE_HINT(p) ((void)(p))
-#endif
 
 // The lines ExtraCost(pb, x, y, plane, j) will read, for every source j with weights[j] > 0
 // (weights 0: every source). The positions are computed as SourcePhotoConsistency and
 // GeometricCost compute them, clamped into the image so no hint points outside a buffer.
 inline void HintExtraTerms(const Problem* pb, int x, int y, float4 plane, const float* weights) {
+#ifndef CACHE_HINT
+  (void)pb; (void)x; (void)y; (void)plane; (void)weights;  // no hints: nothing to compute
+#else
   if (!pb->geometric && !(pb->w_pc > 0.0f)) return;
   const float u = (float)x + 0.5f, v = (float)y + 0.5f;
   const float depth = DepthFromPlane(pb->K, plane, u, v);
@@ -107,6 +107,7 @@ inline void HintExtraTerms(const Problem* pb, int x, int y, float4 plane, const 
       CACHE_HINT(pb->src_depths + si[VIEW_INFO_EXTRA] + ys * w + xs);
     }
   }
+#endif
 }
 
 // ACMP's planar prior (Xu & Tao, AAAI 2020), our formulation. A pixel with a prior plane
