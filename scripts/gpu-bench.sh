@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The performance benchmark on a machine with an NVIDIA OpenCL device (issue 7): builds
-# bench_suite and cross_device (Release, into build-gpu/), lists the OpenCL devices, runs
+# bench_suite, bench_domains and cross_device (Release, into build-gpu/), lists the OpenCL devices, runs
 # bench/bench_suite (temple, walnut, 1-megapixel synthetic scene: per stage and per kernel wall
 # and device time, evaluations/s, GFLOP/s against the measured peak, host RSS, device bytes) on
-# the GPU, then bench/cross_device (--configs defaults) on every pair of devices present, like
+# the GPU, bench/bench_domains (the load-balanced and the serial domain search), then
+# bench/cross_device (--configs defaults) on every pair of devices present, like
 # scripts/gpu-check.sh (which also runs the sd-mvs configuration and the kernel tests).
 # Meant to finish in under 8 minutes on a 16-core H100 machine; not yet run on one (no GPU was
 # lent when it was written): check the stamps of the first run.
@@ -57,7 +58,7 @@ jobs="$(sdmvs_build_jobs)"
 stamp "configure + build ($jobs jobs) into $build"
 if ! cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DSDMVS_BUILD_TESTS=ON \
       -DSDMVS_BUILD_BENCH=ON "${launcher[@]}" > "$log/configure.log" 2>&1 ||
-   ! cmake --build "$build" --target bench_suite cross_device -j"$jobs" > "$log/build.log" 2>&1; then
+   ! cmake --build "$build" --target bench_suite bench_domains cross_device -j"$jobs" > "$log/build.log" 2>&1; then
   tail -30 "$log/configure.log" "$log/build.log" 2>/dev/null
   stamp "build FAILED (logs in $log)"
   exit 1
@@ -82,6 +83,16 @@ rc=$?
 cat "$log/suite_table.txt"
 if [ "$rc" -ne 0 ]; then status=$rc; stamp "bench_suite exit $rc"; fi
 rm -rf "$log/scratch"
+
+# The domain search both ways (load-balanced work-group argmin, serial per-pixel scan): `auto`
+# picks the first on GPUs, the second on CPUs (bench/README.md, bench_domains).
+domain_args=(--device "$device")
+if [ "$small" -eq 1 ]; then domain_args+=(--width 160 --height 120 --repeats 2); fi
+stamp "bench_domains ${domain_args[*]}"
+"$build/bench_domains" "${domain_args[@]}" > "$log/domains.jsonl" 2> "$log/domains.log"
+rc=$?
+cat "$log/domains.jsonl"
+if [ "$rc" -ne 0 ]; then status=$rc; stamp "bench_domains exit $rc"; fi
 
 if [ "$cross" -eq 1 ]; then
   cross_args=(--output "$log/cross_scratch" --configs defaults)
