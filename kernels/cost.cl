@@ -310,17 +310,25 @@ inline float SourceCost(const RefPatch* patch, int x, int y, float4 plane,
 // the chain through camera coordinates (eight). The third coordinates are X_s.z and X_r.z, so
 // "in front of the camera" is tested on them. Products and sums are fused multiply-adds (the
 // C++ twin uses std::fma).
+// The reference pixel (u, v) at `depth` in source pixels: (u_s, v_s, X_s.z) from
+// K_s X_s = B (u, v, 1) depth + k; u_s and v_s are not finite when X_s.z is 0. Shared by
+// GeometricCost and its cache hint (problem.cl).
+inline float3 ProjectToSource(__global const float* sp, float u, float v, float depth) {
+  const float qz = fma(fma(sp[6], u, fma(sp[7], v, sp[8])), depth, sp[11]);
+  const float iq = 1.0f / qz;
+  return (float3)(fma(fma(sp[0], u, fma(sp[1], v, sp[2])), depth, sp[9]) * iq,
+                  fma(fma(sp[3], u, fma(sp[4], v, sp[5])), depth, sp[10]) * iq, qz);
+}
+
 inline float GeometricCost(float4 Kr, int x, int y, float4 plane, __global const float* sp,
                            __global const float* src_depth, int src_width, int src_height,
                            float max_cost) {
   const float u = (float)x + 0.5f, v = (float)y + 0.5f;
   const float depth = DepthFromPlane(Kr, plane, u, v);
   if (!(depth > 0.0f)) return max_cost;
-  const float qz = fma(fma(sp[6], u, fma(sp[7], v, sp[8])), depth, sp[11]);
-  if (!(qz > 0.0f)) return max_cost;
-  const float iq = 1.0f / qz;
-  const float us = fma(fma(sp[0], u, fma(sp[1], v, sp[2])), depth, sp[9]) * iq;
-  const float vs = fma(fma(sp[3], u, fma(sp[4], v, sp[5])), depth, sp[10]) * iq;
+  const float3 q = ProjectToSource(sp, u, v, depth);
+  if (!(q.z > 0.0f)) return max_cost;
+  const float us = q.x, vs = q.y;
   if (!(us >= 0.0f) || !(us < (float)src_width) || !(vs >= 0.0f) || !(vs < (float)src_height)) {
     return max_cost;
   }

@@ -99,11 +99,8 @@ inline void HintExtraTerms(const Problem* pb, int x, int y, float4 plane, const 
       CACHE_HINT(lap + (y0 + 1 < h ? w : 0));
     }
     if (pb->geometric && depth > 0.0f) {
-      const float qz = fma(fma(sp[6], u, fma(sp[7], v, sp[8])), depth, sp[11]);
-      const float iq = 1.0f / qz;
-      const float us = fma(fma(sp[0], u, fma(sp[1], v, sp[2])), depth, sp[9]) * iq;
-      const float vs = fma(fma(sp[3], u, fma(sp[4], v, sp[5])), depth, sp[10]) * iq;
-      const int xs = (int)clamp(us, 0.0f, (float)(w - 1)), ys = (int)clamp(vs, 0.0f, (float)(h - 1));
+      const float3 q = ProjectToSource(sp, u, v, depth);
+      const int xs = (int)clamp(q.x, 0.0f, (float)(w - 1)), ys = (int)clamp(q.y, 0.0f, (float)(h - 1));
       CACHE_HINT(pb->src_depths + si[VIEW_INFO_EXTRA] + ys * w + xs);
     }
   }
