@@ -23,6 +23,18 @@
 
 #define COST_MAX 2.0f
 
+// Small per-(plane, source) helpers that PoCL's inliner leaves as calls (perf showed the call
+// and the traffic of their pointer arguments as a few percent of a pass) are forced inline.
+// Inlining changes no value.
+#if defined(__has_attribute)
+#if __has_attribute(always_inline)
+#define FORCE_INLINE inline __attribute__((always_inline))
+#endif
+#endif
+#ifndef FORCE_INLINE
+#define FORCE_INLINE inline
+#endif
+
 // ---------------------------------------------------------------------------------------------
 // Portable math: exp, sin/cos and the vector helpers from IEEE-754 +, -, *, /, sqrt and rint
 // only, so that (with no contraction and correctly rounded division and sqrt, see

@@ -216,16 +216,33 @@ inline void BuildRefPatch(__global const float* images, __global const int* info
   }
 }
 
-// Bilateral NCC cost at one level of the plane whose level-0 homography is h, at reference
-// pixel (x, y), against the source level image `src` (src_width x src_height). COST_MAX when
+// One plane hypothesis seen from one source: its level-0 homography and the reference pixel
+// centre (x + 0.5, y + 0.5) through it, (u', v', w) as ApplyHomography returns it. The NCC at
+// every level, C_pc and the cache hints all start from these, so they are computed once per
+// (plane, source) instead of once per user (three homographies and up to four centre
+// projections before; the same operations, so the same bits).
+typedef struct {
+  float h[9];
+  float3 centre;
+} PlaneInSource;
+
+inline void ProjectPlaneInSource(__global const float* sp, float4 plane, int x, int y,
+                                 PlaneInSource* view) {
+  PlaneHomography(sp, plane, view->h);
+  view->centre = ApplyHomography(view->h, (float)x + 0.5f, (float)y + 0.5f);
+}
+
+// Bilateral NCC cost at one level of the plane `view` (its level-0 homography and projected
+// pixel centre), against the source level image `src` (src_width x src_height). COST_MAX when
 // the pixel projects outside the source or behind it, or either window is (almost) flat.
-inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, const float* h,
+inline float BilateralNccCost(const RefPatch* patch, int level, const PlaneInSource* view,
                               __global const float* src, int src_width, int src_height) {
   // A flat reference window costs COST_MAX whatever the source shows: decided before sampling
   // (the same value as testing it last; the temple's black background is ~20 % such pixels).
   if (patch->var[level] < MIN_REF_VARIANCE) return COST_MAX;
   const float down = 1.0f / (float)(1 << level);
-  const float3 c = ApplyHomography(h, (float)x + 0.5f, (float)y + 0.5f);
+  const float* h = view->h;
+  const float3 c = view->centre;
   const float cu = c.x * down, cv = c.y * down;
   if (!(c.z > 0.0f) || !(cu >= 0.0f) || !(cu < (float)src_width) || !(cv >= 0.0f) ||
       !(cv < (float)src_height)) {
@@ -287,17 +304,22 @@ inline float BilateralNccCost(const RefPatch* patch, int level, int x, int y, co
 }
 
 // Photometric cost C_ms of `plane` at (x, y) against source j: the mean over the pixel's
-// levels (patch->scales).
+// levels (patch->scales). `view`: the plane already projected into j (ProjectPlaneInSource),
+// or 0 to project it here; only a matchable pixel needs it (an unmatchable one costs COST_MAX
+// at every level before anything is projected).
 // view_info holds the reference's block first, then source j's at j + 1.
 inline float SourceCost(const RefPatch* patch, int x, int y, float4 plane,
                         __global const float* src_params, __global const int* view_info,
-                        __global const float* images, int j) {
-  float h[9];
-  if (patch->matchable) PlaneHomography(src_params + j * SRC_PARAM_STRIDE, plane, h);
+                        __global const float* images, int j, const PlaneInSource* view) {
+  PlaneInSource own;
+  if (!view && patch->matchable) {
+    ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, plane, x, y, &own);
+    view = &own;
+  }
   __global const int* si = view_info + (j + 1) * VIEW_INFO_STRIDE;
   float sum = 0.0f;
   for (int level = 0; level < patch->scales; ++level) {
-    sum += BilateralNccCost(patch, level, x, y, h, images + si[3 * level + 2], si[3 * level],
+    sum += BilateralNccCost(patch, level, view, images + si[3 * level + 2], si[3 * level],
                             si[3 * level + 1]);
   }
   return sum * (1.0f / (float)patch->scales);

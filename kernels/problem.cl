@@ -33,29 +33,36 @@ typedef struct {
   __global const float4* priors;     // PLANAR_PRIOR: per pixel (n, depth), depth 0 = no prior
 } Problem;
 
-inline float SourceGeometricCost(const Problem* pb, int x, int y, float4 plane, int j) {
+FORCE_INLINE float SourceGeometricCost(const Problem* pb, int x, int y, float4 plane, int j) {
   __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
   return GeometricCost(pb->K, x, y, plane, pb->src_params + j * SRC_PARAM_STRIDE,
                        pb->src_depths + si[VIEW_INFO_EXTRA], si[0], si[1], pb->geom_max_cost);
 }
 
-// C_pc of `plane` at (x, y) against source j.
-inline float SourcePhotoConsistency(const Problem* pb, int x, int y, float4 plane, int j) {
-  float h[9];
-  PlaneHomography(pb->src_params + j * SRC_PARAM_STRIDE, plane, h);
-  const float3 c = ApplyHomography(h, (float)x + 0.5f, (float)y + 0.5f);
+// C_pc at (x, y) against source j of the plane whose projected pixel centre there is `centre`
+// (PlaneInSource.centre).
+FORCE_INLINE float SourcePhotoConsistencyAt(const Problem* pb, int x, int y, float3 centre, int j) {
   __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
-  if (!(c.z > 0.0f)) return PHOTO_CONSISTENCY_CAP;
-  const float ls = SampleBilinear(pb->laplacians + si[2], si[0], si[1], c.x, c.y);
+  if (!(centre.z > 0.0f)) return PHOTO_CONSISTENCY_CAP;
+  const float ls = SampleBilinear(pb->laplacians + si[2], si[0], si[1], centre.x, centre.y);
   const float lr = pb->laplacians[pb->view_info[2] + y * pb->width + x];
   return fmin(fabs(ls - lr) * (1.0f / 255.0f), PHOTO_CONSISTENCY_CAP);
 }
 
-// The terms of C_ag,j besides w_ms C_ms,j.
-inline float ExtraCost(const Problem* pb, int x, int y, float4 plane, int j) {
+// C_pc of `plane` at (x, y) against source j.
+inline float SourcePhotoConsistency(const Problem* pb, int x, int y, float4 plane, int j) {
+  PlaneInSource view;
+  ProjectPlaneInSource(pb->src_params + j * SRC_PARAM_STRIDE, plane, x, y, &view);
+  return SourcePhotoConsistencyAt(pb, x, y, view.centre, j);
+}
+
+// The terms of C_ag,j besides w_ms C_ms,j. `view`: the plane projected into source j, read
+// only when w_pc > 0 (ProjectIntoSources provides it then).
+FORCE_INLINE float ExtraCost(const Problem* pb, int x, int y, float4 plane,
+                             const PlaneInSource* view, int j) {
   float extra = 0.0f;
   if (pb->geometric) extra += pb->geom_weight * SourceGeometricCost(pb, x, y, plane, j);
-  if (pb->w_pc > 0.0f) extra += pb->w_pc * SourcePhotoConsistency(pb, x, y, plane, j);
+  if (pb->w_pc > 0.0f) extra += pb->w_pc * SourcePhotoConsistencyAt(pb, x, y, view->centre, j);
   return extra;
 }
 
@@ -73,27 +80,33 @@ inline float ExtraCost(const Problem* pb, int x, int y, float4 plane, int j) {
 #endif
 #endif
 
-// The lines ExtraCost(pb, x, y, plane, j) will read, for every source j with weights[j] > 0
-// (weights 0: every source). The positions are computed as SourcePhotoConsistency and
-// GeometricCost compute them, clamped into the image so no hint points outside a buffer.
-inline void HintExtraTerms(const Problem* pb, int x, int y, float4 plane, const float* weights) {
-#ifndef CACHE_HINT
-  (void)pb; (void)x; (void)y; (void)plane; (void)weights;  // no hints: nothing to compute
-#else
-  if (!pb->geometric && !(pb->w_pc > 0.0f)) return;
+// Before the sources scored under `weights` (0: every source) are scored: where C_pc is on,
+// projects `plane` into each of them once (views[j]) for both the NCC and C_pc, and returns
+// views; otherwise returns 0 and SourceCost projects per source itself (an array filled ahead
+// cost the default method 4 % of its photometric pass). With CACHE_HINT it also touches the
+// lines ExtraCost will read: the Laplacian pair at the projected centre (clamped into the
+// image, so no hint points outside a buffer) and, in geometric passes, the source depth at
+// the projected point as GeometricCost computes it.
+inline const PlaneInSource* ProjectIntoSources(const Problem* pb, int x, int y, float4 plane,
+                                               const float* weights, PlaneInSource* views) {
+  const bool share = pb->w_pc > 0.0f;
+#ifdef CACHE_HINT
+  if (!share && !pb->geometric) return 0;
   const float u = (float)x + 0.5f, v = (float)y + 0.5f;
-  const float depth = DepthFromPlane(pb->K, plane, u, v);
+  const float depth = pb->geometric ? DepthFromPlane(pb->K, plane, u, v) : 0.0f;
+#else
+  if (!share) return 0;
+#endif
   for (int j = 0; j < NUM_SOURCES; ++j) {
     if (weights && !(weights[j] > 0.0f)) continue;
     __global const float* sp = pb->src_params + j * SRC_PARAM_STRIDE;
+    if (share) ProjectPlaneInSource(sp, plane, x, y, &views[j]);
+#ifdef CACHE_HINT
     __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
     const int w = si[0], h = si[1];
-    if (pb->w_pc > 0.0f) {
-      float hom[9];
-      PlaneHomography(sp, plane, hom);
-      const float3 c = ApplyHomography(hom, u, v);
-      const int x0 = (int)clamp(c.x - 0.5f, 0.0f, (float)(w - 1));
-      const int y0 = (int)clamp(c.y - 0.5f, 0.0f, (float)(h - 1));
+    if (share) {
+      const int x0 = (int)clamp(views[j].centre.x - 0.5f, 0.0f, (float)(w - 1));
+      const int y0 = (int)clamp(views[j].centre.y - 0.5f, 0.0f, (float)(h - 1));
       __global const float* lap = pb->laplacians + si[2] + y0 * w + x0;
       CACHE_HINT(lap);
       CACHE_HINT(lap + (y0 + 1 < h ? w : 0));
@@ -103,9 +116,13 @@ inline void HintExtraTerms(const Problem* pb, int x, int y, float4 plane, const 
       const int xs = (int)clamp(q.x, 0.0f, (float)(w - 1)), ys = (int)clamp(q.y, 0.0f, (float)(h - 1));
       CACHE_HINT(pb->src_depths + si[VIEW_INFO_EXTRA] + ys * w + xs);
     }
-  }
 #endif
+  }
+  return share ? views : 0;
 }
+
+// Source j's entry of what ProjectIntoSources returned (0 stays 0).
+inline const PlaneInSource* ViewOf(const PlaneInSource* views, int j) { return views ? views + j : 0; }
 
 // ACMP's planar prior (Xu & Tao, AAAI 2020), our formulation. A pixel with a prior plane
 // (n_p, d_p) scores hypothesis (n, d) as
@@ -181,12 +198,15 @@ inline float PriorAdjustedCost(const Problem* pb, const RefPatch* patch, int x, 
 inline float WeightedSourceSum(const Problem* pb, const RefPatch* patch, int x, int y,
                                float4 plane, const float* weights, float weight_sum, float bound,
                                uint* evals) {
-  HintExtraTerms(pb, x, y, plane, weights);
+  PlaneInSource storage[NUM_SOURCES];
+  const PlaneInSource* views = ProjectIntoSources(pb, x, y, plane, weights, storage);
   float acc = 0.0f;
   for (int j = 0; j < NUM_SOURCES; ++j) {
     if (weights[j] > 0.0f) {
-      const float c = pb->w_ms * SourceCost(patch, x, y, plane, pb->src_params, pb->view_info, pb->images, j) +
-                      ExtraCost(pb, x, y, plane, j);
+      const PlaneInSource* view = ViewOf(views, j);
+      const float c = pb->w_ms * SourceCost(patch, x, y, plane, pb->src_params, pb->view_info,
+                                            pb->images, j, view) +
+                      ExtraCost(pb, x, y, plane, view, j);
       acc += weights[j] * c;
       *evals += (uint)patch->matchable;
       if (acc / weight_sum >= bound) break;

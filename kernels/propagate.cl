@@ -53,12 +53,13 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
       }
       continue;
     }
-    if (winner[d] >= 0) HintExtraTerms(&pb, x, y, plane, 0);
+    PlaneInSource storage[NUM_SOURCES];
+    const PlaneInSource* views = winner[d] >= 0 ? ProjectIntoSources(&pb, x, y, plane, 0, storage) : 0;
     for (int j = 0; j < NUM_SOURCES; ++j) {
       float c = COST_MAX, g = 0.0f;
       if (winner[d] >= 0) {
-        c = SourceCost(&patch, x, y, plane, src_params, view_info, images, j);
-        g = ExtraCost(&pb, x, y, plane, j);
+        c = SourceCost(&patch, x, y, plane, src_params, view_info, images, j, ViewOf(views, j));
+        g = ExtraCost(&pb, x, y, plane, ViewOf(views, j), j);
         evals += (uint)patch.matchable;
       }
       photo[d * NUM_SOURCES + j] = c;

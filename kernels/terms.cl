@@ -19,9 +19,11 @@ __kernel void ExportCostTerms(PROBLEM_ARGS, __global const float4* planes,
   int n = 0;
   for (int j = 0; j < NUM_SOURCES; ++j) {
     if (bits != 0u && !((bits >> j) & 1u)) continue;
-    ms += SourceCost(&patch, x, y, plane, src_params, view_info, images, j);
+    PlaneInSource view;
+    ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, plane, x, y, &view);
+    ms += SourceCost(&patch, x, y, plane, src_params, view_info, images, j, &view);
     if (geometric) rp += SourceGeometricCost(&pb, x, y, plane, j);
-    pc += SourcePhotoConsistency(&pb, x, y, plane, j);
+    pc += SourcePhotoConsistencyAt(&pb, x, y, view.centre, j);
     ++n;
   }
   const float inv = 1.0f / (float)max(n, 1);

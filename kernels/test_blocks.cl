@@ -57,7 +57,7 @@ __kernel void TestCosts(__global const float* images, float4 K, __global const f
   RefPatch patch;
   BuildRefPatch(images, view_info, boundaries, pixels[i].x, pixels[i].y, &patch);
   out[2 * i] = SourceCost(&patch, pixels[i].x, pixels[i].y, planes[i], src_params, view_info,
-                          images, 0);
+                          images, 0, 0);
   __global const int* si = view_info + VIEW_INFO_STRIDE;
   out[2 * i + 1] = GeometricCost(K, pixels[i].x, pixels[i].y, planes[i], src_params,
                                  src_depths + si[VIEW_INFO_EXTRA], si[0], si[1], geom_max_cost);
