@@ -179,6 +179,48 @@ CANDIDATE_INLINE int2 DomainPartOffset(const DomainPart* part, int k) {
   return ToLevelZero(o, part->level);
 }
 
+// Candidates [first, first + count) of the branch ending at e, at `level`, around (x, y),
+// folded into (*best_cost, *best) in candidate order (the first lowest cost wins, as in the
+// scalar scan). The offsets are computed eight at a time: BranchOffset then ToLevelZero with
+// the same operations per lane (the division is correctly rounded on either path, and this
+// file is compiled without contraction), so every lane holds the scalar path's offset. perf
+// put most of the serial scan's time in the per-candidate offset arithmetic, one division
+// each, not in the two reads.
+inline void ScanBranch(const DomainImage* img, __global const float* costs, float2 e, int first,
+                       int count, int level, int x, int y, ushort label, float* best_cost,
+                       int* best) {
+  const bool horizontal = fabs(e.x) >= fabs(e.y);
+  const float major_len = horizontal ? fabs(e.x) : fabs(e.y);
+  const float minor_end = horizontal ? e.y : e.x;
+  const int major_sign = (horizontal ? e.x : e.y) < 0.0f ? -1 : 1;
+  const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
+  for (int base = 0; base < count; base += 8) {
+    const int8 odd = 2 * ((int8)(first + base) + lane) + 1;
+    const int8 minor = convert_int8(rint(convert_float8(odd) * minor_end / major_len));
+    const int8 major = odd * major_sign;
+    int8 qx = (horizontal ? major : minor) << level;
+    int8 qy = (horizontal ? minor : major) << level;
+    const int8 same_colour = ((qx + qy) & 1) == 0;
+    const int8 x_major = abs(qx) >= abs(qy);
+    qx += select((int8)0, select((int8)1, (int8)-1, qx < 0), same_colour & x_major);
+    qy += select((int8)0, select((int8)1, (int8)-1, qy < 0), same_colour & ~x_major);
+    const int8 xx = (int8)x + qx, yy = (int8)y + qy;
+    const int8 inside = xx >= 0 & xx < img->width & yy >= 0 & yy < img->height;
+    int index[8];
+    vstore8(select((int8)-1, yy * img->width + xx, inside), 0, index);
+    const int lanes = min(8, count - base);
+    for (int l = 0; l < lanes; ++l) {
+      const int c = index[l];
+      if (c < 0 || img->labels[c] != label) continue;
+      const float v = costs[c];
+      if (v < *best_cost) {
+        *best_cost = v;
+        *best = c;
+      }
+    }
+  }
+}
+
 #else  // PROPAGATION_ACMMP
 
 inline DomainPart MakeDomainPart(const float2* ends, int d, int level) {
@@ -273,6 +315,14 @@ __kernel void DomainArgmin(DOMAIN_ARGS) {
     float best_cost = FLT_MAX;
     for (int level = 0; level < PROP_SCALES; ++level) {
       const DomainPart part = parts[level * NUM_DOMAINS + d];
+#ifdef PROPAGATION_DEFORMED
+      // DomainPartOffset's order: the own branch's candidates from own_start, then the first
+      // opp_take of the opposite branch.
+      ScanBranch(&img, costs, part.own_end, part.own_start, part.own_n - part.own_start,
+                 part.level, x, y, label, &best_cost, &best);
+      ScanBranch(&img, costs, part.opp_end, 0, part.opp_take, part.level, x, y, label,
+                 &best_cost, &best);
+#else
       const int n = DomainPartCount(&part);
       for (int k = 0; k < n; ++k) {
         const int c = CandidatePixel(&img, &part, k, x, y, label);
@@ -283,6 +333,7 @@ __kernel void DomainArgmin(DOMAIN_ARGS) {
           best = c;
         }
       }
+#endif
     }
     winners[NUM_DOMAINS * center + d] = best;
   }
