@@ -194,6 +194,8 @@ inline void ScanBranch(const DomainImage* img, __global const float* costs, floa
   const float minor_end = horizontal ? e.y : e.x;
   const int major_sign = (horizontal ? e.x : e.y) < 0.0f ? -1 : 1;
   const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
+  float low = *best_cost;  // kept in registers across the lanes, stored once at the end
+  int winner = *best;
   for (int base = 0; base < count; base += 8) {
     const int8 odd = 2 * ((int8)(first + base) + lane) + 1;
     const int8 minor = convert_int8(rint(convert_float8(odd) * minor_end / major_len));
@@ -213,12 +215,14 @@ inline void ScanBranch(const DomainImage* img, __global const float* costs, floa
       const int c = index[l];
       if (c < 0 || img->labels[c] != label) continue;
       const float v = costs[c];
-      if (v < *best_cost) {
-        *best_cost = v;
-        *best = c;
+      if (v < low) {
+        low = v;
+        winner = c;
       }
     }
   }
+  *best_cost = low;
+  *best = winner;
 }
 
 #else  // PROPAGATION_ACMMP
