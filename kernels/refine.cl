@@ -83,22 +83,47 @@ inline void RefineGipuma(const Problem* pb, const RefPatch* patch, int x, int y,
 
 // [min, max] of the current depths at the patch samples scaled to `level`, read at pixels of
 // the other colour. Falls back to [d, d] when no sample is inside the image.
+// Eight samples at a time: positions and DepthFromPlane's operations per lane as in the scalar
+// form (correctly rounded divisions, no contraction), and fmin / fmax do not depend on the
+// order, so the interval is the scalar one bit for bit (C++ twin:
+// reference::PatchDepthInterval). perf put 6 % of a full-method photometric pass here, most
+// of it the three divisions per sample.
 inline float2 PatchDepthInterval(const Problem* pb, const RefPatch* patch,
                                  __global const float4* planes, int x, int y, int level,
                                  float depth) {
-  float lo = depth, hi = depth;
+  float8 lo = (float8)(depth), hi = (float8)(depth);
   const float scale = (float)(1 << level);
-  for (int k = 0; k < patch->count[0]; ++k) {
-    int xx = x + (int)rint(patch->ox[0][k] * scale);
-    const int yy = y + (int)rint(patch->oy[0][k] * scale);
-    if (((xx + yy) & 1) == ((x + y) & 1)) xx += xx + 1 < pb->width ? 1 : -1;
-    if (xx < 0 || xx >= pb->width || yy < 0 || yy >= pb->height) continue;
-    const float d = DepthFromPlane(pb->K, planes[yy * pb->width + xx], (float)xx + 0.5f, (float)yy + 0.5f);
-    if (!DepthInRange(pb, d)) continue;
-    lo = fmin(lo, d);
-    hi = fmax(hi, d);
+  const int count = patch->count[0];
+  const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
+  for (int base = 0; base < count; base += 8) {
+    int8 xx = (int8)x + convert_int8(rint(vload8(0, patch->ox[0] + base) * scale));
+    const int8 yy = (int8)y + convert_int8(rint(vload8(0, patch->oy[0] + base) * scale));
+    const int8 own_colour = ((xx + yy) & 1) == ((x + y) & 1);
+    xx += select((int8)0, select((int8)-1, (int8)1, xx + 1 < pb->width), own_colour);
+    const int8 inside = lane + base < count & xx >= 0 & xx < pb->width & yy >= 0 & yy < pb->height;
+    int index[8], use[8];
+    vstore8(yy * pb->width + xx, 0, index);
+    vstore8(inside, 0, use);
+    float nx[8], ny[8], nz[8], nd[8];
+    for (int l = 0; l < 8; ++l) {
+      // Lanes outside the image or past the samples read a plane whose depth is rejected below.
+      const float4 p = use[l] ? planes[index[l]] : (float4)(0.0f, 0.0f, 1.0f, 0.0f);
+      nx[l] = p.x;
+      ny[l] = p.y;
+      nz[l] = p.z;
+      nd[l] = p.w;
+    }
+    const float8 rx = (convert_float8(xx) + 0.5f - pb->K.z) / pb->K.x;
+    const float8 ry = (convert_float8(yy) + 0.5f - pb->K.w) / pb->K.y;
+    const float8 denom = vload8(0, nx) * rx + vload8(0, ny) * ry + vload8(0, nz) * 1.0f;
+    const float8 d = -vload8(0, nd) / denom;
+    const int8 keep = inside & d >= pb->depth_min & d <= pb->depth_max;
+    lo = select(lo, fmin(lo, d), keep);
+    hi = select(hi, fmax(hi, d), keep);
   }
-  return (float2)(lo, hi);
+  const float4 lo4 = fmin(lo.lo, lo.hi), hi4 = fmax(hi.lo, hi.hi);
+  const float2 lo2 = fmin(lo4.lo, lo4.hi), hi2 = fmax(hi4.lo, hi4.hi);
+  return (float2)(fmin(lo2.x, lo2.y), fmax(hi2.x, hi2.y));
 }
 
 inline void RefineSpherical(const Problem* pb, const RefPatch* patch,
