@@ -342,11 +342,12 @@ inline float3 ProjectToSource(__global const float* sp, float u, float v, float 
                   fma(fma(sp[3], u, fma(sp[4], v, sp[5])), depth, sp[10]) * iq, qz);
 }
 
-inline float GeometricCost(float4 Kr, int x, int y, float4 plane, __global const float* sp,
-                           __global const float* src_depth, int src_width, int src_height,
-                           float max_cost) {
-  const float u = (float)x + 0.5f, v = (float)y + 0.5f;
-  const float depth = DepthFromPlane(Kr, plane, u, v);
+// GeometricCost of a plane whose depth at the pixel centre (u, v) is `depth` (DepthFromPlane):
+// the depth is the same for every source, so the callers that score one plane against all of
+// them compute it once.
+inline float GeometricCostAtDepth(float u, float v, float depth, __global const float* sp,
+                                  __global const float* src_depth, int src_width,
+                                  int src_height, float max_cost) {
   if (!(depth > 0.0f)) return max_cost;
   const float3 q = ProjectToSource(sp, u, v, depth);
   if (!(q.z > 0.0f)) return max_cost;
@@ -363,4 +364,12 @@ inline float GeometricCost(float4 Kr, int x, int y, float4 plane, __global const
   const float vb = fma(fma(sp[19], us, fma(sp[20], vs, sp[21])), ds, -sp[26]) * iw;
   const float err = sqrt((u - ub) * (u - ub) + (v - vb) * (v - vb));
   return fmin(err, max_cost);
+}
+
+inline float GeometricCost(float4 Kr, int x, int y, float4 plane, __global const float* sp,
+                           __global const float* src_depth, int src_width, int src_height,
+                           float max_cost) {
+  const float u = (float)x + 0.5f, v = (float)y + 0.5f;
+  return GeometricCostAtDepth(u, v, DepthFromPlane(Kr, plane, u, v), sp, src_depth, src_width,
+                              src_height, max_cost);
 }

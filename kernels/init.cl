@@ -43,12 +43,13 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
   BuildRefPatch(images, view_info, boundaries, x, y, &patch);
   float c[NUM_SOURCES];
   int valid = 0;
+  const float plane_depth = PlaneDepthForTerms(&pb, x, y, plane);
   PlaneInSource storage[NUM_SOURCES];
-  const PlaneInSource* views = ProjectIntoSources(&pb, x, y, plane, 0, storage);
+  const PlaneInSource* views = ProjectIntoSources(&pb, x, y, plane, plane_depth, 0, storage);
   for (int j = 0; j < NUM_SOURCES; ++j) {
     const float ms = SourceCost(&patch, x, y, plane, src_params, view_info, images, j, ViewOf(views, j));
     if (ms < COST_MAX) ++valid;
-    c[j] = w_ms * ms + ExtraCost(&pb, x, y, plane, ViewOf(views, j), j);
+    c[j] = w_ms * ms + ExtraCost(&pb, x, y, plane_depth, ViewOf(views, j), j);
   }
   // k smallest by insertion into a sorted copy.
   float sorted[NUM_SOURCES];

@@ -33,10 +33,18 @@ typedef struct {
   __global const float4* priors;     // PLANAR_PRIOR: per pixel (n, depth), depth 0 = no prior
 } Problem;
 
-FORCE_INLINE float SourceGeometricCost(const Problem* pb, int x, int y, float4 plane, int j) {
+// C_rp against source j of a plane whose depth at (x, y) is `depth` (PlaneDepthForTerms).
+FORCE_INLINE float SourceGeometricCost(const Problem* pb, int x, int y, float depth, int j) {
   __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
-  return GeometricCost(pb->K, x, y, plane, pb->src_params + j * SRC_PARAM_STRIDE,
-                       pb->src_depths + si[VIEW_INFO_EXTRA], si[0], si[1], pb->geom_max_cost);
+  return GeometricCostAtDepth((float)x + 0.5f, (float)y + 0.5f, depth,
+                              pb->src_params + j * SRC_PARAM_STRIDE,
+                              pb->src_depths + si[VIEW_INFO_EXTRA], si[0], si[1], pb->geom_max_cost);
+}
+
+// The plane's depth at (x, y) where the extra terms need it (geometric passes), else 0:
+// computed once per plane, not once per source.
+inline float PlaneDepthForTerms(const Problem* pb, int x, int y, float4 plane) {
+  return pb->geometric ? DepthFromPlane(pb->K, plane, (float)x + 0.5f, (float)y + 0.5f) : 0.0f;
 }
 
 // C_pc at (x, y) against source j of the plane whose projected pixel centre there is `centre`
@@ -56,12 +64,13 @@ inline float SourcePhotoConsistency(const Problem* pb, int x, int y, float4 plan
   return SourcePhotoConsistencyAt(pb, x, y, view.centre, j);
 }
 
-// The terms of C_ag,j besides w_ms C_ms,j. `view`: the plane projected into source j, read
-// only when w_pc > 0 (ProjectIntoSources provides it then).
-FORCE_INLINE float ExtraCost(const Problem* pb, int x, int y, float4 plane,
+// The terms of C_ag,j besides w_ms C_ms,j of a plane with depth `depth` at (x, y)
+// (PlaneDepthForTerms). `view`: the plane projected into source j, read only when w_pc > 0
+// (ProjectIntoSources provides it then).
+FORCE_INLINE float ExtraCost(const Problem* pb, int x, int y, float depth,
                              const PlaneInSource* view, int j) {
   float extra = 0.0f;
-  if (pb->geometric) extra += pb->geom_weight * SourceGeometricCost(pb, x, y, plane, j);
+  if (pb->geometric) extra += pb->geom_weight * SourceGeometricCost(pb, x, y, depth, j);
   if (pb->w_pc > 0.0f) extra += pb->w_pc * SourcePhotoConsistencyAt(pb, x, y, view->centre, j);
   return extra;
 }
@@ -88,13 +97,14 @@ FORCE_INLINE float ExtraCost(const Problem* pb, int x, int y, float4 plane,
 // image, so no hint points outside a buffer) and, in geometric passes, the source depth at
 // the projected point as GeometricCost computes it.
 inline const PlaneInSource* ProjectIntoSources(const Problem* pb, int x, int y, float4 plane,
-                                               const float* weights, PlaneInSource* views) {
+                                               float depth, const float* weights,
+                                               PlaneInSource* views) {
   const bool share = pb->w_pc > 0.0f;
 #ifdef CACHE_HINT
   if (!share && !pb->geometric) return 0;
   const float u = (float)x + 0.5f, v = (float)y + 0.5f;
-  const float depth = pb->geometric ? DepthFromPlane(pb->K, plane, u, v) : 0.0f;
 #else
+  (void)depth;
   if (!share) return 0;
 #endif
   for (int j = 0; j < NUM_SOURCES; ++j) {
@@ -198,15 +208,16 @@ inline float PriorAdjustedCost(const Problem* pb, const RefPatch* patch, int x, 
 inline float WeightedSourceSum(const Problem* pb, const RefPatch* patch, int x, int y,
                                float4 plane, const float* weights, float weight_sum, float bound,
                                uint* evals) {
+  const float depth = PlaneDepthForTerms(pb, x, y, plane);
   PlaneInSource storage[NUM_SOURCES];
-  const PlaneInSource* views = ProjectIntoSources(pb, x, y, plane, weights, storage);
+  const PlaneInSource* views = ProjectIntoSources(pb, x, y, plane, depth, weights, storage);
   float acc = 0.0f;
   for (int j = 0; j < NUM_SOURCES; ++j) {
     if (weights[j] > 0.0f) {
       const PlaneInSource* view = ViewOf(views, j);
       const float c = pb->w_ms * SourceCost(patch, x, y, plane, pb->src_params, pb->view_info,
                                             pb->images, j, view) +
-                      ExtraCost(pb, x, y, plane, view, j);
+                      ExtraCost(pb, x, y, depth, view, j);
       acc += weights[j] * c;
       *evals += (uint)patch->matchable;
       if (acc / weight_sum >= bound) break;

@@ -53,13 +53,15 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
       }
       continue;
     }
+    const float depth = PlaneDepthForTerms(&pb, x, y, plane);
     PlaneInSource storage[NUM_SOURCES];
-    const PlaneInSource* views = winner[d] >= 0 ? ProjectIntoSources(&pb, x, y, plane, 0, storage) : 0;
+    const PlaneInSource* views =
+        winner[d] >= 0 ? ProjectIntoSources(&pb, x, y, plane, depth, 0, storage) : 0;
     for (int j = 0; j < NUM_SOURCES; ++j) {
       float c = COST_MAX, g = 0.0f;
       if (winner[d] >= 0) {
         c = SourceCost(&patch, x, y, plane, src_params, view_info, images, j, ViewOf(views, j));
-        g = ExtraCost(&pb, x, y, plane, ViewOf(views, j), j);
+        g = ExtraCost(&pb, x, y, depth, ViewOf(views, j), j);
         evals += (uint)patch.matchable;
       }
       photo[d * NUM_SOURCES + j] = c;

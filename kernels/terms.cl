@@ -15,6 +15,7 @@ __kernel void ExportCostTerms(PROBLEM_ARGS, __global const float4* planes,
   BuildRefPatch(images, view_info, boundaries, x, y, &patch);
   const float4 plane = planes[center];
   const uint bits = selected[center];
+  const float depth = PlaneDepthForTerms(&pb, x, y, plane);
   float ms = 0.0f, rp = 0.0f, pc = 0.0f;
   int n = 0;
   for (int j = 0; j < NUM_SOURCES; ++j) {
@@ -22,7 +23,7 @@ __kernel void ExportCostTerms(PROBLEM_ARGS, __global const float4* planes,
     PlaneInSource view;
     ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, plane, x, y, &view);
     ms += SourceCost(&patch, x, y, plane, src_params, view_info, images, j, &view);
-    if (geometric) rp += SourceGeometricCost(&pb, x, y, plane, j);
+    if (geometric) rp += SourceGeometricCost(&pb, x, y, depth, j);
     pc += SourcePhotoConsistencyAt(&pb, x, y, view.centre, j);
     ++n;
   }
