@@ -15,7 +15,9 @@
 //  on p's own colour (every candidate must be of the other colour: no read/write race).
 //
 // Argmin, chosen by -D:
-//  * DOMAIN_SEARCH_SERIAL: one work-item per pixel scans its 8 domains.
+//  * DOMAIN_SEARCH_SERIAL: one work-item per pixel scans its 8 domains; with
+//    PROPAGATION_DEFORMED it computes each branch's candidate offsets eight at a time
+//    (ScanBranch) and reads them in candidate order.
 //  * otherwise (load balanced): a work-group of DOMAIN_TILE pixels flattens its (pixel,
 //    domain, candidate) triples with a local-memory prefix sum, splits each round of
 //    DOMAIN_CHUNK triples into one contiguous run per work-item, and finds each (pixel, domain)
