@@ -92,7 +92,7 @@ FORCE_INLINE float ExtraCost(const Problem* pb, int x, int y, float depth,
 // Before the sources scored under `weights` (0: every source) are scored: where C_pc is on,
 // projects `plane` into each of them once (views[j]) for both the NCC and C_pc, and returns
 // views; otherwise returns 0 and SourceCost projects per source itself (an array filled ahead
-// cost the default method 4 % of its photometric pass). With CACHE_HINT it also touches the
+// cost the default method 5 % of its photometric pass). With CACHE_HINT it also touches the
 // lines ExtraCost will read: the Laplacian pair at the projected centre (clamped into the
 // image, so no hint points outside a buffer) and, in geometric passes, the source depth at
 // the projected point as GeometricCost computes it.
