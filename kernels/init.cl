@@ -47,7 +47,8 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
   PlaneInSource storage[NUM_SOURCES];
   const PlaneInSource* views = ProjectIntoSources(&pb, x, y, plane, plane_depth, 0, storage);
   for (int j = 0; j < NUM_SOURCES; ++j) {
-    const float ms = SourceCost(&patch, x, y, plane, src_params, view_info, images, j, ViewOf(views, j));
+    const float ms =
+        SourceCost(&patch, x, y, plane, src_params, view_info, images, j, ViewOf(views, j));
     if (ms < COST_MAX) ++valid;
     c[j] = w_ms * ms + ExtraCost(&pb, x, y, plane_depth, ViewOf(views, j), j);
   }

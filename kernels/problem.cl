@@ -38,7 +38,8 @@ FORCE_INLINE float SourceGeometricCost(const Problem* pb, int x, int y, float de
   __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
   return GeometricCostAtDepth((float)x + 0.5f, (float)y + 0.5f, depth,
                               pb->src_params + j * SRC_PARAM_STRIDE,
-                              pb->src_depths + si[VIEW_INFO_EXTRA], si[0], si[1], pb->geom_max_cost);
+                              pb->src_depths + si[VIEW_INFO_EXTRA], si[0], si[1],
+                              pb->geom_max_cost);
 }
 
 // The plane's depth at (x, y) where the extra terms need it (geometric passes), else 0:
@@ -48,20 +49,13 @@ inline float PlaneDepthForTerms(const Problem* pb, int x, int y, float4 plane) {
 }
 
 // C_pc at (x, y) against source j of the plane whose projected pixel centre there is `centre`
-// (PlaneInSource.centre).
+// (PlaneInSource.centre; C++ twin: reference::SourcePhotoConsistency, which projects itself).
 FORCE_INLINE float SourcePhotoConsistencyAt(const Problem* pb, int x, int y, float3 centre, int j) {
   __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
   if (!(centre.z > 0.0f)) return PHOTO_CONSISTENCY_CAP;
   const float ls = SampleBilinear(pb->laplacians + si[2], si[0], si[1], centre.x, centre.y);
   const float lr = pb->laplacians[pb->view_info[2] + y * pb->width + x];
   return fmin(fabs(ls - lr) * (1.0f / 255.0f), PHOTO_CONSISTENCY_CAP);
-}
-
-// C_pc of `plane` at (x, y) against source j.
-inline float SourcePhotoConsistency(const Problem* pb, int x, int y, float4 plane, int j) {
-  PlaneInSource view;
-  ProjectPlaneInSource(pb->src_params + j * SRC_PARAM_STRIDE, plane, x, y, &view);
-  return SourcePhotoConsistencyAt(pb, x, y, view.centre, j);
 }
 
 // The terms of C_ag,j besides w_ms C_ms,j of a plane with depth `depth` at (x, y)

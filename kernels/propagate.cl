@@ -53,7 +53,7 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
       }
       continue;
     }
-    const float depth = PlaneDepthForTerms(&pb, x, y, plane);
+    const float depth = winner[d] >= 0 ? PlaneDepthForTerms(&pb, x, y, plane) : 0.0f;
     PlaneInSource storage[NUM_SOURCES];
     const PlaneInSource* views =
         winner[d] >= 0 ? ProjectIntoSources(&pb, x, y, plane, depth, 0, storage) : 0;
