@@ -126,6 +126,7 @@ PatchMatchOptions PatchMatchOptions::ForPass(bool geometric) const {
     pass.cost_scales = baseline.cost_scales;
     pass.propagation = baseline.propagation;
     pass.prop_scales = baseline.prop_scales;
+    pass.refine = baseline.refine;
   }
   return pass;
 }
@@ -152,8 +153,9 @@ PatchMatchOptions FullSdMvsOptions() {
   o.weight_ms = 1.0f;
   o.weight_rp = 0.2f;
   o.weight_pc = 0.2f;
-  // The masks and the coarse level shape the photometric pass; the geometric passes refine
-  // with the square patch at level 0 (see PatchMatchOptions::geom_parts for the numbers).
+  // The masks, the coarse level and the spherical refinement shape the photometric pass; the
+  // geometric passes refine with the square patch at level 0 and ACMMP's refinement (see
+  // PatchMatchOptions::geom_parts for the numbers).
   o.geom_parts = "baseline";
   return o;
 }

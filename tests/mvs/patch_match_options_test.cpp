@@ -90,8 +90,9 @@ TEST(PatchMatchOptions, RangesAreEnforcedAtTheirBounds) {
   EXPECT_NE(CheckMessage(options).find("--PatchMatch.num_iterations 0"), std::string::npos);
 }
 
-// geom_parts baseline: a geometric pass gets the baseline's four matching parts and keeps
-// every other field (refinement, EM, weights, ...); the photometric pass keeps all of them.
+// geom_parts baseline: a geometric pass gets the baseline's five matching parts (patch, cost
+// scales, propagation, its scales, refinement) and keeps every other field (EM, weights, ...);
+// the photometric pass keeps all of them.
 TEST(PatchMatchOptions, GeometricPassesTakeTheBaselineMatchingParts) {
   PatchMatchOptions full = FullSdMvsOptions();
   ASSERT_EQ(full.geom_parts, "baseline");
@@ -100,7 +101,8 @@ TEST(PatchMatchOptions, GeometricPassesTakeTheBaselineMatchingParts) {
   const PatchMatchOptions baseline;
   const PatchMatchOptions photometric = full.ForPass(false);
   const PatchMatchOptions geometric = full.ForPass(true);
-  const std::set<std::string> reset = {"cost_patch", "cost_scales", "propagation", "prop_scales"};
+  const std::set<std::string> reset = {"cost_patch", "cost_scales", "propagation", "prop_scales",
+                                       "refine"};
   std::map<std::string, std::string> full_values, photometric_values, geometric_values, baseline_values;
   const auto collect = [](std::map<std::string, std::string>& into) {
     return [&into](const char* name, const auto& value, const char*) {
@@ -118,13 +120,14 @@ TEST(PatchMatchOptions, GeometricPassesTakeTheBaselineMatchingParts) {
     SCOPED_TRACE(name);
     if (reset.count(name)) {
       EXPECT_EQ(geometric_values[name], baseline_values[name]);
-      EXPECT_NE(value, baseline_values[name]);  // the full method departs in all four
+      EXPECT_NE(value, baseline_values[name]);  // the full method departs in all five
     } else {
       EXPECT_EQ(geometric_values[name], value);
     }
   }
   EXPECT_FALSE(geometric.UsesInstanceMasks());
-  EXPECT_EQ(geometric.refine, "spherical");
+  EXPECT_EQ(photometric.refine, "spherical");
+  EXPECT_EQ(geometric.refine, "acmmp");
   // geom_parts same: every pass runs the options as they are.
   full.geom_parts = "same";
   std::map<std::string, std::string> same_values;

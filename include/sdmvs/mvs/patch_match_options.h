@@ -72,14 +72,20 @@ struct PatchMatchOptions {
   float geom_max_cost = 3.0f;        // pixels, cap of the reprojection term
   // Which matching parts the geometric passes use: "same" (those above, in every pass) or
   // "baseline" (the ACMMP baseline's: square cost patch at one cost scale, ACMMP propagation at
-  // one scale; the instance masks and the coarse levels then shape the photometric pass only,
-  // while refinement, EM, the weights and the planar prior stay as set). The geometric passes
+  // one scale, ACMMP's refinement; the instance masks, the coarse levels and the refinement
+  // chosen above then shape the photometric pass only, while EM, the weights and the planar
+  // prior stay as set). The geometric passes
   // start from the photometric pass's planes and judge them by how well the views agree;
   // there the masks of a built-in segmentation (boundaries that are texture, not depth
   // edges) and the coarse level's blur cost more than they bring. Measured at 320 px (README
   // "What the geometric passes use"), --method sdmvs, same -> baseline: temple points inside
   // the box + 5 mm 37,997 -> 44,203, Middlebury Art within 1 % 61.28 -> 62.36 %, Aloe
   // 57.20 -> 58.03 %, walnut F1 at 1 mm .9728 -> .9765, textureless synthetic 92.00 -> 90.15 %.
+  // ACMMP's refinement joined the baseline's parts in session 18: from the same full-method
+  // photometric maps at full size, spherical -> acmmp in the geometric passes gave the temple
+  // 162,513 -> 169,798 points inside the box + 5 mm (share 92.5 -> 91.9 %) in 126 -> 107 s of
+  // geometric passes, Art within 1 % 79.25 -> 79.37 %, Aloe 71.55 -> 71.61 %, walnut (640 px)
+  // F1 at 1 mm .9811 -> .9804, synthetic textured 90.69 -> 90.67 %, textureless 90.17 -> 90.28 %.
   std::string geom_parts = "same";
   // View selection (§3.4).
   int num_view_samples = 15;         // Monte-Carlo draws of view weights per pixel
