@@ -201,7 +201,8 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
     app->add_option("--preset", s.preset,
                     "speed/quality preset: fast | default | high; sets --max_image_size, "
                     "--max_src_images, --PatchMatch.cost_scales, num_iterations, num_geom_passes, "
-                    "num_geom_iterations, photometric_scale (see README \"Presets\"); flags given "
+                    "num_geom_iterations, photometric_scale, --Fusion.max_normal_error (see README "
+                    "\"Presets\"); flags given "
                     "explicitly win")
         ->group(general)
         ->capture_default_str();

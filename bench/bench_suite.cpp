@@ -104,7 +104,8 @@ int Run(int argc, char** argv) {
     throw sdmvs::Error("--method '" + method + "': expected baseline or sdmvs");
   }
   sdmvs::WorkspaceOptions base_workspace;
-  preset.Apply(&base_workspace, &options);
+  sdmvs::FusionOptions preset_fusion;
+  preset.Apply(&base_workspace, &options, &preset_fusion);
   options.seed = 0;
   options.Check();
 
@@ -271,7 +272,7 @@ int Run(int argc, char** argv) {
       kernel_rows.emplace_back(scene.name, kj);
     }
 
-    sdmvs::FusionOptions fusion;
+    sdmvs::FusionOptions fusion = preset_fusion;
     if (options.num_geom_passes == 0) fusion.input_type = "photometric";
     fusion.max_image_size = scene.max_image_size;
     const sdmvs::FusionReport fused = sdmvs::RunFusion(workspace, fusion, true);

@@ -1,6 +1,7 @@
 #include "sdmvs/mvs/preset_options.h"
 
 #include <iostream>
+#include <sstream>
 
 #include "sdmvs/core/error.h"
 
@@ -22,6 +23,12 @@ PresetOptions PresetNamed(const std::string& name) {
     p.num_geom_passes = 2;
     p.num_geom_iterations = 1;
     p.photometric_scale = "2";
+    // Its fewer sweeps leave the normals less settled than default's, so fusion's normal test
+    // gets 12.5 degrees instead of 10. Measured from the same fast maps (session 18): temple
+    // points inside its box + 5 mm 133,885 -> 158,044 (share 91.7 -> 91.9 %; 12 degrees:
+    // 153,508), walnut F1 at 0.5 / 1 / 2 mm .9556 / .9806 / .9914 -> .9536 / .9792 / .9904;
+    // no extra time (fusion takes ~1 s).
+    p.max_normal_error = 12.5;
     return p;
   }
   if (name == "high") {
@@ -60,6 +67,9 @@ void PresetOptions::Check() const {
       photometric_scale != "4") {
     throw Error("--preset " + name + ": photometric_scale must be auto, 1, 2 or 4");
   }
+  if (!(max_normal_error > 0.0 && max_normal_error <= 180.0)) {
+    throw Error("--preset " + name + ": max_normal_error must be in (0, 180] degrees");
+  }
   if ((photometric_scale == "2" || photometric_scale == "4") && num_geom_passes < 1) {
     throw Error("--preset " + name + ": photometric_scale " + photometric_scale +
                 " needs num_geom_passes >= 1");
@@ -72,16 +82,20 @@ void PresetOptions::Print() const {
 }
 
 std::vector<std::pair<std::string, std::string>> PresetOptions::Flags() const {
+  std::ostringstream normal_error;  // shortest form, as the banner prints it: 10, 12.5
+  normal_error << max_normal_error;
   return {{"--max_image_size", std::to_string(max_image_size)},
           {"--max_src_images", std::to_string(max_src_images)},
           {"--PatchMatch.cost_scales", std::to_string(cost_scales)},
           {"--PatchMatch.num_iterations", std::to_string(num_iterations)},
           {"--PatchMatch.num_geom_passes", std::to_string(num_geom_passes)},
           {"--PatchMatch.num_geom_iterations", std::to_string(num_geom_iterations)},
-          {"--PatchMatch.photometric_scale", photometric_scale}};
+          {"--PatchMatch.photometric_scale", photometric_scale},
+          {"--Fusion.max_normal_error", normal_error.str()}};
 }
 
-void PresetOptions::Apply(WorkspaceOptions* workspace, PatchMatchOptions* patch_match) const {
+void PresetOptions::Apply(WorkspaceOptions* workspace, PatchMatchOptions* patch_match,
+                          FusionOptions* fusion) const {
   workspace->max_image_size = max_image_size;
   workspace->max_src_images = max_src_images;
   patch_match->cost_scales = cost_scales;
@@ -89,6 +103,7 @@ void PresetOptions::Apply(WorkspaceOptions* workspace, PatchMatchOptions* patch_
   patch_match->num_geom_passes = num_geom_passes;
   patch_match->num_geom_iterations = num_geom_iterations;
   patch_match->photometric_scale = photometric_scale;
+  fusion->max_normal_error = max_normal_error;
 }
 
 }  // namespace sdmvs

@@ -27,6 +27,8 @@ TEST(Preset, DefaultIsExactlyTheOptionDefaults) {
   EXPECT_EQ(p.num_geom_passes, pm.num_geom_passes);
   EXPECT_EQ(p.num_geom_iterations, pm.num_geom_iterations);
   EXPECT_EQ(p.photometric_scale, pm.photometric_scale);
+  const FusionOptions fu;
+  EXPECT_EQ(p.max_normal_error, fu.max_normal_error);
   // Apply writes every field it names: start from other values and get the defaults back.
   WorkspaceOptions w2;
   PatchMatchOptions pm2;
@@ -37,7 +39,9 @@ TEST(Preset, DefaultIsExactlyTheOptionDefaults) {
   pm2.num_geom_passes = 0;
   pm2.num_geom_iterations = 7;
   pm2.photometric_scale = "4";
-  p.Apply(&w2, &pm2);
+  FusionOptions fu2;
+  fu2.max_normal_error = 33.0;
+  p.Apply(&w2, &pm2, &fu2);
   EXPECT_EQ(w2.max_image_size, w.max_image_size);
   EXPECT_EQ(w2.max_src_images, w.max_src_images);
   EXPECT_EQ(pm2.cost_scales, pm.cost_scales);
@@ -45,6 +49,7 @@ TEST(Preset, DefaultIsExactlyTheOptionDefaults) {
   EXPECT_EQ(pm2.num_geom_passes, pm.num_geom_passes);
   EXPECT_EQ(pm2.num_geom_iterations, pm.num_geom_iterations);
   EXPECT_EQ(pm2.photometric_scale, pm.photometric_scale);
+  EXPECT_EQ(fu2.max_normal_error, fu.max_normal_error);
 }
 
 TEST(Preset, NamedPresetsAreValidAndUnknownNamesAreErrors) {
@@ -111,6 +116,9 @@ TEST(PresetCli, PresetSetsOptionsAndExplicitFlagsAndConfigWin) {
   EXPECT_TRUE(Has(r, "num_geom_passes = 3")) << r.out;        // explicit flag wins
   EXPECT_TRUE(Has(r, "num_geom_iterations = 1")) << r.out;    // from the preset
   EXPECT_TRUE(Has(r, "photometric_scale = 2")) << r.out;      // from the preset
+  EXPECT_TRUE(Has(r, "max_normal_error = 12.5")) << r.out;    // fusion's, from the preset
+  r = Banner("run ws --preset fast --Fusion.max_normal_error 9", dir);
+  EXPECT_TRUE(Has(r, "max_normal_error = 9")) << r.out;       // explicit flag wins
 
   // A value the preset set that clashes with an explicit flag is reported with its origin.
   r = Banner("run ws --preset fast --PatchMatch.num_geom_passes 0", dir);

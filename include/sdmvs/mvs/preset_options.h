@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sdmvs/io/workspace.h"
+#include "sdmvs/mvs/fusion.h"
 #include "sdmvs/mvs/patch_match_options.h"
 
 namespace sdmvs {
@@ -20,6 +21,7 @@ struct PresetOptions {
   int num_geom_passes = 2;       // geometric passes after the photometric one
   int num_geom_iterations = 2;   // sweeps per geometric pass
   std::string photometric_scale = "auto";  // photometric pass's image side divisor: auto | 1 (off) | 2 | 4
+  double max_normal_error = 10.0;  // degrees, fusion's normal test (--Fusion.max_normal_error)
 
   void Check() const;  // throws Error naming --preset
   void Print() const;  // to stdout, one "  name = value" line per field
@@ -29,7 +31,7 @@ struct PresetOptions {
   std::vector<std::pair<std::string, std::string>> Flags() const;
 
   // Writes the preset's values into the option structs (library users without the CLI).
-  void Apply(WorkspaceOptions* workspace, PatchMatchOptions* patch_match) const;
+  void Apply(WorkspaceOptions* workspace, PatchMatchOptions* patch_match, FusionOptions* fusion) const;
 };
 
 // The preset called `name`: fast | default | high. Throws Error("--preset '<name>': ...").
