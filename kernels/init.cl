@@ -5,16 +5,56 @@
 // normal facing the camera — and its initial cost: the mean of the best k = min(4, #valid)
 // per-source aggregated costs C_ag,j (problem.cl);
 // selected views = the sources at or below the k-th best cost.
+// With keep_terms (passes with an EM M-step) it also keeps every source's unweighted C_ms,j,
+// C_rp,j and C_pc,j (source_terms) and writes the pixel's cost terms as ExportCostTerms
+// (terms.cl) would compute them for the new state; RescoreHypotheses then gives the init cost
+// and views under the weights the M-step chose from those kept terms, which is what a second
+// InitHypotheses would give, without scoring a source again.
 //
 // Defines: NUM_SOURCES, WINDOW_RADIUS, WINDOW_STEP, SIGMA_SPATIAL, SIGMA_COLOR.
 
 #define INIT_TOP_K 4
 
+// source_terms layout: term t (0 C_ms, 1 C_rp, 2 C_pc) of source j at pixel i is
+// [(t * NUM_SOURCES + j) * num_pixels + i].
+inline int SourceTermIndex(int term, int j, int num_pixels, int center) {
+  return (term * NUM_SOURCES + j) * num_pixels + center;
+}
+
+// The init cost before the planar prior, mean of the k = min(INIT_TOP_K, max(valid, 1))
+// smallest of the per-source aggregated costs c, and the selected views, the sources at or below
+// the k-th smallest (none when no source is valid).
+inline float InitCostAndViews(const float* c, int valid, uint* bits) {
+  // k smallest by insertion into a sorted copy.
+  float sorted[NUM_SOURCES];
+  for (int j = 0; j < NUM_SOURCES; ++j) {
+    float value = c[j];
+    int i = j;
+    while (i > 0 && sorted[i - 1] > value) {
+      sorted[i] = sorted[i - 1];
+      --i;
+    }
+    sorted[i] = value;
+  }
+  const int k = min(INIT_TOP_K, max(valid, 1));
+  float cost = 0.0f;
+  for (int i = 0; i < k; ++i) cost += sorted[i];
+  cost /= (float)k;
+  *bits = 0u;
+  if (valid > 0) {
+    for (int j = 0; j < NUM_SOURCES; ++j) {
+      if (c[j] <= sorted[k - 1]) *bits |= 1u << j;
+    }
+  }
+  return cost;
+}
+
 __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global float* costs,
                              __global uint* selected, __global uint* evaluations,
                              __global const float* init_depth, __global const float* init_normal,
                              int use_init, uint rng_iteration, uint seed_lo, uint seed_hi,
-                             uint view_id) {
+                             uint view_id, int keep_terms, __global float* source_terms,
+                             __global float* terms) {
   MAKE_PROBLEM(pb);
   const int x = get_global_id(0), y = get_global_id(1);
   if (x >= width || y >= height) return;
@@ -45,37 +85,83 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
   int valid = 0;
   const float plane_depth = PlaneDepthForTerms(&pb, x, y, plane);
   PlaneInSource storage[NUM_SOURCES];
-  const PlaneInSource* views = ProjectIntoSources(&pb, x, y, plane, plane_depth, 0, storage);
-  for (int j = 0; j < NUM_SOURCES; ++j) {
-    const float ms =
-        SourceCost(&patch, x, y, plane, src_params, view_info, images, j, ViewOf(views, j));
-    if (ms < COST_MAX) ++valid;
-    c[j] = w_ms * ms + ExtraCost(&pb, x, y, plane_depth, ViewOf(views, j), j);
-  }
-  // k smallest by insertion into a sorted copy.
-  float sorted[NUM_SOURCES];
-  for (int j = 0; j < NUM_SOURCES; ++j) {
-    float value = c[j];
-    int i = j;
-    while (i > 0 && sorted[i - 1] > value) {
-      sorted[i] = sorted[i - 1];
-      --i;
-    }
-    sorted[i] = value;
-  }
-  const int k = min(INIT_TOP_K, max(valid, 1));
-  float cost = 0.0f;
-  for (int i = 0; i < k; ++i) cost += sorted[i];
-  cost /= (float)k;
-  cost = PriorAdjustedCost(&pb, &patch, x, y, plane, cost);
-  uint bits = 0u;
-  if (valid > 0) {
+  uint bits;
+  float cost;
+  if (keep_terms) {
+    // Every term of every source, unweighted, for the M-step and RescoreHypotheses; the
+    // aggregated cost from them with ExtraCost's operations, so c[j] has the same bits.
+    float ms[NUM_SOURCES], rp[NUM_SOURCES], pc[NUM_SOURCES];
     for (int j = 0; j < NUM_SOURCES; ++j) {
-      if (c[j] <= sorted[k - 1]) bits |= 1u << j;
+      ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, plane, x, y, &storage[j]);
+      ms[j] = SourceCost(&patch, x, y, plane, src_params, view_info, images, j, &storage[j]);
+      rp[j] = pb.geometric ? SourceGeometricCost(&pb, x, y, plane_depth, j) : 0.0f;
+      pc[j] = SourcePhotoConsistencyAt(&pb, x, y, storage[j].centre, j);
+      if (ms[j] < COST_MAX) ++valid;
+      c[j] = AggregatedFromTerms(&pb, ms[j], rp[j], pc[j]);
+      source_terms[SourceTermIndex(0, j, num_pixels, center)] = ms[j];
+      source_terms[SourceTermIndex(1, j, num_pixels, center)] = rp[j];
+      source_terms[SourceTermIndex(2, j, num_pixels, center)] = pc[j];
     }
+    cost = InitCostAndViews(c, valid, &bits);
+    // ExportCostTerms's sums over the selected sources, in its order.
+    float sum_ms = 0.0f, sum_rp = 0.0f, sum_pc = 0.0f;
+    int count = 0;
+    for (int j = 0; j < NUM_SOURCES; ++j) {
+      if (bits != 0u && !((bits >> j) & 1u)) continue;
+      sum_ms += ms[j];
+      sum_rp += rp[j];
+      sum_pc += pc[j];
+      ++count;
+    }
+    const float inv = 1.0f / (float)max(count, 1);
+    terms[center] = sum_ms * inv;
+    terms[num_pixels + center] = sum_rp * inv;
+    terms[2 * num_pixels + center] = sum_pc * inv;
+  } else {
+    const PlaneInSource* views = ProjectIntoSources(&pb, x, y, plane, plane_depth, 0, storage);
+    for (int j = 0; j < NUM_SOURCES; ++j) {
+      const float ms =
+          SourceCost(&patch, x, y, plane, src_params, view_info, images, j, ViewOf(views, j));
+      if (ms < COST_MAX) ++valid;
+      c[j] = w_ms * ms + ExtraCost(&pb, x, y, plane_depth, ViewOf(views, j), j);
+    }
+    cost = InitCostAndViews(c, valid, &bits);
   }
+  cost = PriorAdjustedCost(&pb, &patch, x, y, plane, cost);
   planes[center] = plane;
   costs[center] = cost;
   selected[center] = bits;
   evaluations[center] += (uint)(NUM_SOURCES * patch.matchable);
+}
+
+// The init cost and selected views of the current planes under the current weights from the
+// terms InitHypotheses kept (keep_terms) for these planes: the same operations on the same
+// values as InitHypotheses with these weights, so the same bits, and no source is scored.
+// Counts no evaluations.
+__kernel void RescoreHypotheses(PROBLEM_ARGS, __global const float4* planes, __global float* costs,
+                                __global uint* selected, __global const float* source_terms) {
+  MAKE_PROBLEM(pb);
+  const int x = get_global_id(0), y = get_global_id(1);
+  if (x >= width || y >= height) return;
+  const int center = y * width + x;
+  const int num_pixels = width * height;
+  float c[NUM_SOURCES];
+  int valid = 0;
+  for (int j = 0; j < NUM_SOURCES; ++j) {
+    const float ms = source_terms[SourceTermIndex(0, j, num_pixels, center)];
+    if (ms < COST_MAX) ++valid;
+    c[j] = AggregatedFromTerms(&pb, ms, source_terms[SourceTermIndex(1, j, num_pixels, center)],
+                               source_terms[SourceTermIndex(2, j, num_pixels, center)]);
+  }
+  uint bits;
+  float cost = InitCostAndViews(c, valid, &bits);
+#ifdef PLANAR_PRIOR
+  RefPatch patch;  // PriorAdjustedCost asks whether the window is flat
+  BuildRefPatch(images, view_info, boundaries, x, y, &patch);
+  cost = PriorAdjustedCost(&pb, &patch, x, y, planes[center], cost);
+#else
+  (void)planes;
+#endif
+  costs[center] = cost;
+  selected[center] = bits;
 }

@@ -69,6 +69,16 @@ FORCE_INLINE float ExtraCost(const Problem* pb, int x, int y, float depth,
   return extra;
 }
 
+// C_ag,j from its unweighted terms (C_rp,j read only in geometric passes, C_pc,j only when
+// w_pc > 0): w_ms C_ms,j + ExtraCost's sum, with ExtraCost's operations in its order, so it has
+// the bits of w_ms * SourceCost(...) + ExtraCost(...) for the same terms.
+FORCE_INLINE float AggregatedFromTerms(const Problem* pb, float ms, float rp, float pc) {
+  float extra = 0.0f;
+  if (pb->geometric) extra += pb->geom_weight * rp;
+  if (pb->w_pc > 0.0f) extra += pb->w_pc * pc;
+  return pb->w_ms * ms + extra;
+}
+
 // Cache hints for ExtraCost. Each of its terms reads one or two pixels far from anything the
 // matching window touches (the source Laplacian at the projected centre, the source depth at
 // the projected point), and on a CPU those reads miss the caches: perf put ~10 % of the full

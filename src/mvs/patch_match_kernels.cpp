@@ -38,6 +38,7 @@ KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, 
   cl::Program& program = ctx.Program(
       kPatchMatchFiles, PatchMatchProgramOptions(options, p.num_sources) + exact + CacheHintOption(ctx.info().type));
   init_ = ctx.Kernel(program, "InitHypotheses");
+  rescore_ = ctx.Kernel(program, "RescoreHypotheses");
   update_ = ctx.Kernel(program, "CheckerboardUpdate");
   filter_ = ctx.Kernel(program, "CheckerboardMedianFilter");
   export_ = ctx.Kernel(program, "ExportMaps");
@@ -162,11 +163,14 @@ void KernelSteps::SetWeights(float w_ms, float w_rp, float w_pc) {
   w_rp_ = w_rp;
   w_pc_ = w_pc;
   SetProblemArgs(init_);
+  SetProblemArgs(rescore_);
   SetProblemArgs(update_);
   SetProblemArgs(terms_);
 }
 
-void KernelSteps::Init() {
+void KernelSteps::Init() { LaunchInit(false); }
+
+void KernelSteps::LaunchInit(bool keep_terms) {
   const cl_uint seed_lo = static_cast<cl_uint>(options_.seed & 0xffffffffu);
   const cl_uint seed_hi = static_cast<cl_uint>(options_.seed >> 32);
   init_.setArg(kFirst + 0, planes_);
@@ -180,20 +184,29 @@ void KernelSteps::Init() {
   init_.setArg(kFirst + 8, seed_lo);
   init_.setArg(kFirst + 9, seed_hi);
   init_.setArg(kFirst + 10, cl_uint(p_.view_id));
+  init_.setArg(kFirst + 11, cl_int(keep_terms ? 1 : 0));
+  // Without keep_terms the kernel writes neither output: any buffer stands in.
+  init_.setArg(kFirst + 12, keep_terms ? source_terms_ : costs_);
+  init_.setArg(kFirst + 13, keep_terms ? terms_buffer_ : costs_);
   ctx_.Launch(init_, cl::NDRange(RoundUp(p_.width, 16), RoundUp(p_.height, 4)), cl::NDRange(16, 4));
 }
 
-std::vector<float> KernelSteps::CostTerms() {
+void KernelSteps::AllocateTerms(bool source_terms) {
   const size_t N = p_.num_pixels();
-  // Allocated on first use only: most passes have no M-step. The plan has it for an M-step
+  // Allocated on first use only: most passes have no M-step. The plan has them for an M-step
   // pass; the cross-device suite may also ask for the terms of another pass.
   if (terms_buffer_() == nullptr) {
     terms_buffer_ = Make(plan_.terms > 0 ? plan_.terms : 3 * N * sizeof(float), "cost terms");
   }
-  terms_.setArg(kFirst + 0, planes_);
-  terms_.setArg(kFirst + 1, selected_);
-  terms_.setArg(kFirst + 2, terms_buffer_);
-  ctx_.Launch(terms_, cl::NDRange(RoundUp(p_.width, 16), RoundUp(p_.height, 4)), cl::NDRange(16, 4));
+  if (source_terms && source_terms_() == nullptr) {
+    source_terms_ = Make(plan_.source_terms > 0 ? plan_.source_terms
+                                                : 3 * static_cast<uint64_t>(p_.num_sources) * N * sizeof(float),
+                         "per-source cost terms");
+  }
+}
+
+std::vector<float> KernelSteps::ReadTerms() {
+  const size_t N = p_.num_pixels();
   std::vector<float> terms(3 * N);
   try {
     ctx_.queue().enqueueReadBuffer(terms_buffer_, CL_TRUE, 0, 3 * N * sizeof(float), terms.data());
@@ -201,6 +214,30 @@ std::vector<float> KernelSteps::CostTerms() {
     ctx_.Fail(e, "reading the cost terms of " + p_.view);
   }
   return terms;
+}
+
+std::vector<float> KernelSteps::CostTerms() {
+  AllocateTerms(false);
+  terms_.setArg(kFirst + 0, planes_);
+  terms_.setArg(kFirst + 1, selected_);
+  terms_.setArg(kFirst + 2, terms_buffer_);
+  ctx_.Launch(terms_, cl::NDRange(RoundUp(p_.width, 16), RoundUp(p_.height, 4)), cl::NDRange(16, 4));
+  return ReadTerms();
+}
+
+std::vector<float> KernelSteps::InitKeepingTerms() {
+  AllocateTerms(true);
+  LaunchInit(true);
+  return ReadTerms();
+}
+
+void KernelSteps::Rescore() {
+  Require(source_terms_() != nullptr, p_.view + ": internal error: Rescore before InitKeepingTerms");
+  rescore_.setArg(kFirst + 0, planes_);
+  rescore_.setArg(kFirst + 1, costs_);
+  rescore_.setArg(kFirst + 2, selected_);
+  rescore_.setArg(kFirst + 3, source_terms_);
+  ctx_.Launch(rescore_, cl::NDRange(RoundUp(p_.width, 16), RoundUp(p_.height, 4)), cl::NDRange(16, 4));
 }
 
 void KernelSteps::DomainArgmin(int color) {

@@ -25,6 +25,8 @@ class KernelSteps : public PatchMatchSteps {
   void SetWeights(float w_ms, float w_rp, float w_pc) override;
   void Init() override;
   std::vector<float> CostTerms() override;
+  std::vector<float> InitKeepingTerms() override;
+  void Rescore() override;
   void DomainArgmin(int color) override;
   void Update(int color, int iteration) override;
   void Filter(int color) override;
@@ -34,7 +36,8 @@ class KernelSteps : public PatchMatchSteps {
   std::vector<int> ReadWinners() override;
   void WriteWinners(const std::vector<int>& winners) override;
 
-  // Device bytes of the buffers this object holds now (the cost-terms buffer from its first use).
+  // Device bytes of the buffers this object holds now (the cost-terms buffers from their first
+  // use).
   uint64_t device_bytes() const;
   // The buffer sizes PatchMatchBuffers::For plans for `problem`.
   static PatchMatchPassShape PassShape(const PackedProblem& problem);
@@ -42,6 +45,9 @@ class KernelSteps : public PatchMatchSteps {
  private:
   cl::Buffer Make(uint64_t bytes, const std::string& what);
   void SetProblemArgs(cl::Kernel& kernel);
+  void LaunchInit(bool keep_terms);
+  void AllocateTerms(bool source_terms);  // terms_buffer_, and source_terms_ when asked
+  std::vector<float> ReadTerms();          // terms_buffer_ to the host
 
   ocl::ClContext& ctx_;
   const PatchMatchOptions options_;
@@ -50,10 +56,10 @@ class KernelSteps : public PatchMatchSteps {
   PatchMatchBuffers plan_;        // allocation sizes
   uint64_t bytes_before_ = 0;     // the context's allocated bytes before this object's buffers
   std::vector<std::pair<cl::Buffer, size_t>> owned_;
-  cl::Kernel init_, update_, filter_, export_, terms_, domain_;
+  cl::Kernel init_, rescore_, update_, filter_, export_, terms_, domain_;
   cl::Buffer images_, params_, info_, depths_, laplacians_, planes_, costs_, selected_, evals_,
       winners_, labels_, boundaries_, init_depth_, init_normal_, prior_, out_depth_, out_normal_, out_cost_,
-      terms_buffer_;
+      terms_buffer_, source_terms_;
 };
 
 }  // namespace sdmvs

@@ -9,11 +9,12 @@ void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
                            const std::vector<Eigen::Vector2i>* em_pixels, PatchMatchOutput* out) {
   float w_ms = problem.weights[0], w_rp = problem.weights[1], w_pc = problem.weights[2];
   steps.SetWeights(w_ms, w_rp, w_pc);
-  steps.Init();
   out->em_log.clear();
-  if (problem.m_step && em_pixels != nullptr) {
+  const bool m_step = problem.m_step && em_pixels != nullptr;
+  if (!m_step) steps.Init();
+  if (m_step) {
     // M-step on the previous pass's hypotheses (loaded by the init step).
-    const std::vector<float> terms = steps.CostTerms();
+    const std::vector<float> terms = steps.InitKeepingTerms();
     const int W = problem.width, H = problem.height;
     const size_t N = problem.num_pixels();
     CostTerms samples, view;
@@ -41,7 +42,7 @@ void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
     w_rp = solved.w_rp;
     w_pc = solved.w_pc;
     steps.SetWeights(w_ms, w_rp, w_pc);
-    steps.Init();  // rescore the loaded hypotheses with the new weights
+    steps.Rescore();  // the loaded hypotheses under the new weights
   }
   out->weights = {w_ms, w_rp, w_pc};
 

@@ -37,6 +37,13 @@ class PatchMatchSteps {
   virtual void Init() = 0;
   // kernels/terms.cl ExportCostTerms: 3 planes of N (C_ms, C_rp, C_pc per pixel).
   virtual std::vector<float> CostTerms() = 0;
+  // kernels/init.cl InitHypotheses with keep_terms: Init, keeping every source's unweighted
+  // terms of the new hypotheses; returns what CostTerms() would return for the new state.
+  virtual std::vector<float> InitKeepingTerms() = 0;
+  // kernels/init.cl RescoreHypotheses: the costs and selected views the last InitKeepingTerms
+  // would have given under the current weights (SetWeights), from the terms it kept, so the
+  // same state as Init() with these weights; scores nothing and counts no evaluations.
+  virtual void Rescore() = 0;
   // kernels/domains.cl DomainArgmin: the 8 domain winners of every pixel of `color`.
   virtual void DomainArgmin(int color) = 0;
   // kernels/propagate.cl CheckerboardUpdate of `color` at sweep `iteration` of the pass.
@@ -53,7 +60,8 @@ class PatchMatchSteps {
 };
 
 // The pass: init with the problem's weights; with an M-step, the cost terms of the init
-// hypotheses at `em_pixels`, SolveWeights, and init again with the weights it chose; then
+// hypotheses at `em_pixels` (InitKeepingTerms), SolveWeights, and the init hypotheses rescored
+// under the weights it chose (Rescore: what a second Init would give); then
 // red/black sweeps (domain argmin, update; num_iterations in pass 0, num_geom_iterations in the
 // later ones), the median filter when enabled, and the export. Fills out->depth, normal, cost,
 // evaluations, weights and em_log.

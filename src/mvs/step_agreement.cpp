@@ -68,10 +68,10 @@ std::vector<StepAgreement> CompareSteps(PatchMatchSteps& a, PatchMatchSteps& b, 
   HypothesisState state = a.ReadState();
   b.WriteState(state);
 
-  if (p.need_laplacians) {
-    const std::vector<float> ta = a.CostTerms(), tb = b.CostTerms();
+  const auto compare_terms = [&](const std::string& step, const std::vector<float>& ta,
+                                  const std::vector<float>& tb) {
     StepAgreement r;
-    r.step = "cost_terms";
+    r.step = step;
     r.pixels = N;
     for (size_t i = 0; i < N; ++i) {
       double diff = 0;
@@ -81,6 +81,25 @@ std::vector<StepAgreement> CompareSteps(PatchMatchSteps& a, PatchMatchSteps& b, 
       if (diff <= tol.cost) ++r.cost_within;
     }
     result.push_back(r);
+  };
+  if (p.need_laplacians) {
+    compare_terms("cost_terms", a.CostTerms(), b.CostTerms());
+    // The M-step's path: init keeping every source's terms, then the init rescored under other
+    // weights, both from the packed problem alone; then back to the state of a plain init.
+    compare_terms("init_terms", a.InitKeepingTerms(), b.InitKeepingTerms());
+    const float w_rp = 1.5f * p.weights[1] + 0.05f, w_pc = 0.5f * p.weights[2] + 0.05f;
+    a.SetWeights(p.weights[0], w_rp, w_pc);
+    b.SetWeights(p.weights[0], w_rp, w_pc);
+    a.Rescore();
+    b.Rescore();
+    StepAgreement r;
+    r.step = "rescore";
+    ComparePlanes(p, a.ReadState(), b.ReadState(), -1, tol, true, &r);
+    result.push_back(r);
+    a.SetWeights(p.weights[0], p.weights[1], p.weights[2]);
+    b.SetWeights(p.weights[0], p.weights[1], p.weights[2]);
+    b.WriteState(state);
+    a.WriteState(state);
   }
 
   for (int it = 0; it < warmup_sweeps; ++it) Sweep(a, it);

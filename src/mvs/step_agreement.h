@@ -19,7 +19,8 @@ struct StepTolerances {
 };
 
 struct StepAgreement {
-  std::string step;           // init | cost_terms | domain_argmin | update | filter | export
+  // init | cost_terms | init_terms | rescore | domain_argmin | update | filter | export
+  std::string step;
   size_t pixels = 0;          // pixels the step wrote
   size_t same = 0;            // same result: planes (or winners, or depths) within tolerance
   size_t cost_within = 0;     // of `same`: cost (or every cost term) within tolerance
@@ -32,7 +33,8 @@ struct StepAgreement {
   double SelectedShare() const { return pixels ? static_cast<double>(same_selected) / pixels : 1.0; }
 };
 
-// Runs init, cost terms (when the problem has Laplacians), `warmup_sweeps` red/black sweeps on
+// Runs init, cost terms, init keeping terms and rescore (those three when the problem has
+// Laplacians), `warmup_sweeps` red/black sweeps on
 // `a` alone (so the compared steps see converging hypotheses, where near-ties are common), then
 // domain argmin, update, median filter and export of both colours, each from a's state.
 // Leaves both implementations in an unspecified state.

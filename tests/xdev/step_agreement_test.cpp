@@ -65,7 +65,9 @@ void ExpectAgreement(const DeviceInfo& device, const std::string& label,
       EXPECT_EQ(s.same, s.pixels) << label << " " << s.step << ": not bit-identical to the twin";
       EXPECT_EQ(s.max_cost_diff, 0.0) << label << " " << s.step;
       EXPECT_EQ(s.max_depth_diff, 0.0) << label << " " << s.step;
-      if (s.step == "init" || s.step == "update") EXPECT_EQ(s.same_selected, s.pixels) << label << " " << s.step;
+      if (s.step == "init" || s.step == "rescore" || s.step == "update") {
+        EXPECT_EQ(s.same_selected, s.pixels) << label << " " << s.step;
+      }
     }
     return;
   }
@@ -137,6 +139,62 @@ TEST_F(StepAgreementTest, GeometricPassWithMStep) {
       const std::string label = device.Id() + (base.em == "on" ? " sd-mvs geometric" : " defaults geometric");
       Print(label, steps);
       ExpectAgreement(device, label, steps);
+    }
+  }
+}
+
+// The M-step's shortcut must be exact: InitKeepingTerms gives the state of Init and the terms
+// of CostTerms on it, bit for bit, and Rescore under other weights gives what Init with those
+// weights gives (planes, costs, selected views), without counting evaluations; on every device
+// and on the twin, in a geometric pass (all three terms) and a photometric one.
+TEST_F(StepAgreementTest, RescoreIsInitUnderTheNewWeights) {
+  const std::string dir = test::TempDir();
+  const Workspace ws = test::SmallSyntheticWorkspace(dir, 4, 64, 48);
+  PatchMatchOptions options = test::SdMvsOptions();
+  PatchMatchOptions photometric = options;
+  photometric.num_geom_passes = 0;
+  DepthStageOptions stage = test::QuietDepthStage(devices_.empty() ? "reference" : devices_[0].Id());
+  stage.overwrite = true;
+  RunDepthStage(ws, photometric, stage);
+  const auto same_bits = [](const std::vector<float>& a, const std::vector<float>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+  };
+  for (const int pass : {0, 1}) {
+    PassInputs inputs(ws, options, SegmentationOptions{});
+    const PatchMatchInput in = inputs.Input(1, pass);
+    const PackedProblem problem = PackProblem(in, options);
+    ASSERT_EQ(problem.geometric, pass == 1);
+    const auto check = [&](PatchMatchSteps& steps) {
+      SCOPED_TRACE(steps.Name() + " pass " + std::to_string(pass));
+      const float w_ms = problem.weights[0], w_rp = problem.weights[1], w_pc = problem.weights[2];
+      steps.SetWeights(w_ms, w_rp, w_pc);
+      steps.Init();
+      const HypothesisState plain = steps.ReadState();
+      const std::vector<float> plain_terms = steps.CostTerms();
+      const std::vector<float> kept_terms = steps.InitKeepingTerms();
+      const HypothesisState kept = steps.ReadState();
+      EXPECT_TRUE(same_bits(kept.planes, plain.planes));
+      EXPECT_TRUE(same_bits(kept.costs, plain.costs));
+      EXPECT_EQ(kept.selected, plain.selected);
+      EXPECT_TRUE(same_bits(kept_terms, plain_terms));
+      steps.SetWeights(w_ms, 1.5f * w_rp + 0.05f, 0.5f * w_pc + 0.05f);
+      steps.Rescore();
+      const HypothesisState rescored = steps.ReadState();
+      steps.Init();
+      const HypothesisState again = steps.ReadState();
+      EXPECT_TRUE(same_bits(rescored.planes, again.planes));
+      EXPECT_TRUE(same_bits(rescored.costs, again.costs));
+      EXPECT_EQ(rescored.selected, again.selected);
+      // The new weights change some costs: the rescore is not the old state passed through.
+      EXPECT_FALSE(same_bits(rescored.costs, kept.costs));
+      EXPECT_EQ(rescored.evaluations, kept.evaluations);  // Rescore scores nothing
+    };
+    reference::ReferenceSteps twin(options, problem);
+    check(twin);
+    for (const DeviceInfo& device : devices_) {
+      ocl::ClContext ctx(device);
+      KernelSteps kernel(ctx, options, problem);
+      check(kernel);
     }
   }
 }

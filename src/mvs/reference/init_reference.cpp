@@ -7,7 +7,7 @@ namespace sdmvs::reference {
 
 InitResult InitHypothesis(const ProblemView& pb, int x, int y, bool use_init, const float* init_depth,
                           const float* init_normal, uint32_t rng_iteration, uint32_t seed_lo,
-                          uint32_t seed_hi, uint32_t view_id) {
+                          uint32_t seed_hi, uint32_t view_id, SourceTerms* keep) {
   const int S = pb.num_sources;
   const int center = y * pb.width + x;
   const int num_pixels = pb.width * pb.height;
@@ -33,11 +33,34 @@ InitResult InitHypothesis(const ProblemView& pb, int x, int y, bool use_init, co
   const RefPatch patch = BuildRefPatch(pb, x, y);
   std::vector<float> c(S);
   int valid = 0;
+  if (keep != nullptr) {
+    keep->ms.assign(S, 0.0f);
+    keep->rp.assign(S, 0.0f);
+    keep->pc.assign(S, 0.0f);
+  }
   for (int j = 0; j < S; ++j) {
     const float ms = SourceCost(pb, patch, x, y, r.plane, j);
     if (ms < kCostMax) ++valid;
-    c[j] = pb.w_ms * ms + ExtraCost(pb, x, y, r.plane, j);
+    if (keep != nullptr) {
+      keep->ms[j] = ms;
+      keep->rp[j] = pb.geometric ? SourceGeometricCost(pb, x, y, r.plane, j) : 0.0f;
+      keep->pc[j] = SourcePhotoConsistency(pb, x, y, r.plane, j);
+      c[j] = AggregatedFromTerms(pb, ms, keep->rp[j], keep->pc[j]);
+    } else {
+      c[j] = pb.w_ms * ms + ExtraCost(pb, x, y, r.plane, j);
+    }
   }
+  uint32_t bits = 0u;
+  float cost = InitCostAndViews(c, valid, &bits);
+  cost = PriorAdjustedCost(pb, patch, x, y, r.plane, cost);
+  r.cost = cost;
+  r.selected = bits;
+  r.evaluations = Matchable(patch, pb.window.min_ref_variance) ? static_cast<uint32_t>(S) : 0u;
+  return r;
+}
+
+float InitCostAndViews(const std::vector<float>& c, int valid, uint32_t* bits) {
+  const int S = static_cast<int>(c.size());
   // k smallest by insertion into a sorted copy, as the kernel does.
   std::vector<float> sorted(S);
   for (int j = 0; j < S; ++j) {
@@ -53,17 +76,40 @@ InitResult InitHypothesis(const ProblemView& pb, int x, int y, bool use_init, co
   float cost = 0.0f;
   for (int i = 0; i < k; ++i) cost += sorted[i];
   cost /= static_cast<float>(k);
-  cost = PriorAdjustedCost(pb, patch, x, y, r.plane, cost);
-  uint32_t bits = 0u;
+  *bits = 0u;
   if (valid > 0) {
     for (int j = 0; j < S; ++j) {
-      if (c[j] <= sorted[k - 1]) bits |= 1u << j;
+      if (c[j] <= sorted[k - 1]) *bits |= 1u << j;
     }
   }
-  r.cost = cost;
-  r.selected = bits;
-  r.evaluations = Matchable(patch, pb.window.min_ref_variance) ? static_cast<uint32_t>(S) : 0u;
-  return r;
+  return cost;
+}
+
+void RescoreHypothesis(const ProblemView& pb, int x, int y, const Vec4& plane, const SourceTerms& terms,
+                       float* cost, uint32_t* bits) {
+  const int S = pb.num_sources;
+  std::vector<float> c(S);
+  int valid = 0;
+  for (int j = 0; j < S; ++j) {
+    if (terms.ms[j] < kCostMax) ++valid;
+    c[j] = AggregatedFromTerms(pb, terms.ms[j], terms.rp[j], terms.pc[j]);
+  }
+  *cost = InitCostAndViews(c, valid, bits);
+  if (pb.prior != nullptr) *cost = PriorAdjustedCost(pb, BuildRefPatch(pb, x, y), x, y, plane, *cost);
+}
+
+std::array<float, 3> MeanTermsOverSelected(const SourceTerms& terms, uint32_t bits) {
+  float ms = 0.0f, rp = 0.0f, pc = 0.0f;
+  int n = 0;
+  for (size_t j = 0; j < terms.ms.size(); ++j) {
+    if (bits != 0u && !((bits >> j) & 1u)) continue;
+    ms += terms.ms[j];
+    rp += terms.rp[j];
+    pc += terms.pc[j];
+    ++n;
+  }
+  const float inv = 1.0f / static_cast<float>(std::max(n, 1));
+  return {ms * inv, rp * inv, pc * inv};
 }
 
 }  // namespace sdmvs::reference

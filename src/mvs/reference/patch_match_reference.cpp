@@ -61,6 +61,42 @@ void ReferenceSteps::Init() {
   }
 }
 
+std::vector<float> ReferenceSteps::InitKeepingTerms() {
+  const uint32_t rng_iteration = RngIteration(p_.pass, 0, 0) - 1u;
+  const size_t N = p_.num_pixels();
+  kept_.assign(N, SourceTerms{});
+  std::vector<float> terms(3 * N);
+  for (int y = 0; y < p_.height; ++y) {
+    for (int x = 0; x < p_.width; ++x) {
+      const size_t i = static_cast<size_t>(y) * p_.width + x;
+      const InitResult r = InitHypothesis(pb_, x, y, p_.use_init, p_.init_depth.data(), p_.init_normal.data(),
+                                          rng_iteration, update_.seed_lo, update_.seed_hi, p_.view_id,
+                                          &kept_[i]);
+      h_.planes[4 * i + 0] = r.plane.x;
+      h_.planes[4 * i + 1] = r.plane.y;
+      h_.planes[4 * i + 2] = r.plane.z;
+      h_.planes[4 * i + 3] = r.plane.w;
+      h_.costs[i] = r.cost;
+      h_.selected[i] = r.selected;
+      h_.evaluations[i] += r.evaluations;
+      const std::array<float, 3> t = MeanTermsOverSelected(kept_[i], r.selected);
+      for (int k = 0; k < 3; ++k) terms[k * N + i] = t[k];
+    }
+  }
+  return terms;
+}
+
+void ReferenceSteps::Rescore() {
+  Require(kept_.size() == p_.num_pixels(), p_.view + ": internal error: Rescore before InitKeepingTerms");
+  for (int y = 0; y < p_.height; ++y) {
+    for (int x = 0; x < p_.width; ++x) {
+      const size_t i = static_cast<size_t>(y) * p_.width + x;
+      const Vec4 plane{h_.planes[4 * i], h_.planes[4 * i + 1], h_.planes[4 * i + 2], h_.planes[4 * i + 3]};
+      RescoreHypothesis(pb_, x, y, plane, kept_[i], &h_.costs[i], &h_.selected[i]);
+    }
+  }
+}
+
 std::vector<float> ReferenceSteps::CostTerms() {
   const size_t N = p_.num_pixels();
   std::vector<float> terms(3 * N);

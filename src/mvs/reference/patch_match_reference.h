@@ -10,6 +10,7 @@
 
 #include "mvs/patch_match_steps.h"
 #include "mvs/reference/domain_reference.h"
+#include "mvs/reference/init_reference.h"
 #include "mvs/reference/problem_reference.h"
 #include "mvs/reference/update_reference.h"
 
@@ -28,6 +29,8 @@ class ReferenceSteps : public PatchMatchSteps {
   void SetWeights(float w_ms, float w_rp, float w_pc) override;
   void Init() override;
   std::vector<float> CostTerms() override;
+  std::vector<float> InitKeepingTerms() override;
+  void Rescore() override;
   void DomainArgmin(int color) override;
   void Update(int color, int iteration) override;
   void Filter(int color) override;
@@ -45,6 +48,7 @@ class ReferenceSteps : public PatchMatchSteps {
   DomainSettings domain_settings_;
   DomainLevels domain_levels_;
   HypothesisBuffers h_;
+  std::vector<SourceTerms> kept_;  // per pixel, by InitKeepingTerms
 };
 
 // Same contract as sdmvs::PatchMatch::Run (device_bytes is 0).

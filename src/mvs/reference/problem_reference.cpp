@@ -113,6 +113,13 @@ float ExtraCost(const ProblemView& pb, int x, int y, const Vec4& plane, int j) {
   return extra;
 }
 
+float AggregatedFromTerms(const ProblemView& pb, float ms, float rp, float pc) {
+  float extra = 0.0f;
+  if (pb.geometric) extra += pb.w_rp * rp;
+  if (pb.w_pc > 0.0f) extra += pb.w_pc * pc;
+  return pb.w_ms * ms + extra;
+}
+
 float WeightedSourceSum(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
                         const float* weights, float weight_sum, float bound, uint32_t* evals) {
   float acc = 0.0f;

@@ -55,6 +55,8 @@ float SourceGeometricCost(const ProblemView& pb, int x, int y, const Vec4& plane
 float SourcePhotoConsistency(const ProblemView& pb, int x, int y, const Vec4& plane, int j);
 // w_rp C_rp (geometric passes) + w_pc C_pc (w_pc > 0).
 float ExtraCost(const ProblemView& pb, int x, int y, const Vec4& plane, int j);
+// problem.cl AggregatedFromTerms: w_ms C_ms,j + ExtraCost's sum of the given unweighted terms.
+float AggregatedFromTerms(const ProblemView& pb, float ms, float rp, float pc);
 // problem.cl WeightedSourceSum: sum_j v_j (w_ms C_ms,j + extra_j) / weight_sum over the
 // sources with v_j > 0, stopping once the running value reaches bound (infinity: never).
 float WeightedSourceSum(const ProblemView& pb, const RefPatch& patch, int x, int y, const Vec4& plane,
