@@ -43,35 +43,27 @@ void ReferenceSteps::SetWeights(float w_ms, float w_rp, float w_pc) {
   pb_.w_pc = w_pc;
 }
 
-void ReferenceSteps::Init() {
-  const uint32_t rng_iteration = RngIteration(p_.pass, 0, 0) - 1u;
-  for (int y = 0; y < p_.height; ++y) {
-    for (int x = 0; x < p_.width; ++x) {
-      const InitResult r = InitHypothesis(pb_, x, y, p_.use_init, p_.init_depth.data(), p_.init_normal.data(),
-                                          rng_iteration, update_.seed_lo, update_.seed_hi, p_.view_id);
-      const size_t i = static_cast<size_t>(y) * p_.width + x;
-      h_.planes[4 * i + 0] = r.plane.x;
-      h_.planes[4 * i + 1] = r.plane.y;
-      h_.planes[4 * i + 2] = r.plane.z;
-      h_.planes[4 * i + 3] = r.plane.w;
-      h_.costs[i] = r.cost;
-      h_.selected[i] = r.selected;
-      h_.evaluations[i] += r.evaluations;
-    }
-  }
-}
+void ReferenceSteps::Init() { InitEveryPixel(nullptr); }
 
 std::vector<float> ReferenceSteps::InitKeepingTerms() {
+  std::vector<float> terms;
+  InitEveryPixel(&terms);
+  return terms;
+}
+
+void ReferenceSteps::InitEveryPixel(std::vector<float>* terms) {
   const uint32_t rng_iteration = RngIteration(p_.pass, 0, 0) - 1u;
   const size_t N = p_.num_pixels();
-  kept_.assign(N, SourceTerms{});
-  std::vector<float> terms(3 * N);
+  if (terms != nullptr) {
+    kept_.assign(N, SourceTerms{});
+    terms->assign(3 * N, 0.0f);
+  }
   for (int y = 0; y < p_.height; ++y) {
     for (int x = 0; x < p_.width; ++x) {
       const size_t i = static_cast<size_t>(y) * p_.width + x;
       const InitResult r = InitHypothesis(pb_, x, y, p_.use_init, p_.init_depth.data(), p_.init_normal.data(),
                                           rng_iteration, update_.seed_lo, update_.seed_hi, p_.view_id,
-                                          &kept_[i]);
+                                          terms != nullptr ? &kept_[i] : nullptr);
       h_.planes[4 * i + 0] = r.plane.x;
       h_.planes[4 * i + 1] = r.plane.y;
       h_.planes[4 * i + 2] = r.plane.z;
@@ -79,11 +71,12 @@ std::vector<float> ReferenceSteps::InitKeepingTerms() {
       h_.costs[i] = r.cost;
       h_.selected[i] = r.selected;
       h_.evaluations[i] += r.evaluations;
-      const std::array<float, 3> t = MeanTermsOverSelected(kept_[i], r.selected);
-      for (int k = 0; k < 3; ++k) terms[k * N + i] = t[k];
+      if (terms != nullptr) {
+        const std::array<float, 3> t = MeanTermsOverSelected(kept_[i], r.selected);
+        for (int k = 0; k < 3; ++k) (*terms)[k * N + i] = t[k];
+      }
     }
   }
-  return terms;
 }
 
 void ReferenceSteps::Rescore() {

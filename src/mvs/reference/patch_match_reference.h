@@ -47,6 +47,10 @@ class ReferenceSteps : public PatchMatchSteps {
   UpdateSettings update_;
   DomainSettings domain_settings_;
   DomainLevels domain_levels_;
+  // Init (terms == nullptr), or InitKeepingTerms: also keeps every source's terms and writes
+  // the cost terms (3 N) to *terms.
+  void InitEveryPixel(std::vector<float>* terms);
+
   HypothesisBuffers h_;
   std::vector<SourceTerms> kept_;  // per pixel, by InitKeepingTerms
 };
