@@ -176,7 +176,7 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("geom_max_cost", o.geom_max_cost, "pixels, cap of the reprojection term");
   visit("geom_parts", o.geom_parts,
         "matching parts of the geometric passes: same (as the photometric pass) | baseline "
-        "(square patch, 1 cost scale, ACMMP propagation at 1 scale)");
+        "(square patch, 1 cost scale, ACMMP propagation at 1 scale, ACMMP refinement)");
   visit("num_view_samples", o.num_view_samples, "Monte-Carlo draws of view weights (1..64)");
   visit("propagation", o.propagation, "propagation domains: acmmp | deformed (by the instance masks)");
   visit("prop_scales", o.prop_scales, "pyramid levels the propagation domains gather from (1..3)");
