@@ -5,21 +5,16 @@
 // normal facing the camera — and its initial cost: the mean of the best k = min(4, #valid)
 // per-source aggregated costs C_ag,j (problem.cl);
 // selected views = the sources at or below the k-th best cost.
-// With keep_terms (passes with an EM M-step) it also keeps every source's unweighted C_ms,j,
-// C_rp,j and C_pc,j (source_terms) and writes the pixel's cost terms as ExportCostTerms
-// (terms.cl) would compute them for the new state; RescoreHypotheses then gives the init cost
-// and views under the weights the M-step chose from those kept terms, which is what a second
-// InitHypotheses would give, without scoring a source again.
+// With keep_terms (passes with an EM M-step) it also keeps every source's C_ms,j (source_costs)
+// and writes the pixel's cost terms as ExportCostTerms (terms.cl) would compute them for the
+// new state; RescoreHypotheses then gives the init cost and views under the weights the M-step
+// chose, from the kept C_ms,j and C_rp,j, C_pc,j computed again (a projection and a read or
+// two each), which is what a second InitHypotheses would give without a second NCC.
 //
 // Defines: NUM_SOURCES, WINDOW_RADIUS, WINDOW_STEP, SIGMA_SPATIAL, SIGMA_COLOR.
 
 #define INIT_TOP_K 4
 
-// source_terms layout: term t (0 C_ms, 1 C_rp, 2 C_pc) of source j at pixel i is
-// [(t * NUM_SOURCES + j) * num_pixels + i].
-inline int SourceTermIndex(int term, int j, int num_pixels, int center) {
-  return (term * NUM_SOURCES + j) * num_pixels + center;
-}
 
 // The init cost before the planar prior, mean of the k = min(INIT_TOP_K, max(valid, 1))
 // smallest of the per-source aggregated costs c, and the selected views, the sources at or below
@@ -53,7 +48,7 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
                              __global uint* selected, __global uint* evaluations,
                              __global const float* init_depth, __global const float* init_normal,
                              int use_init, uint rng_iteration, uint seed_lo, uint seed_hi,
-                             uint view_id, int keep_terms, __global float* source_terms,
+                             uint view_id, int keep_terms, __global float* source_costs,
                              __global float* terms) {
   MAKE_PROBLEM(pb);
   const int x = get_global_id(0), y = get_global_id(1);
@@ -88,8 +83,9 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
   uint bits;
   float cost;
   if (keep_terms) {
-    // Every term of every source, unweighted, for the M-step and RescoreHypotheses; the
-    // aggregated cost from them with ExtraCost's operations, so c[j] has the same bits.
+    // Every term of every source, unweighted, for the M-step (C_ms,j also for
+    // RescoreHypotheses); the aggregated cost from them with ExtraCost's operations, so c[j]
+    // has the same bits.
     float ms[NUM_SOURCES], rp[NUM_SOURCES], pc[NUM_SOURCES];
     for (int j = 0; j < NUM_SOURCES; ++j) {
       ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, plane, x, y, &storage[j]);
@@ -98,9 +94,7 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
       pc[j] = SourcePhotoConsistencyAt(&pb, x, y, storage[j].centre, j);
       if (ms[j] < COST_MAX) ++valid;
       c[j] = AggregatedFromTerms(&pb, ms[j], rp[j], pc[j]);
-      source_terms[SourceTermIndex(0, j, num_pixels, center)] = ms[j];
-      source_terms[SourceTermIndex(1, j, num_pixels, center)] = rp[j];
-      source_terms[SourceTermIndex(2, j, num_pixels, center)] = pc[j];
+      source_costs[j * num_pixels + center] = ms[j];
     }
     cost = InitCostAndViews(c, valid, &bits);
     // ExportCostTerms's sums over the selected sources, in its order.
@@ -135,32 +129,39 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
 }
 
 // The init cost and selected views of the current planes under the current weights from the
-// terms InitHypotheses kept (keep_terms) for these planes: the same operations on the same
-// values as InitHypotheses with these weights, so the same bits, and no source is scored.
-// Counts no evaluations.
+// C_ms,j InitHypotheses kept (keep_terms) for these planes and C_rp,j, C_pc,j computed again:
+// the same operations on the same values as InitHypotheses with these weights, so the same
+// bits, without a second NCC. Counts no evaluations.
 __kernel void RescoreHypotheses(PROBLEM_ARGS, __global const float4* planes, __global float* costs,
-                                __global uint* selected, __global const float* source_terms) {
+                                __global uint* selected, __global const float* source_costs) {
   MAKE_PROBLEM(pb);
   const int x = get_global_id(0), y = get_global_id(1);
   if (x >= width || y >= height) return;
   const int center = y * width + x;
   const int num_pixels = width * height;
+  const float4 plane = planes[center];
+  const float plane_depth = PlaneDepthForTerms(&pb, x, y, plane);
   float c[NUM_SOURCES];
   int valid = 0;
   for (int j = 0; j < NUM_SOURCES; ++j) {
-    const float ms = source_terms[SourceTermIndex(0, j, num_pixels, center)];
+    const float ms = source_costs[j * num_pixels + center];
     if (ms < COST_MAX) ++valid;
-    c[j] = AggregatedFromTerms(&pb, ms, source_terms[SourceTermIndex(1, j, num_pixels, center)],
-                               source_terms[SourceTermIndex(2, j, num_pixels, center)]);
+    // C_rp,j and C_pc,j as ExtraCost computes them (each only where its weight counts).
+    const float rp = pb.geometric ? SourceGeometricCost(&pb, x, y, plane_depth, j) : 0.0f;
+    float pc = 0.0f;
+    if (pb.w_pc > 0.0f) {
+      PlaneInSource view;
+      ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, plane, x, y, &view);
+      pc = SourcePhotoConsistencyAt(&pb, x, y, view.centre, j);
+    }
+    c[j] = AggregatedFromTerms(&pb, ms, rp, pc);
   }
   uint bits;
   float cost = InitCostAndViews(c, valid, &bits);
 #ifdef PLANAR_PRIOR
   RefPatch patch;  // PriorAdjustedCost asks whether the window is flat
   BuildRefPatch(images, view_info, boundaries, x, y, &patch);
-  cost = PriorAdjustedCost(&pb, &patch, x, y, planes[center], cost);
-#else
-  (void)planes;
+  cost = PriorAdjustedCost(&pb, &patch, x, y, plane, cost);
 #endif
   costs[center] = cost;
   selected[center] = bits;

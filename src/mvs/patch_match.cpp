@@ -176,7 +176,7 @@ PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
   b.out_normal = 3 * n * sizeof(float);
   b.out_cost = n * sizeof(float);
   b.terms = shape.em_step ? 3 * n * sizeof(float) : 0;
-  b.source_terms = shape.em_step ? 3 * num_sources * n * sizeof(float) : 0;
+  b.source_costs = shape.em_step ? num_sources * n * sizeof(float) : 0;
   b.prior = (options.planar_prior ? 4 * n : 4) * sizeof(float);
   return b;
 }
@@ -184,13 +184,13 @@ PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
 uint64_t PatchMatchBuffers::Total() const {
   return images + params + info + depths + laplacians + planes + costs + selected + evals +
          winners + labels + boundaries + init_depth + init_normal + out_depth + out_normal +
-         out_cost + terms + source_terms + prior;
+         out_cost + terms + source_costs + prior;
 }
 
 uint64_t PatchMatchBuffers::Largest() const {
   return std::max({images, params, info, depths, laplacians, planes, costs, selected, evals,
                    winners, labels, boundaries, init_depth, init_normal, out_depth, out_normal,
-                   out_cost, terms, source_terms, prior});
+                   out_cost, terms, source_costs, prior});
 }
 
 std::string PatchMatchBuffers::Describe() const {
@@ -206,7 +206,7 @@ std::string PatchMatchBuffers::Describe() const {
   if (init_depth > sizeof(float)) text += ", previous pass " + mib(init_depth + init_normal);
   if (labels > sizeof(cl_ushort)) text += ", labels and boundaries " + mib(labels + boundaries);
   text += ", outputs " + mib(out_depth + out_normal + out_cost);
-  if (terms + source_terms > 0) text += ", EM terms " + mib(terms + source_terms);
+  if (terms + source_costs > 0) text += ", EM terms " + mib(terms + source_costs);
   if (prior > 4 * sizeof(float)) text += ", planar prior " + mib(prior);
   return text + " MiB";
 }

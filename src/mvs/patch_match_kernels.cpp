@@ -186,22 +186,22 @@ void KernelSteps::LaunchInit(bool keep_terms) {
   init_.setArg(kFirst + 10, cl_uint(p_.view_id));
   init_.setArg(kFirst + 11, cl_int(keep_terms ? 1 : 0));
   // Without keep_terms the kernel writes neither output: any buffer stands in.
-  init_.setArg(kFirst + 12, keep_terms ? source_terms_ : costs_);
+  init_.setArg(kFirst + 12, keep_terms ? source_costs_ : costs_);
   init_.setArg(kFirst + 13, keep_terms ? terms_buffer_ : costs_);
   ctx_.Launch(init_, cl::NDRange(RoundUp(p_.width, 16), RoundUp(p_.height, 4)), cl::NDRange(16, 4));
 }
 
-void KernelSteps::AllocateTerms(bool source_terms) {
+void KernelSteps::AllocateTerms(bool source_costs) {
   const size_t N = p_.num_pixels();
   // Allocated on first use only: most passes have no M-step. The plan has them for an M-step
   // pass; the cross-device suite may also ask for the terms of another pass.
   if (terms_buffer_() == nullptr) {
     terms_buffer_ = Make(plan_.terms > 0 ? plan_.terms : 3 * N * sizeof(float), "cost terms");
   }
-  if (source_terms && source_terms_() == nullptr) {
-    source_terms_ = Make(plan_.source_terms > 0 ? plan_.source_terms
-                                                : 3 * static_cast<uint64_t>(p_.num_sources) * N * sizeof(float),
-                         "per-source cost terms");
+  if (source_costs && source_costs_() == nullptr) {
+    source_costs_ = Make(plan_.source_costs > 0 ? plan_.source_costs
+                                                : static_cast<uint64_t>(p_.num_sources) * N * sizeof(float),
+                         "per-source matching costs");
   }
 }
 
@@ -232,11 +232,11 @@ std::vector<float> KernelSteps::InitKeepingTerms() {
 }
 
 void KernelSteps::Rescore() {
-  Require(source_terms_() != nullptr, p_.view + ": internal error: Rescore before InitKeepingTerms");
+  Require(source_costs_() != nullptr, p_.view + ": internal error: Rescore before InitKeepingTerms");
   rescore_.setArg(kFirst + 0, planes_);
   rescore_.setArg(kFirst + 1, costs_);
   rescore_.setArg(kFirst + 2, selected_);
-  rescore_.setArg(kFirst + 3, source_terms_);
+  rescore_.setArg(kFirst + 3, source_costs_);
   ctx_.Launch(rescore_, cl::NDRange(RoundUp(p_.width, 16), RoundUp(p_.height, 4)), cl::NDRange(16, 4));
 }
 

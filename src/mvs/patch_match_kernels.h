@@ -46,7 +46,7 @@ class KernelSteps : public PatchMatchSteps {
   cl::Buffer Make(uint64_t bytes, const std::string& what);
   void SetProblemArgs(cl::Kernel& kernel);
   void LaunchInit(bool keep_terms);
-  void AllocateTerms(bool source_terms);  // terms_buffer_, and source_terms_ when asked
+  void AllocateTerms(bool source_costs);  // terms_buffer_, and source_costs_ when asked
   std::vector<float> ReadTerms();          // terms_buffer_ to the host
 
   ocl::ClContext& ctx_;
@@ -59,7 +59,7 @@ class KernelSteps : public PatchMatchSteps {
   cl::Kernel init_, rescore_, update_, filter_, export_, terms_, domain_;
   cl::Buffer images_, params_, info_, depths_, laplacians_, planes_, costs_, selected_, evals_,
       winners_, labels_, boundaries_, init_depth_, init_normal_, prior_, out_depth_, out_normal_, out_cost_,
-      terms_buffer_, source_terms_;
+      terms_buffer_, source_costs_;
 };
 
 }  // namespace sdmvs

@@ -37,12 +37,13 @@ class PatchMatchSteps {
   virtual void Init() = 0;
   // kernels/terms.cl ExportCostTerms: 3 planes of N (C_ms, C_rp, C_pc per pixel).
   virtual std::vector<float> CostTerms() = 0;
-  // kernels/init.cl InitHypotheses with keep_terms: Init, keeping every source's unweighted
-  // terms of the new hypotheses; returns what CostTerms() would return for the new state.
+  // kernels/init.cl InitHypotheses with keep_terms: Init, keeping every source's C_ms of the
+  // new hypotheses; returns what CostTerms() would return for the new state.
   virtual std::vector<float> InitKeepingTerms() = 0;
   // kernels/init.cl RescoreHypotheses: the costs and selected views the last InitKeepingTerms
-  // would have given under the current weights (SetWeights), from the terms it kept, so the
-  // same state as Init() with these weights; scores nothing and counts no evaluations.
+  // would have given under the current weights (SetWeights), from the C_ms it kept (C_rp and
+  // C_pc computed again), so the same state as Init() with these weights; no NCC is computed
+  // and no evaluation counted.
   virtual void Rescore() = 0;
   // kernels/domains.cl DomainArgmin: the 8 domain winners of every pixel of `color`.
   virtual void DomainArgmin(int color) = 0;

@@ -110,7 +110,7 @@ struct PatchMatchBuffers {
   uint64_t out_normal = 0;
   uint64_t out_cost = 0;
   uint64_t terms = 0;        // EM M-step cost terms (0 = not allocated)
-  uint64_t source_terms = 0; // every source's terms of the init hypotheses (M-step passes)
+  uint64_t source_costs = 0; // every source's C_ms of the init hypotheses (M-step passes)
   uint64_t prior = 0;        // planar prior, one float4 per pixel (--PatchMatch.planar_prior)
 
   static PatchMatchBuffers For(const PatchMatchPassShape& shape, const PatchMatchOptions& options);

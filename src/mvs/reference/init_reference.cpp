@@ -85,14 +85,16 @@ float InitCostAndViews(const std::vector<float>& c, int valid, uint32_t* bits) {
   return cost;
 }
 
-void RescoreHypothesis(const ProblemView& pb, int x, int y, const Vec4& plane, const SourceTerms& terms,
+void RescoreHypothesis(const ProblemView& pb, int x, int y, const Vec4& plane, const float* ms,
                        float* cost, uint32_t* bits) {
   const int S = pb.num_sources;
   std::vector<float> c(S);
   int valid = 0;
   for (int j = 0; j < S; ++j) {
-    if (terms.ms[j] < kCostMax) ++valid;
-    c[j] = AggregatedFromTerms(pb, terms.ms[j], terms.rp[j], terms.pc[j]);
+    if (ms[j] < kCostMax) ++valid;
+    const float rp = pb.geometric ? SourceGeometricCost(pb, x, y, plane, j) : 0.0f;
+    const float pc = pb.w_pc > 0.0f ? SourcePhotoConsistency(pb, x, y, plane, j) : 0.0f;
+    c[j] = AggregatedFromTerms(pb, ms[j], rp, pc);
   }
   *cost = InitCostAndViews(c, valid, bits);
   if (pb.prior != nullptr) *cost = PriorAdjustedCost(pb, BuildRefPatch(pb, x, y), x, y, plane, *cost);

@@ -20,7 +20,7 @@ struct InitResult {
   uint32_t evaluations = 0;  // added to the pixel's counter
 };
 
-// Every source's unweighted terms of one pixel's hypothesis (init.cl keep_terms).
+// Every source's unweighted terms of one pixel's hypothesis (init.cl keep_terms keeps ms).
 struct SourceTerms {
   std::vector<float> ms, rp, pc;  // C_ms,j, C_rp,j (0 in photometric passes), C_pc,j
 };
@@ -36,8 +36,8 @@ InitResult InitHypothesis(const ProblemView& pb, int x, int y, bool use_init, co
 float InitCostAndViews(const std::vector<float>& c, int valid, uint32_t* bits);
 
 // init.cl RescoreHypotheses at one pixel: cost and selected views of `plane` under pb's
-// weights from its kept terms.
-void RescoreHypothesis(const ProblemView& pb, int x, int y, const Vec4& plane, const SourceTerms& terms,
+// weights from its kept C_ms,j (`ms`, num_sources values) and C_rp,j, C_pc,j computed again.
+void RescoreHypothesis(const ProblemView& pb, int x, int y, const Vec4& plane, const float* ms,
                        float* cost, uint32_t* bits);
 
 // The cost terms of init.cl keep_terms (ExportCostTerms's means over the selected sources,

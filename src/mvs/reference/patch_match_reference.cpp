@@ -54,16 +54,18 @@ std::vector<float> ReferenceSteps::InitKeepingTerms() {
 void ReferenceSteps::InitEveryPixel(std::vector<float>* terms) {
   const uint32_t rng_iteration = RngIteration(p_.pass, 0, 0) - 1u;
   const size_t N = p_.num_pixels();
+  const size_t S = static_cast<size_t>(p_.num_sources);
   if (terms != nullptr) {
-    kept_.assign(N, SourceTerms{});
+    kept_ms_.assign(S * N, 0.0f);
     terms->assign(3 * N, 0.0f);
   }
+  SourceTerms kept;
   for (int y = 0; y < p_.height; ++y) {
     for (int x = 0; x < p_.width; ++x) {
       const size_t i = static_cast<size_t>(y) * p_.width + x;
       const InitResult r = InitHypothesis(pb_, x, y, p_.use_init, p_.init_depth.data(), p_.init_normal.data(),
                                           rng_iteration, update_.seed_lo, update_.seed_hi, p_.view_id,
-                                          terms != nullptr ? &kept_[i] : nullptr);
+                                          terms != nullptr ? &kept : nullptr);
       h_.planes[4 * i + 0] = r.plane.x;
       h_.planes[4 * i + 1] = r.plane.y;
       h_.planes[4 * i + 2] = r.plane.z;
@@ -72,7 +74,8 @@ void ReferenceSteps::InitEveryPixel(std::vector<float>* terms) {
       h_.selected[i] = r.selected;
       h_.evaluations[i] += r.evaluations;
       if (terms != nullptr) {
-        const std::array<float, 3> t = MeanTermsOverSelected(kept_[i], r.selected);
+        std::copy(kept.ms.begin(), kept.ms.end(), kept_ms_.begin() + S * i);
+        const std::array<float, 3> t = MeanTermsOverSelected(kept, r.selected);
         for (int k = 0; k < 3; ++k) (*terms)[k * N + i] = t[k];
       }
     }
@@ -80,12 +83,14 @@ void ReferenceSteps::InitEveryPixel(std::vector<float>* terms) {
 }
 
 void ReferenceSteps::Rescore() {
-  Require(kept_.size() == p_.num_pixels(), p_.view + ": internal error: Rescore before InitKeepingTerms");
+  const size_t S = static_cast<size_t>(p_.num_sources);
+  Require(kept_ms_.size() == S * p_.num_pixels(),
+          p_.view + ": internal error: Rescore before InitKeepingTerms");
   for (int y = 0; y < p_.height; ++y) {
     for (int x = 0; x < p_.width; ++x) {
       const size_t i = static_cast<size_t>(y) * p_.width + x;
       const Vec4 plane{h_.planes[4 * i], h_.planes[4 * i + 1], h_.planes[4 * i + 2], h_.planes[4 * i + 3]};
-      RescoreHypothesis(pb_, x, y, plane, kept_[i], &h_.costs[i], &h_.selected[i]);
+      RescoreHypothesis(pb_, x, y, plane, kept_ms_.data() + S * i, &h_.costs[i], &h_.selected[i]);
     }
   }
 }

@@ -52,7 +52,7 @@ class ReferenceSteps : public PatchMatchSteps {
   void InitEveryPixel(std::vector<float>* terms);
 
   HypothesisBuffers h_;
-  std::vector<SourceTerms> kept_;  // per pixel, by InitKeepingTerms
+  std::vector<float> kept_ms_;  // num_sources C_ms,j per pixel, by InitKeepingTerms
 };
 
 // Same contract as sdmvs::PatchMatch::Run (device_bytes is 0).
