@@ -15,7 +15,6 @@
 
 #define INIT_TOP_K 4
 
-
 // The init cost before the planar prior, mean of the k = min(INIT_TOP_K, max(valid, 1))
 // smallest of the per-source aggregated costs c, and the selected views, the sources at or below
 // the k-th smallest (none when no source is valid).

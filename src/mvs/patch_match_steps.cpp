@@ -10,9 +10,9 @@ void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
   float w_ms = problem.weights[0], w_rp = problem.weights[1], w_pc = problem.weights[2];
   steps.SetWeights(w_ms, w_rp, w_pc);
   out->em_log.clear();
-  const bool m_step = problem.m_step && em_pixels != nullptr;
-  if (!m_step) steps.Init();
-  if (m_step) {
+  if (!problem.m_step || em_pixels == nullptr) {
+    steps.Init();
+  } else {
     // M-step on the previous pass's hypotheses (loaded by the init step).
     const std::vector<float> terms = steps.InitKeepingTerms();
     const int W = problem.width, H = problem.height;
