@@ -84,7 +84,7 @@ std::vector<StepAgreement> CompareSteps(PatchMatchSteps& a, PatchMatchSteps& b, 
   };
   if (p.need_laplacians) {
     compare_terms("cost_terms", a.CostTerms(), b.CostTerms());
-    // The M-step's path: init keeping every source's terms, then the init rescored under other
+    // The M-step's path: init keeping every source's C_ms, then the init rescored under other
     // weights, both from the packed problem alone; then back to the state of a plain init.
     compare_terms("init_terms", a.InitKeepingTerms(), b.InitKeepingTerms());
     const float w_rp = 1.5f * p.weights[1] + 0.05f, w_pc = 0.5f * p.weights[2] + 0.05f;
