@@ -528,7 +528,8 @@ void PrintMemoryEstimate(const Settings& s, const Workspace& workspace, bool dep
               << " (2 when the largest working image has >= 1 megapixel and num_geom_passes >= 2)\n";
   }
   if (depth) {
-    const DepthStageMemory memory = EstimateDepthStageMemory(workspace, s.patch_match, s.stage);
+    const DepthStageMemory memory =
+        EstimateDepthStageMemory(workspace, s.patch_match, s.stage, s.stage.DeviceBudget(s.device));
     std::cout << "memory: " << memory.Describe();
     if (memory.passes > 0) {
       std::cout << "; device limit " << FormatBytes(s.stage.DeviceMemoryLimit(s.device))

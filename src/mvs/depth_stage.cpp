@@ -165,7 +165,8 @@ struct PassBytes {
 // The largest pass of `pending` with images capped at `side_cap` pixels and at most `src_cap`
 // sources (0 = no cap), straight from PatchMatchBuffers, the sizes PatchMatch allocates.
 PassBytes LargestPass(const Workspace& ws, const PatchMatchOptions& options,
-                      const std::vector<std::pair<int, int>>& pending, int side_cap, int src_cap) {
+                      const std::vector<std::pair<int, int>>& pending, int side_cap, int src_cap,
+                      const DeviceMemoryBudget& budget) {
   PassBytes result;
   for (const auto& [view, pass] : pending) {
     const std::vector<int>& srcs = ws.problems[view].srcs;
@@ -180,7 +181,7 @@ PassBytes LargestPass(const Workspace& ws, const PatchMatchOptions& options,
     const std::array<int, 2> ref = size(view);
     const PatchMatchOptions pass_options = options.ForPass(options.IsGeometricPass(pass));
     const PatchMatchBuffers buffers = PatchMatchBuffers::For(
-        PatchMatchPassShape::For(ref[0], ref[1], sources, pass, pass_options), pass_options);
+        PatchMatchPassShape::For(ref[0], ref[1], sources, pass, pass_options, budget), pass_options);
     result.largest = std::max(result.largest, buffers.Largest());
     if (buffers.Total() > result.total) {
       result.total = buffers.Total();
@@ -262,7 +263,7 @@ class ViewPassRunner {
     if (use_reference_ && !reference_) {
       reference_ = std::make_unique<reference::PatchMatchReference>(options_);
     } else if (!use_reference_ && !patch_match_) {
-      patch_match_ = std::make_unique<PatchMatch>(device_, options_);
+      patch_match_ = std::make_unique<PatchMatch>(device_, options_, stage_.DeviceBudget(device_));
     }
     const Problem& problem = ws_.problems[view];
     PatchMatchInput in = inputs_.Input(view, pass);
@@ -381,6 +382,13 @@ uint64_t DepthStageOptions::DeviceMemoryLimit(const DeviceInfo& info) const {
   return ParseByteSize(max_device_memory, "--max_device_memory");
 }
 
+DeviceMemoryBudget DepthStageOptions::DeviceBudget(const DeviceInfo& info) const {
+  DeviceMemoryBudget budget;
+  budget.total = DeviceMemoryLimit(info);
+  budget.largest_buffer = info.max_allocation > 0 ? info.max_allocation : budget.total;
+  return budget;
+}
+
 std::string DepthStageMemory::Describe() const {
   if (passes == 0) return "nothing to compute (every view pass is done)";
   return "device up to " + FormatBytes(device_bytes) + " per view pass (largest: '" + view + "', " +
@@ -389,7 +397,8 @@ std::string DepthStageMemory::Describe() const {
 }
 
 DepthStageMemory EstimateDepthStageMemory(const Workspace& ws, const PatchMatchOptions& requested,
-                                          const DepthStageOptions& stage) {
+                                          const DepthStageOptions& stage,
+                                          const DeviceMemoryBudget& budget) {
   const PatchMatchOptions options = ResolvePhotometricScale(ws.model, requested);
   const int num_views = static_cast<int>(ws.model.views.size());
   const int begin = std::max(0, stage.view_begin);
@@ -398,7 +407,7 @@ DepthStageMemory EstimateDepthStageMemory(const Workspace& ws, const PatchMatchO
       PendingPasses(ws, begin, end, options, stage);
   DepthStageMemory memory;
   memory.passes = static_cast<int>(pending.size());
-  const PassBytes largest = LargestPass(ws, options, pending, 0, 0);
+  const PassBytes largest = LargestPass(ws, options, pending, 0, 0, budget);
   if (largest.view < 0) {
     memory.passes = 0;
     return memory;
@@ -434,8 +443,9 @@ void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& ws,
                            const DeviceInfo& device) {
   if (memory.passes == 0) return;
   const PatchMatchOptions options = ResolvePhotometricScale(ws.model, requested);
-  const uint64_t limit = stage.DeviceMemoryLimit(device);
-  const uint64_t max_allocation = device.max_allocation > 0 ? device.max_allocation : limit;
+  const DeviceMemoryBudget budget = stage.DeviceBudget(device);
+  const uint64_t limit = budget.total;
+  const uint64_t max_allocation = budget.largest_buffer;
   if (memory.device_bytes <= limit && memory.largest_buffer <= max_allocation) return;
 
   const int num_views = static_cast<int>(ws.model.views.size());
@@ -444,7 +454,7 @@ void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& ws,
   const std::vector<std::pair<int, int>> pending =
       PendingPasses(ws, begin, end, options, stage);
   const auto fits = [&](int side_cap, int src_cap) {
-    const PassBytes p = LargestPass(ws, options, pending, side_cap, src_cap);
+    const PassBytes p = LargestPass(ws, options, pending, side_cap, src_cap, budget);
     return p.total <= limit && p.largest <= max_allocation;
   };
   // The largest --max_image_size that fits (memory grows with the image size).
@@ -546,7 +556,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& req
     const DeviceInfo device = SelectDepthDevice(spec);
     report.device = IsReferenceDevice(spec) ? reference::DescribeReferenceDevice() : device.Describe();
     // Before any work: the memory it needs fits, the output folder takes files, the masks fit.
-    report.memory = EstimateDepthStageMemory(ws, options, stage);
+    report.memory = EstimateDepthStageMemory(ws, options, stage, stage.DeviceBudget(device));
     CheckDepthStageMemory(report.memory, ws, options, stage, device);
     if (report.memory.passes > 0) CheckFolderWritable((fs::path(ws.output_root) / "stereo").string());
     if (options.UsesInstanceMasks()) {

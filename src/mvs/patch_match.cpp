@@ -107,14 +107,17 @@ cl::NDRange DomainLocalSize() { return cl::NDRange(kDomainTile, 1); }
 
 struct PatchMatch::Impl {
   PatchMatchOptions options;
+  DeviceMemoryBudget budget;
   ocl::ClContext context;
   uint64_t peak_bytes = 0;
 
-  Impl(const DeviceInfo& device, const PatchMatchOptions& opts) : options(opts), context(device) {}
+  Impl(const DeviceInfo& device, const PatchMatchOptions& opts, const DeviceMemoryBudget& b)
+      : options(opts), budget(b), context(device) {}
 };
 
-PatchMatch::PatchMatch(const DeviceInfo& device, const PatchMatchOptions& options)
-    : impl_(std::make_unique<Impl>(device, options)) {
+PatchMatch::PatchMatch(const DeviceInfo& device, const PatchMatchOptions& options,
+                       const DeviceMemoryBudget& budget)
+    : impl_(std::make_unique<Impl>(device, options, budget)) {
   options.Check();
 }
 
@@ -125,7 +128,8 @@ uint64_t PatchMatch::peak_device_bytes() const { return impl_->peak_bytes; }
 
 PatchMatchPassShape PatchMatchPassShape::For(int width, int height,
                                              const std::vector<std::array<int, 2>>& sources,
-                                             int pass, const PatchMatchOptions& options) {
+                                             int pass, const PatchMatchOptions& options,
+                                             const DeviceMemoryBudget& budget) {
   PatchMatchPassShape shape;
   shape.width = width;
   shape.height = height;
@@ -135,7 +139,18 @@ PatchMatchPassShape PatchMatchPassShape::For(int width, int height,
   shape.use_init = pass > 0 || options.planar_prior;
   shape.em_step = shape.geometric && options.em == "on";
   shape.laplacians = options.weight_pc > 0 || shape.em_step;
+  shape.keep_source_costs = shape.em_step;
+  shape.FitToBudget(options, budget);
   return shape;
+}
+
+void PatchMatchPassShape::FitToBudget(const PatchMatchOptions& options,
+                                      const DeviceMemoryBudget& budget) {
+  if (!keep_source_costs) return;
+  const PatchMatchBuffers kept = PatchMatchBuffers::For(*this, options);
+  if (kept.Total() > budget.total || kept.Largest() > budget.largest_buffer) {
+    keep_source_costs = false;
+  }
 }
 
 PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
@@ -176,7 +191,7 @@ PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
   b.out_normal = 3 * n * sizeof(float);
   b.out_cost = n * sizeof(float);
   b.terms = shape.em_step ? 3 * n * sizeof(float) : 0;
-  b.source_costs = shape.em_step ? num_sources * n * sizeof(float) : 0;
+  b.source_costs = shape.keep_source_costs ? num_sources * n * sizeof(float) : 0;
   b.prior = (options.planar_prior ? 4 * n : 4) * sizeof(float);
   return b;
 }
@@ -235,7 +250,10 @@ PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {
   ocl::ClContext& ctx = impl_->context;
   ctx.TakeKernelTimes();  // the per-kernel times of out.kernels are this pass's alone
   const PatchMatchOptions options = impl_->options.ForPass(in.geometric);
-  const PackedProblem problem = PackProblem(in, options);
+  PackedProblem problem = PackProblem(in, options);
+  PatchMatchPassShape shape = KernelSteps::PassShape(problem);
+  shape.FitToBudget(options, impl_->budget);
+  problem.keep_source_costs = shape.keep_source_costs;
   PatchMatchOutput out;
   {
     KernelSteps steps(ctx, options, problem);

@@ -131,6 +131,7 @@ PatchMatchPassShape KernelSteps::PassShape(const PackedProblem& p) {
   shape.use_init = p.use_init;
   shape.laplacians = p.need_laplacians;
   shape.em_step = p.m_step;
+  shape.keep_source_costs = p.keep_source_costs;
   return shape;
 }
 

@@ -13,8 +13,15 @@ void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
   if (!problem.m_step || em_pixels == nullptr) {
     steps.Init();
   } else {
-    // M-step on the previous pass's hypotheses (loaded by the init step).
-    const std::vector<float> terms = steps.InitKeepingTerms();
+    // M-step on the previous pass's hypotheses (loaded by the init step). Without the kept
+    // source costs, the new weights need an init again: more NCC work, the same state.
+    std::vector<float> terms;
+    if (problem.keep_source_costs) {
+      terms = steps.InitKeepingTerms();
+    } else {
+      steps.Init();
+      terms = steps.CostTerms();
+    }
     const int W = problem.width, H = problem.height;
     const size_t N = problem.num_pixels();
     CostTerms samples, view;
@@ -42,7 +49,12 @@ void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
     w_rp = solved.w_rp;
     w_pc = solved.w_pc;
     steps.SetWeights(w_ms, w_rp, w_pc);
-    steps.Rescore();  // the loaded hypotheses under the new weights
+    // The loaded hypotheses under the new weights.
+    if (problem.keep_source_costs) {
+      steps.Rescore();
+    } else {
+      steps.Init();
+    }
   }
   out->weights = {w_ms, w_rp, w_pc};
 

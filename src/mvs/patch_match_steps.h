@@ -62,7 +62,8 @@ class PatchMatchSteps {
 
 // The pass: init with the problem's weights; with an M-step, the cost terms of the init
 // hypotheses at `em_pixels` (InitKeepingTerms), SolveWeights, and the init hypotheses rescored
-// under the weights it chose (Rescore: what a second Init would give); then
+// under the weights it chose (Rescore: what a second Init would give; without
+// problem.keep_source_costs, Init + CostTerms, then Init again: the same state); then
 // red/black sweeps (domain argmin, update; num_iterations in pass 0, num_geom_iterations in the
 // later ones), the median filter when enabled, and the export. Fills out->depth, normal, cost,
 // evaluations, weights and em_log.

@@ -73,6 +73,7 @@ PackedProblem PackProblem(const PatchMatchInput& in, const PatchMatchOptions& op
                in.weights[1] >= 0 ? in.weights[1] : opt.weight_rp,
                in.weights[2] >= 0 ? in.weights[2] : opt.weight_pc};
   p.m_step = in.em_pixels != nullptr && in.init != nullptr && in.geometric;
+  p.keep_source_costs = p.m_step;
   p.need_laplacians = p.weights[2] > 0 || p.m_step;
   // Level-0 Laplacians for C_pc, at the same offsets as the images (other levels unused).
   if (p.need_laplacians) {

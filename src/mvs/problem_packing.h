@@ -39,6 +39,9 @@ struct PackedProblem {
   // Weights (w_ms, w_rp, w_pc) the pass starts with (the input's, else the options').
   std::array<float, 3> weights = {1, 0, 0};
   bool m_step = false;           // EM: re-choose the weights on the init hypotheses first
+  // The M-step keeps every source's C_ms (one scoring of the init hypotheses, not three);
+  // PatchMatch::Run turns it off when that buffer would not fit (PatchMatchPassShape::FitToBudget).
+  bool keep_source_costs = false;
 
   // View table: (1 + num_sources) blocks of kViewInfoStride ints; per level l, [3l] width,
   // [3l + 1] height, [3l + 2] offset into `images`; [9] a source's offset into `depths`, and

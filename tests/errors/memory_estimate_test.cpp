@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <regex>
 
 #include "child_process.h"
@@ -229,6 +231,73 @@ TEST(MemoryEstimate, SmallLimitFailsEarlyWithAdviceThatWorks) {
   if (more < 96) {
     const test::ChildResult larger = run("larger", {"--max_image_size", std::to_string(more)});
     EXPECT_EQ(larger.exit_code, 1) << "the advice is far below the largest fitting size: " << larger.err;
+  }
+}
+
+// An EM pass keeps every source's C_ms of its init hypotheses so they are scored once
+// (PatchMatchBuffers::source_costs). Where that buffer would take a pass over the device's
+// budget, the pass scores them three times instead (PatchMatchPassShape::FitToBudget): with
+// --max_device_memory between the two, the run must go on, allocate no more than the smaller
+// estimate, and write the maps of the unlimited run bit for bit.
+TEST(MemoryEstimate, EmPassWithoutRoomForSourceCostsScoresAgainWithTheSameMaps) {
+  const std::vector<DeviceInfo> devices = test::TestDevices();
+  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  const std::string dir = test::TempDir();
+  const std::string root = test::WriteTinySyntheticScene(dir, "scene", 3, 160, 120);
+  PatchMatchOptions options;
+  options.num_iterations = 1;
+  options.num_geom_passes = 1;
+  options.num_geom_iterations = 1;
+  options.em = "on";
+  options.weight_pc = 0.2f;
+  options.cost_scales = 2;
+  const auto bytes_of = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  for (const DeviceInfo& device : devices) {
+    SCOPED_TRACE(device.Id());
+    DepthStageOptions stage = test::QuietDepthStage(device.Id());
+    WorkspaceOptions wo;
+    wo.output_path = dir + "/kept_" + device.Id();
+    const Workspace kept_ws = LoadWorkspace(root, wo);
+    wo.output_path = dir + "/rescored_" + device.Id();
+    const Workspace rescored_ws = LoadWorkspace(root, wo);
+    const DepthStageMemory kept_estimate = EstimateDepthStageMemory(kept_ws, options, stage);
+    ASSERT_EQ(kept_estimate.pass, 1) << "the geometric (M-step) pass is the largest";
+    DeviceMemoryBudget tight;
+    tight.total = kept_estimate.device_bytes - 1;
+    const DepthStageMemory tight_estimate = EstimateDepthStageMemory(rescored_ws, options, stage, tight);
+    const uint64_t n = 160 * 120, sources = 2;
+    EXPECT_EQ(tight_estimate.device_bytes, kept_estimate.device_bytes - sources * n * sizeof(float));
+
+    const DepthStageReport kept = RunDepthStage(kept_ws, options, stage);
+    stage.max_device_memory = std::to_string(tight_estimate.device_bytes);
+    const DepthStageReport rescored = RunDepthStage(rescored_ws, options, stage);
+    EXPECT_EQ(rescored.memory.device_bytes, tight_estimate.device_bytes);
+    EXPECT_LE(rescored.peak_device_bytes, tight_estimate.device_bytes);
+    EXPECT_LT(rescored.peak_device_bytes, kept.peak_device_bytes);
+    // Two more NCC scorings of the init hypotheses in each geometric pass, nothing else.
+    EXPECT_GT(rescored.evaluations, kept.evaluations);
+    // The M-step must move the weights (it needs >= 30 reliable pixels, hence 160 x 120), or
+    // a pass that skipped the second scoring would pass too.
+    int moved = 0;
+    ASSERT_EQ(rescored.weights.size(), kept.weights.size());
+    for (size_t i = 0; i < kept.weights.size(); ++i) {
+      moved += kept.weights[i].pass == 1 && kept.weights[i].w_rp != options.weight_rp;
+      EXPECT_EQ(rescored.weights[i].w_rp, kept.weights[i].w_rp);
+      EXPECT_EQ(rescored.weights[i].w_pc, kept.weights[i].w_pc);
+    }
+    EXPECT_GT(moved, 0);
+    for (int view = 0; view < 3; ++view) {
+      for (const std::string kind : {"photometric", "geometric"}) {
+        EXPECT_EQ(bytes_of(rescored_ws.DepthMapPath(view, kind)), bytes_of(kept_ws.DepthMapPath(view, kind)))
+            << "view " << view << " " << kind;
+        EXPECT_EQ(bytes_of(rescored_ws.NormalMapPath(view, kind)), bytes_of(kept_ws.NormalMapPath(view, kind)));
+        EXPECT_EQ(bytes_of(rescored_ws.CostMapPath(view, kind)), bytes_of(kept_ws.CostMapPath(view, kind)));
+      }
+      EXPECT_FALSE(bytes_of(kept_ws.DepthMapPath(view, "geometric")).empty());
+    }
   }
 }
 

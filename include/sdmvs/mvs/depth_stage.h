@@ -41,6 +41,8 @@ struct DepthStageOptions {
   void Print() const;  // "  name = value" for the fields of VisitDepthStageOptions
   // The byte limit for `device`: max_device_memory, or its global memory for "auto".
   uint64_t DeviceMemoryLimit(const DeviceInfo& device) const;
+  // DeviceMemoryLimit and the device's largest allocation (the limit where it reports none).
+  DeviceMemoryBudget DeviceBudget(const DeviceInfo& device) const;
 };
 
 // Calls visit(name, field, help) for the fields that are plain --<name> flags and [general]
@@ -76,9 +78,13 @@ struct DepthStageMemory {
 // Covers the view passes of [view_begin, view_end) that are still to do (all with
 // overwrite). Throws nothing for big numbers; see CheckDepthStageMemory. This, the check and
 // RunDepthStage resolve --PatchMatch.photometric_scale auto for `workspace` themselves.
+// `budget`: the device's (DepthStageOptions::DeviceBudget), so an M-step pass is counted
+// without its kept source costs where they would not fit (PatchMatchPassShape::FitToBudget);
+// the default counts them everywhere.
 DepthStageMemory EstimateDepthStageMemory(const Workspace& workspace,
                                           const PatchMatchOptions& options,
-                                          const DepthStageOptions& stage);
+                                          const DepthStageOptions& stage,
+                                          const DeviceMemoryBudget& budget = {});
 
 // Throws Error when `memory` exceeds stage.DeviceMemoryLimit(device) or one buffer exceeds the
 // device's largest allocation. The one-line message names the view, the sizes, the knobs

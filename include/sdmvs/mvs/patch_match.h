@@ -73,6 +73,13 @@ struct PatchMatchOutput {
 // sample 14, NCC sums 7, level scaling 4) plus ~90 for the homography and the NCC itself.
 double CostFlopsPerEvaluation(const PatchMatchOptions& options);
 
+// The device memory one pass may take: the depth stage's --max_device_memory (or the device's
+// global memory) and the device's largest single allocation.
+struct DeviceMemoryBudget {
+  uint64_t total = UINT64_MAX;           // bytes, all buffers of one pass
+  uint64_t largest_buffer = UINT64_MAX;  // bytes, one buffer
+};
+
 // What decides the device memory of one PatchMatch pass.
 struct PatchMatchPassShape {
   int width = 0;                           // reference, pixels
@@ -82,10 +89,20 @@ struct PatchMatchPassShape {
   bool use_init = false;                   // the reference's previous-pass maps are uploaded
   bool laplacians = false;                 // Laplacian images (w_pc > 0 or an EM M-step)
   bool em_step = false;                    // the M-step's cost-term buffer
+  // The M-step keeps every source's C_ms of the init hypotheses (PatchMatchBuffers::
+  // source_costs), so they are scored once; without it they are scored three times (Init,
+  // CostTerms, Init under the new weights), with the same maps (RunPatchMatchSchedule).
+  bool keep_source_costs = false;
 
-  // The pass `pass` (0 photometric) of a reference with these sources under `options`.
+  // The pass `pass` (0 photometric) of a reference with these sources under `options`; with
+  // an M-step it keeps the source costs unless that takes the pass over `budget`
+  // (FitToBudget).
   static PatchMatchPassShape For(int width, int height, const std::vector<std::array<int, 2>>& sources,
-                                 int pass, const PatchMatchOptions& options);
+                                 int pass, const PatchMatchOptions& options,
+                                 const DeviceMemoryBudget& budget = {});
+  // Drops keep_source_costs when the pass's buffers with them exceed `budget`: such a pass
+  // runs with a third of its NCC work again rather than not at all.
+  void FitToBudget(const PatchMatchOptions& options, const DeviceMemoryBudget& budget);
 };
 
 // Bytes of every device buffer one pass allocates. PatchMatch::Run takes its allocation sizes
@@ -122,7 +139,10 @@ struct PatchMatchBuffers {
 
 class PatchMatch {
  public:
-  PatchMatch(const DeviceInfo& device, const PatchMatchOptions& options);
+  // `budget`: what one pass may allocate; an M-step pass whose kept source costs would not fit
+  // it scores its init hypotheses three times instead (PatchMatchPassShape::FitToBudget).
+  PatchMatch(const DeviceInfo& device, const PatchMatchOptions& options,
+             const DeviceMemoryBudget& budget = {});
   ~PatchMatch();
   PatchMatch(const PatchMatch&) = delete;
   PatchMatch& operator=(const PatchMatch&) = delete;
