@@ -102,6 +102,9 @@ PassInputs::PassInputs(const Workspace& ws, const PatchMatchOptions& options,
       labels_(CacheCapacity(ws), [this](int view) {
         return InstanceMaskForView(ws_.root, ws_.model.views[view], images_.Get(view),
                                    segmentation_);
+      }),
+      sift_(CacheCapacity(ws), [this](int view) {
+        return DetectSiftFeatures(images_.Get(view), EmOptions().max_features);
       }) {
   if (options.UsesInstanceMasks()) {
     segmentation_.Check();
@@ -153,16 +156,21 @@ PatchMatchInput PassInputs::Input(int view, int pass) {
   if (options_.em == "on" && in.geometric) {
     auto it = em_pixels_.find(view);
     if (it == em_pixels_.end()) {
-      std::vector<const Image*> src_images;
+      // Features from the cache: a view is the source of several references, and SIFT on a
+      // 640 x 480 image takes ~60 ms (11 detections per temple view before).
+      std::vector<const SiftFeatures*> src_features;
       std::vector<Camera> src_cams;
       for (int s : problem.srcs) {
-        src_images.push_back(&images_.Get(s));
+        src_features.push_back(&sift_.Get(s));
         src_cams.push_back(ws_.model.views[s].camera);
       }
       EmOptions em;
       em.eta = options_.em_eta;
+      const SiftFeatures& ref_features = sift_.Get(view);
       it = em_pixels_
-               .emplace(view, ReliablePixels(images_.Get(view), v.camera, src_images, src_cams, em))
+               .emplace(view, ReliablePixels(ReliableMatches(ref_features, v.camera, src_features,
+                                                             src_cams, em),
+                                             ref_features.width, ref_features.height))
                .first;
     }
     in.em_pixels = &it->second;

@@ -21,6 +21,7 @@
 #include "sdmvs/core/image.h"
 #include "sdmvs/io/workspace.h"
 #include "sdmvs/mvs/patch_match.h"
+#include "sdmvs/mvs/reliable_pixels.h"
 #include "sdmvs/seg/instance_masks.h"
 
 namespace sdmvs {
@@ -108,6 +109,7 @@ class PassInputs {
   RecentViews<Image> images_;
   RecentViews<Image> coarse_images_;                       // photometric_scale > 1, pass 0
   RecentViews<LabelMap> labels_;                           // reference views' instance masks
+  RecentViews<SiftFeatures> sift_;                         // SIFT of the working images (EM)
   std::map<int, std::vector<Eigen::Vector2i>> em_pixels_;  // reliable pixels per view (EM)
   int pass_ = -1;                                          // the pass `previous_` serves
   std::unique_ptr<RecentViews<DenseMap>> previous_;        // the previous pass's maps

@@ -17,11 +17,6 @@
 namespace sdmvs {
 namespace {
 
-struct Features {
-  std::vector<cv::KeyPoint> keypoints;
-  cv::Mat descriptors;
-};
-
 // SIFT's contrast threshold is absolute (0.04 of the full intensity range), so a dark image
 // yields almost no keypoints: the walnut's images (median gray 24, 99th percentile 80) gave 15
 // keypoints per view and 2 reliable pixels per reference view, and the M-step never ran. When
@@ -53,14 +48,6 @@ cv::Mat StretchedGray(const Image& image) {
   return gray;
 }
 
-Features DetectSift(const Image& image, int max_features) {
-  const cv::Mat gray = StretchedGray(image);
-  Features features;
-  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(max_features);
-  sift->detectAndCompute(gray, cv::noArray(), features.keypoints, features.descriptors);
-  return features;
-}
-
 // OpenCV puts pixel centres on integers, COLMAP at +0.5; but OpenCV 4.6's SIFT finds its
 // keypoints on the image upsampled 2x (cv::resize, half-pixel centres) and halves their
 // coordinates without undoing that resize's -0.25 px shift, so its pt sits 0.25 px past
@@ -72,31 +59,54 @@ Eigen::Vector2d ToContinuous(const cv::Point2f& pt) {
   return Eigen::Vector2d(pt.x + kSiftToContinuous, pt.y + kSiftToContinuous);
 }
 
-void CheckImage(const Image& image, const Camera& camera, const std::string& what) {
-  Require(image.width == camera.width && image.height == camera.height,
-          "ReliablePixels: " + what + " image is " + std::to_string(image.width) + "x" +
-              std::to_string(image.height) + " but its camera is " + std::to_string(camera.width) +
+void CheckSize(int width, int height, const Camera& camera, const std::string& what) {
+  Require(width == camera.width && height == camera.height,
+          "ReliablePixels: " + what + " image is " + std::to_string(width) + "x" +
+              std::to_string(height) + " but its camera is " + std::to_string(camera.width) +
               "x" + std::to_string(camera.height));
+}
+
+void CheckGray(const Image& image, const std::string& what) {
   Require(image.gray.size() == static_cast<size_t>(image.width) * image.height,
-          "ReliablePixels: " + what + " image has " + std::to_string(image.gray.size()) +
-              " gray values for " + std::to_string(image.width) + "x" +
-              std::to_string(image.height) + " pixels");
+          what + " image has " + std::to_string(image.gray.size()) + " gray values for " +
+              std::to_string(image.width) + "x" + std::to_string(image.height) + " pixels");
+}
+
+// The descriptors as OpenCV's matcher takes them (a view of the floats, no copy).
+cv::Mat DescriptorMatrix(const SiftFeatures& features) {
+  if (features.points.empty()) return cv::Mat();
+  return cv::Mat(static_cast<int>(features.points.size()), features.descriptor_size, CV_32F,
+                 const_cast<float*>(features.descriptors.data()));
 }
 
 }  // namespace
 
-std::vector<Eigen::Vector2d> DetectSiftKeypoints(const Image& image, int max_features) {
-  Require(image.width > 0 && image.height > 0 &&
-              image.gray.size() == static_cast<size_t>(image.width) * image.height,
-          "DetectSiftKeypoints: image has " + std::to_string(image.gray.size()) +
-              " gray values for " + std::to_string(image.width) + "x" +
-              std::to_string(image.height) + " pixels");
-  Require(max_features >= 1, "DetectSiftKeypoints: max_features must be >= 1");
-  std::vector<Eigen::Vector2d> points;
-  for (const cv::KeyPoint& keypoint : DetectSift(image, max_features).keypoints) {
-    points.push_back(ToContinuous(keypoint.pt));
+SiftFeatures DetectSiftFeatures(const Image& image, int max_features) {
+  Require(image.width > 0 && image.height > 0, "DetectSiftFeatures: empty image");
+  CheckGray(image, "DetectSiftFeatures:");
+  Require(max_features >= 1, "DetectSiftFeatures: max_features must be >= 1");
+  const cv::Mat gray = StretchedGray(image);
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(max_features);
+  sift->detectAndCompute(gray, cv::noArray(), keypoints, descriptors);
+  SiftFeatures features;
+  features.width = image.width;
+  features.height = image.height;
+  for (const cv::KeyPoint& keypoint : keypoints) features.points.push_back(ToContinuous(keypoint.pt));
+  features.descriptor_size = sift->descriptorSize();
+  if (!keypoints.empty()) {
+    Require(descriptors.type() == CV_32F && descriptors.rows == static_cast<int>(keypoints.size()) &&
+                descriptors.cols == features.descriptor_size,
+            "DetectSiftFeatures: OpenCV returned descriptors of an unexpected shape");
+    const cv::Mat rows = descriptors.isContinuous() ? descriptors : descriptors.clone();
+    features.descriptors.assign(rows.ptr<float>(0), rows.ptr<float>(0) + rows.total());
   }
-  return points;
+  return features;
+}
+
+std::vector<Eigen::Vector2d> DetectSiftKeypoints(const Image& image, int max_features) {
+  return DetectSiftFeatures(image, max_features).points;
 }
 
 Eigen::Matrix3d FundamentalMatrix(const Camera& ref, const Camera& src) {
@@ -136,27 +146,53 @@ std::vector<ReliableMatch> ReliableMatches(const Image& ref, const Camera& ref_c
   Require(sources.size() == src_cams.size(),
           "ReliablePixels: " + std::to_string(sources.size()) + " source images but " +
               std::to_string(src_cams.size()) + " source cameras");
-  CheckImage(ref, ref_cam, "reference");
+  CheckSize(ref.width, ref.height, ref_cam, "reference");
+  CheckGray(ref, "ReliablePixels: reference");
   for (size_t j = 0; j < sources.size(); ++j) {
     Require(sources[j] != nullptr, "ReliablePixels: source " + std::to_string(j) + " is null");
-    CheckImage(*sources[j], src_cams[j], "source " + std::to_string(j));
+    CheckSize(sources[j]->width, sources[j]->height, src_cams[j], "source " + std::to_string(j));
+    CheckGray(*sources[j], "ReliablePixels: source " + std::to_string(j));
+  }
+  const SiftFeatures ref_features = DetectSiftFeatures(ref, options.max_features);
+  std::vector<SiftFeatures> src_features;
+  std::vector<const SiftFeatures*> src_pointers;
+  src_features.reserve(sources.size());
+  for (const Image* source : sources) {
+    src_features.push_back(DetectSiftFeatures(*source, options.max_features));
+    src_pointers.push_back(&src_features.back());
+  }
+  return ReliableMatches(ref_features, ref_cam, src_pointers, src_cams, options);
+}
+
+std::vector<ReliableMatch> ReliableMatches(const SiftFeatures& ref, const Camera& ref_cam,
+                                           const std::vector<const SiftFeatures*>& sources,
+                                           const std::vector<Camera>& src_cams,
+                                           const EmOptions& options) {
+  options.Check();
+  Require(sources.size() == src_cams.size(),
+          "ReliablePixels: " + std::to_string(sources.size()) + " source feature sets but " +
+              std::to_string(src_cams.size()) + " source cameras");
+  CheckSize(ref.width, ref.height, ref_cam, "reference");
+  for (size_t j = 0; j < sources.size(); ++j) {
+    Require(sources[j] != nullptr, "ReliablePixels: source " + std::to_string(j) + " is null");
+    CheckSize(sources[j]->width, sources[j]->height, src_cams[j], "source " + std::to_string(j));
   }
   std::vector<ReliableMatch> matches;
-  const Features ref_features = DetectSift(ref, options.max_features);
-  if (ref_features.keypoints.empty()) return matches;
+  if (ref.points.empty()) return matches;
+  const cv::Mat ref_descriptors = DescriptorMatrix(ref);
   cv::BFMatcher matcher(cv::NORM_L2);
   for (size_t j = 0; j < sources.size(); ++j) {
-    const Features src_features = DetectSift(*sources[j], options.max_features);
+    const SiftFeatures& src = *sources[j];
     // The ratio test needs a second-best neighbour.
-    if (src_features.keypoints.size() < 2) continue;
+    if (src.points.size() < 2) continue;
     std::vector<std::vector<cv::DMatch>> knn;
-    matcher.knnMatch(ref_features.descriptors, src_features.descriptors, knn, 2);
+    matcher.knnMatch(ref_descriptors, DescriptorMatrix(src), knn, 2);
     const Eigen::Matrix3d F = FundamentalMatrix(ref_cam, src_cams[j]);
     for (const std::vector<cv::DMatch>& pair : knn) {
       if (pair.size() < 2 || !(pair[0].distance < options.sift_ratio * pair[1].distance)) continue;
       ReliableMatch match;
-      match.x_ref = ToContinuous(ref_features.keypoints[pair[0].queryIdx].pt);
-      match.x_src = ToContinuous(src_features.keypoints[pair[0].trainIdx].pt);
+      match.x_ref = ref.points[pair[0].queryIdx];
+      match.x_src = src.points[pair[0].trainIdx];
       match.source = static_cast<int>(j);
       match.sampson_px = SampsonDistance(F, match.x_ref, match.x_src);
       if (match.sampson_px <= options.max_sampson_px) matches.push_back(match);

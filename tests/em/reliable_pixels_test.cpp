@@ -234,5 +234,54 @@ TEST(ReliablePixels, SyntheticMatchesAgreeWithGroundTruthDepth) {
               matches.size(), pixels.size(), errors[errors.size() / 2]);
 }
 
+// The depth stage detects SIFT once per image and matches those features against every
+// reference that lists the image as a source: that must give what matching the images does.
+TEST(ReliablePixels, FeaturesDetectedOnceMatchLikeTheImages) {
+  SynthOptions synth;
+  synth.num_views = 4;
+  synth.num_sparse_points = 50;
+  synth.gt_surface_points = 1000;
+  synth.supersample = 2;
+  const SynthScene scene = RenderSyntheticScene(synth);
+  std::vector<Image> images;
+  std::vector<SiftFeatures> features;
+  for (const SynthView& v : scene.views) {
+    images.push_back(FromRgb(synth.width, synth.height, v.rgb));
+    features.push_back(DetectSiftFeatures(images.back(), EmOptions().max_features));
+    EXPECT_EQ(features.back().descriptor_size, 128);
+    EXPECT_EQ(features.back().descriptors.size(), features.back().points.size() * 128);
+    EXPECT_EQ(features.back().points, DetectSiftKeypoints(images.back(), EmOptions().max_features));
+  }
+  size_t total = 0;
+  for (size_t ref = 0; ref < scene.views.size(); ++ref) {
+    std::vector<const Image*> src_images;
+    std::vector<const SiftFeatures*> src_features;
+    std::vector<Camera> cams;
+    for (size_t s = 0; s < scene.views.size(); ++s) {
+      if (s == ref) continue;
+      src_images.push_back(&images[s]);
+      src_features.push_back(&features[s]);
+      cams.push_back(scene.views[s].camera);
+    }
+    const Camera& cam = scene.views[ref].camera;
+    const std::vector<ReliableMatch> from_images = ReliableMatches(images[ref], cam, src_images, cams, EmOptions());
+    const std::vector<ReliableMatch> from_features =
+        ReliableMatches(features[ref], cam, src_features, cams, EmOptions());
+    ASSERT_EQ(from_features.size(), from_images.size()) << "reference " << ref;
+    for (size_t i = 0; i < from_images.size(); ++i) {
+      EXPECT_EQ(from_features[i].x_ref, from_images[i].x_ref);
+      EXPECT_EQ(from_features[i].x_src, from_images[i].x_src);
+      EXPECT_EQ(from_features[i].source, from_images[i].source);
+      EXPECT_EQ(from_features[i].sampson_px, from_images[i].sampson_px);
+    }
+    total += from_images.size();
+    EXPECT_THROW(ReliableMatches(features[ref], cam.Resized(synth.width / 2, synth.height / 2), src_features,
+                                 cams, EmOptions()),
+                 Error);
+    EXPECT_THROW(ReliableMatches(features[ref], cam, src_features, {}, EmOptions()), Error);
+  }
+  EXPECT_GT(total, 100u);
+}
+
 }  // namespace
 }  // namespace sdmvs

@@ -101,7 +101,7 @@ struct PatchMatchPassShape {
                                  int pass, const PatchMatchOptions& options,
                                  const DeviceMemoryBudget& budget = {});
   // Drops keep_source_costs when the pass's buffers with them exceed `budget`: such a pass
-  // runs with a third of its NCC work again rather than not at all.
+  // scores its init hypotheses twice more rather than not running at all.
   void FitToBudget(const PatchMatchOptions& options, const DeviceMemoryBudget& budget);
 };
 

@@ -16,8 +16,21 @@
 
 namespace sdmvs {
 
-// OpenCV SIFT keypoints of `image` (8-bit from Image::gray) in continuous coordinates, at most
-// max_features (strongest first). One entry per keypoint orientation, so positions can repeat.
+// The OpenCV SIFT keypoints of one image (8-bit from Image::gray) and their descriptors. An
+// image is a source of several references: the depth stage detects once per image and
+// matches the same features against each of them.
+struct SiftFeatures {
+  int width = 0, height = 0;            // the image's size, pixels
+  std::vector<Eigen::Vector2d> points;  // continuous coordinates, one per keypoint
+  int descriptor_size = 0;              // floats per descriptor (128)
+  std::vector<float> descriptors;       // points.size() x descriptor_size, row-major
+};
+
+// At most max_features keypoints (strongest first), one entry per keypoint orientation, so
+// positions can repeat. Throws Error for an image whose gray values do not match its size.
+SiftFeatures DetectSiftFeatures(const Image& image, int max_features);
+
+// DetectSiftFeatures(image, max_features).points.
 std::vector<Eigen::Vector2d> DetectSiftKeypoints(const Image& image, int max_features);
 
 // F with x_src^T F x_ref = 0 for corresponding continuous homogeneous coordinates:
@@ -48,6 +61,11 @@ struct ReliableMatch {
 // differs from its camera's.
 std::vector<ReliableMatch> ReliableMatches(const Image& ref, const Camera& ref_cam,
                                            const std::vector<const Image*>& sources,
+                                           const std::vector<Camera>& src_cams,
+                                           const EmOptions& options);
+// The same from features already detected (with options.max_features).
+std::vector<ReliableMatch> ReliableMatches(const SiftFeatures& ref, const Camera& ref_cam,
+                                           const std::vector<const SiftFeatures*>& sources,
                                            const std::vector<Camera>& src_cams,
                                            const EmOptions& options);
 
