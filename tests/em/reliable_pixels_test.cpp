@@ -132,6 +132,16 @@ Image FromRgb(int width, int height, const std::vector<uint8_t>& rgb) {
   return image;
 }
 
+// A synthetic scene at the default image size, small in everything the test does not read.
+SynthOptions SmallScene(int num_views, int sparse_points, int surface_points, int supersample) {
+  SynthOptions synth;
+  synth.num_views = num_views;
+  synth.num_sparse_points = sparse_points;
+  synth.gt_surface_points = surface_points;
+  synth.supersample = supersample;
+  return synth;
+}
+
 TEST(ReliablePixels, TempleSparseRingPairAgreesWithTheKnownCameras) {
   const std::string data = test::SharedDataDir();
   const std::string dir = data + "/middlebury_templeSparseRing";
@@ -180,11 +190,7 @@ TEST(ReliablePixels, TempleSparseRingPairAgreesWithTheKnownCameras) {
 // about as many keypoints as the original: SIFT's contrast threshold is absolute, so without
 // the gray-range stretch the dark copy loses most of them (measured: 15 vs 152 on the walnut).
 TEST(ReliablePixels, DarkImagesKeepTheirKeypoints) {
-  SynthOptions synth;
-  synth.num_views = 2;
-  synth.num_sparse_points = 10;
-  synth.gt_surface_points = 100;
-  synth.supersample = 1;
+  const SynthOptions synth = SmallScene(2, 10, 100, 1);
   const SynthScene scene = RenderSyntheticScene(synth);
   const Image bright = FromRgb(synth.width, synth.height, scene.views[0].rgb);
   Image dark = bright;
@@ -198,11 +204,7 @@ TEST(ReliablePixels, DarkImagesKeepTheirKeypoints) {
 }
 
 TEST(ReliablePixels, SyntheticMatchesAgreeWithGroundTruthDepth) {
-  SynthOptions synth;
-  synth.num_views = 5;
-  synth.num_sparse_points = 50;
-  synth.gt_surface_points = 1000;
-  synth.supersample = 2;
+  const SynthOptions synth = SmallScene(5, 50, 1000, 2);
   const SynthScene scene = RenderSyntheticScene(synth);
   const SynthView& r = scene.views[2];
   const Image ref = FromRgb(synth.width, synth.height, r.rgb);
@@ -237,11 +239,7 @@ TEST(ReliablePixels, SyntheticMatchesAgreeWithGroundTruthDepth) {
 // The depth stage detects SIFT once per image and matches those features against every
 // reference that lists the image as a source: that must give what matching the images does.
 TEST(ReliablePixels, FeaturesDetectedOnceMatchLikeTheImages) {
-  SynthOptions synth;
-  synth.num_views = 4;
-  synth.num_sparse_points = 50;
-  synth.gt_surface_points = 1000;
-  synth.supersample = 2;
+  const SynthOptions synth = SmallScene(4, 50, 1000, 2);
   const SynthScene scene = RenderSyntheticScene(synth);
   std::vector<Image> images;
   std::vector<SiftFeatures> features;
