@@ -15,17 +15,18 @@
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/io/workspace.h"
 #include "sdmvs/mvs/depth_stage.h"
+#include "sdmvs/mvs/reliable_pixels.h"
 #include "sdmvs/synth/synthetic_scene.h"
 #include "test_support.h"
 
 namespace sdmvs {
 namespace {
 
-Workspace SmallScene(const std::string& dir) {
+Workspace SmallScene(const std::string& dir, int width = 64, int height = 48) {
   SynthOptions synth;
   synth.num_views = 4;
-  synth.width = 64;
-  synth.height = 48;
+  synth.width = width;
+  synth.height = height;
   synth.gt_surface_points = 100;
   WriteSyntheticScene(RenderSyntheticScene(synth), dir);
   WorkspaceOptions wo;
@@ -126,6 +127,36 @@ TEST(PassInputs, WithoutTheOptionEveryPassIsAtTheWorkingSize) {
   EXPECT_FLOAT_EQ(in.init->At(7, 5, 1), 0.007f);
   ASSERT_FALSE(in.sources.empty());
   EXPECT_NE(in.sources[0].depth, nullptr);
+}
+
+// The M-step's reliable pixels of each view: SIFT features come from a cache shared by the
+// references (each image detected once), and must be what matching the view's own images gives.
+TEST(PassInputs, ReliablePixelsFromCachedFeaturesAreTheImagesOwn) {
+  const std::string dir = test::TempDir();
+  const Workspace ws = SmallScene(dir, 200, 150);
+  PatchMatchOptions em;
+  em.em = "on";
+  const PatchMatchOptions options = ResolvePhotometricScale(ws.model, em);
+  WritePassMaps(ws, 0, options);
+  PassInputs inputs(ws, options, SegmentationOptions{});
+  size_t total = 0;
+  for (int view = 0; view < static_cast<int>(ws.model.views.size()); ++view) {
+    const PatchMatchInput in = inputs.Input(view, 1);
+    ASSERT_NE(in.em_pixels, nullptr);
+    std::vector<Image> images;
+    std::vector<Camera> cams;
+    for (int s : ws.problems[view].srcs) {
+      images.push_back(LoadViewImage(ws, s));
+      cams.push_back(ws.model.views[s].camera);
+    }
+    std::vector<const Image*> sources;
+    for (const Image& image : images) sources.push_back(&image);
+    EXPECT_EQ(*in.em_pixels, ReliablePixels(LoadViewImage(ws, view), ws.model.views[view].camera,
+                                            sources, cams, EmOptions()))
+        << "view " << view;
+    total += in.em_pixels->size();
+  }
+  EXPECT_GT(total, 40u);
 }
 
 // A pass-0 map left from a run without the option (working size) is refused by name, not
