@@ -152,7 +152,7 @@ PatchMatchOptions FullSdMvsOptions() {
   // 640 px), 0 -> 0.5: temple `sdmvs run` 208.9 -> 183.3 s, points inside the box + 5 mm
   // 169,798 -> 169,999; walnut F1 at 0.5 / 1 / 2 mm .9545 / .9804 / .9914 -> .9551 / .9800 /
   // .9913; Art within 1 / 2 % 79.37 / 84.77 -> 79.35 / 84.73 %; Aloe the same maps; weakly
-  // textured synthetic 90.28 -> 90.07 %. 0.75 was 35 s faster still but took 2.5 points off
+  // textured synthetic 90.28 -> 90.07 %. 0.75 was 10 s faster still but took 2.5 points off
   // the weakly textured scene and 0.3 off Art.
   o.min_texture = 0.5f;
   o.propagation = "deformed";
