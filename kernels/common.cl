@@ -183,34 +183,56 @@ inline bool SamePlaneBits(float4 a, float4 b) {
   return x.x == y.x && x.y == y.y && x.z == y.z && x.w == y.w;
 }
 
-// Depth (camera z) of the plane at continuous image point (u, v); <= 0 or inf if behind/parallel.
-inline float DepthFromPlane(float4 K, float4 plane, float u, float v) {
-  const float3 ray = PixelRay(K, u, v);
+// Depth (camera z) of the plane along `ray` (PixelRay); <= 0 or inf if behind/parallel. The
+// *OnRay forms serve callers that try many planes at one pixel (the refinements): the ray's
+// two divisions once, the same bits as the (u, v) forms.
+inline float DepthOnRay(float4 plane, float3 ray) {
   const float denom = plane.x * ray.x + plane.y * ray.y + plane.z * ray.z;
   return -plane.w / denom;
 }
 
+// Depth (camera z) of the plane at continuous image point (u, v); <= 0 or inf if behind/parallel.
+inline float DepthFromPlane(float4 K, float4 plane, float u, float v) {
+  return DepthOnRay(plane, PixelRay(K, u, v));
+}
+
+// Plane distance d = -n.X for the point at depth `depth` on `ray` (PixelRay).
+inline float PlaneDistanceOnRay(float3 normal, float3 ray, float depth) {
+  const float3 X = ray * depth;
+  return -(normal.x * X.x + normal.y * X.y + normal.z * X.z);
+}
+
 // Plane distance d = -n.X for the point at depth `depth` on the ray through (u, v).
 inline float PlaneDistance(float4 K, float3 normal, float u, float v, float depth) {
-  const float3 X = PixelRay(K, u, v) * depth;
-  return -(normal.x * X.x + normal.y * X.y + normal.z * X.z);
+  return PlaneDistanceOnRay(normal, PixelRay(K, u, v), depth);
 }
 
 // H = K_s (R_rs - t_rs n^T / d) K_r^-1, row-major 3x3 into h[9], as B - k m^T with
 // m = K_r^-T n / d: B and k are the source's (packed in double on the host), m is the plane's.
 // One division and 15 products and sums per plane and source (the product of the three
 // matrices took three divisions and about 50).
-inline void PlaneHomography(__global const float* sp, float4 plane, float* h) {
+//
+// m depends on the plane and the reference's K_r^-1 only ([12..15] of every source's block hold
+// the same values), so the callers that project one plane into every source take it once
+// (PlaneReferenceTerm) and build each source's H from it (HomographyFromReferenceTerm): the
+// same operations, so the same bits as PlaneHomography, without a division per source.
+inline float3 PlaneReferenceTerm(__global const float* sp, float4 plane) {
   const float inv_d = 1.0f / plane.w;
-  const float m0 = plane.x * sp[12] * inv_d;
-  const float m1 = plane.y * sp[13] * inv_d;
-  const float m2 = (plane.x * sp[14] + plane.y * sp[15] + plane.z) * inv_d;
+  return (float3)(plane.x * sp[12] * inv_d, plane.y * sp[13] * inv_d,
+                  (plane.x * sp[14] + plane.y * sp[15] + plane.z) * inv_d);
+}
+
+inline void HomographyFromReferenceTerm(__global const float* sp, float3 m, float* h) {
   for (int r = 0; r < 3; ++r) {
     const float k = sp[9 + r];
-    h[3 * r + 0] = sp[3 * r + 0] - k * m0;
-    h[3 * r + 1] = sp[3 * r + 1] - k * m1;
-    h[3 * r + 2] = sp[3 * r + 2] - k * m2;
+    h[3 * r + 0] = sp[3 * r + 0] - k * m.x;
+    h[3 * r + 1] = sp[3 * r + 1] - k * m.y;
+    h[3 * r + 2] = sp[3 * r + 2] - k * m.z;
   }
+}
+
+inline void PlaneHomography(__global const float* sp, float4 plane, float* h) {
+  HomographyFromReferenceTerm(sp, PlaneReferenceTerm(sp, plane), h);
 }
 
 // Applies h to (u, v, 1); returns (u', v', w) with the un-normalised third coordinate w, which

@@ -226,9 +226,10 @@ typedef struct {
   float3 centre;
 } PlaneInSource;
 
-inline void ProjectPlaneInSource(__global const float* sp, float4 plane, int x, int y,
+// `m`: the plane's PlaneReferenceTerm, the same for every source.
+inline void ProjectPlaneInSource(__global const float* sp, float3 m, int x, int y,
                                  PlaneInSource* view) {
-  PlaneHomography(sp, plane, view->h);
+  HomographyFromReferenceTerm(sp, m, view->h);
   view->centre = ApplyHomography(view->h, (float)x + 0.5f, (float)y + 0.5f);
 }
 
@@ -313,7 +314,8 @@ inline float SourceCost(const RefPatch* patch, int x, int y, float4 plane,
                         __global const float* images, int j, const PlaneInSource* view) {
   PlaneInSource own;
   if (!view && patch->matchable) {
-    ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, plane, x, y, &own);
+    __global const float* sp = src_params + j * SRC_PARAM_STRIDE;
+    ProjectPlaneInSource(sp, PlaneReferenceTerm(sp, plane), x, y, &own);
     view = &own;
   }
   __global const int* si = view_info + (j + 1) * VIEW_INFO_STRIDE;

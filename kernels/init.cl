@@ -86,8 +86,9 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
     // RescoreHypotheses); the aggregated cost from them with ExtraCost's operations, so c[j]
     // has the same bits.
     float ms[NUM_SOURCES], rp[NUM_SOURCES], pc[NUM_SOURCES];
+    const float3 m = PlaneReferenceTerm(src_params, plane);
     for (int j = 0; j < NUM_SOURCES; ++j) {
-      ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, plane, x, y, &storage[j]);
+      ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, m, x, y, &storage[j]);
       ms[j] = SourceCost(&patch, x, y, plane, src_params, view_info, images, j, &storage[j]);
       rp[j] = pb.geometric ? SourceGeometricCost(&pb, x, y, plane_depth, j) : 0.0f;
       pc[j] = SourcePhotoConsistencyAt(&pb, x, y, storage[j].centre, j);
@@ -140,6 +141,7 @@ __kernel void RescoreHypotheses(PROBLEM_ARGS, __global const float4* planes, __g
   const int num_pixels = width * height;
   const float4 plane = planes[center];
   const float plane_depth = PlaneDepthForTerms(&pb, x, y, plane);
+  const float3 m = PlaneReferenceTerm(src_params, plane);
   float c[NUM_SOURCES];
   int valid = 0;
   for (int j = 0; j < NUM_SOURCES; ++j) {
@@ -150,7 +152,7 @@ __kernel void RescoreHypotheses(PROBLEM_ARGS, __global const float4* planes, __g
     float pc = 0.0f;
     if (pb.w_pc > 0.0f) {
       PlaneInSource view;
-      ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, plane, x, y, &view);
+      ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, m, x, y, &view);
       pc = SourcePhotoConsistencyAt(&pb, x, y, view.centre, j);
     }
     c[j] = AggregatedFromTerms(&pb, ms, rp, pc);

@@ -111,10 +111,11 @@ inline const PlaneInSource* ProjectIntoSources(const Problem* pb, int x, int y, 
   (void)depth;
   if (!share) return 0;
 #endif
+  const float3 m = share ? PlaneReferenceTerm(pb->src_params, plane) : (float3)(0.0f);
   for (int j = 0; j < NUM_SOURCES; ++j) {
     if (weights && !(weights[j] > 0.0f)) continue;
     __global const float* sp = pb->src_params + j * SRC_PARAM_STRIDE;
-    if (share) ProjectPlaneInSource(sp, plane, x, y, &views[j]);
+    if (share) ProjectPlaneInSource(sp, m, x, y, &views[j]);
 #ifdef CACHE_HINT
     __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
     const int w = si[0], h = si[1];

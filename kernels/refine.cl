@@ -22,13 +22,13 @@
 #define SPHERICAL_ROUNDS 3
 #define GIPUMA_ROUNDS 6
 
-inline void TryCandidate(const Problem* pb, const RefPatch* patch, int x, int y, float3 n,
-                         float depth, float4* plane, float* cost, const float* weights,
-                         float weight_sum, uint* evals, bool* accepted) {
-  const float u = (float)x + 0.5f, v = (float)y + 0.5f;
-  if (!(Dot3(n, PixelRay(pb->K, u, v)) < 0.0f)) return;  // faces away from the camera
-  const float4 candidate = (float4)(n.x, n.y, n.z, PlaneDistance(pb->K, n, u, v, depth));
-  const float d = DepthFromPlane(pb->K, candidate, u, v);
+// `ray`: PixelRay at the pixel centre (x + 0.5, y + 0.5).
+inline void TryCandidate(const Problem* pb, const RefPatch* patch, int x, int y, float3 ray,
+                         float3 n, float depth, float4* plane, float* cost,
+                         const float* weights, float weight_sum, uint* evals, bool* accepted) {
+  if (!(Dot3(n, ray) < 0.0f)) return;  // faces away from the camera
+  const float4 candidate = (float4)(n.x, n.y, n.z, PlaneDistanceOnRay(n, ray, depth));
+  const float d = DepthOnRay(candidate, ray);
   if (!DepthInRange(pb, d)) return;
   const float c = WeightedCostBelow(pb, patch, x, y, candidate, weights, weight_sum, *cost, evals);
   if (c < *cost) {
@@ -44,7 +44,7 @@ inline void RefineAcmmp(const Problem* pb, const RefPatch* patch, int x, int y, 
   const float u = (float)x + 0.5f, v = (float)y + 0.5f;
   const float3 ray = PixelRay(pb->K, u, v);
   const float3 n = (float3)((*plane).x, (*plane).y, (*plane).z);
-  const float depth = DepthFromPlane(pb->K, *plane, u, v);
+  const float depth = DepthOnRay(*plane, ray);
   const float depth_rand = pb->depth_min + NextUniform(rng) * (pb->depth_max - pb->depth_min);
   const float3 n_rand = RandomNormal(rng, ray);
   const float lo = fmax((1.0f - REFINE_DEPTH_PERTURBATION) * depth, pb->depth_min);
@@ -56,8 +56,8 @@ inline void RefineAcmmp(const Problem* pb, const RefPatch* patch, int x, int y, 
   const float3 normals[5] = {n, n_rand, n_rand, n_pert, n};
   bool accepted = false;
   for (int i = 0; i < 5; ++i) {
-    TryCandidate(pb, patch, x, y, normals[i], depths[i], plane, cost, weights, weight_sum, evals,
-                 &accepted);
+    TryCandidate(pb, patch, x, y, ray, normals[i], depths[i], plane, cost, weights, weight_sum,
+                 evals, &accepted);
   }
 }
 
@@ -70,12 +70,12 @@ inline void RefineGipuma(const Problem* pb, const RefPatch* patch, int x, int y,
   float angle = 0.5f * M_PI_F;
   for (int round = 0; round < GIPUMA_ROUNDS; ++round) {
     const float3 n = (float3)((*plane).x, (*plane).y, (*plane).z);
-    const float depth = DepthFromPlane(pb->K, *plane, u, v);
+    const float depth = DepthOnRay(*plane, ray);
     const float d = clamp(depth + (2.0f * NextUniform(rng) - 1.0f) * half_range, pb->depth_min,
                           pb->depth_max);
     const float3 np = PerturbNormal(rng, n, ray, 2.0f * angle);
     bool accepted = false;
-    TryCandidate(pb, patch, x, y, np, d, plane, cost, weights, weight_sum, evals, &accepted);
+    TryCandidate(pb, patch, x, y, ray, np, d, plane, cost, weights, weight_sum, evals, &accepted);
     half_range *= 0.5f;
     angle *= 0.5f;
   }
@@ -130,12 +130,12 @@ inline void RefineSpherical(const Problem* pb, const RefPatch* patch,
                             __global const float4* planes, int x, int y, float4* plane,
                             float* cost, const float* weights, float weight_sum,
                             RandomStream* rng, uint* evals) {
-  const float u = (float)x + 0.5f, v = (float)y + 0.5f;
+  const float3 ray = PixelRay(pb->K, (float)x + 0.5f, (float)y + 0.5f);
   float3 e1 = (float3)(0.0f, 0.0f, 0.0f), e2 = e1;
   bool follow = false;  // the previous round was accepted: descend along its move
   for (int round = 1; round <= SPHERICAL_ROUNDS; ++round) {
     const float3 n = (float3)((*plane).x, (*plane).y, (*plane).z);
-    const float depth = DepthFromPlane(pb->K, *plane, u, v);
+    const float depth = DepthOnRay(*plane, ray);
     if (!follow) {
       e1 = RandomPerpendicular(rng, n);
       e2 = Cross3(n, e1);
@@ -148,12 +148,12 @@ inline void RefineSpherical(const Problem* pb, const RefPatch* patch,
     const float2 interval = PatchDepthInterval(pb, patch, planes, x, y, SPHERICAL_ROUNDS - round, depth);
     const float d = interval.x + NextUniform(rng) * (interval.y - interval.x);
     bool accepted = false, normal_moved = false;
-    TryCandidate(pb, patch, x, y, n, d, plane, cost, weights, weight_sum, evals, &accepted);
+    TryCandidate(pb, patch, x, y, ray, n, d, plane, cost, weights, weight_sum, evals, &accepted);
     bool step = false;
-    TryCandidate(pb, patch, x, y, n2, depth, plane, cost, weights, weight_sum, evals, &step);
+    TryCandidate(pb, patch, x, y, ray, n2, depth, plane, cost, weights, weight_sum, evals, &step);
     normal_moved |= step;
     step = false;
-    TryCandidate(pb, patch, x, y, n2, d, plane, cost, weights, weight_sum, evals, &step);
+    TryCandidate(pb, patch, x, y, ray, n2, d, plane, cost, weights, weight_sum, evals, &step);
     normal_moved |= step;
     follow = false;
     if (normal_moved) {

@@ -16,12 +16,13 @@ __kernel void ExportCostTerms(PROBLEM_ARGS, __global const float4* planes,
   const float4 plane = planes[center];
   const uint bits = selected[center];
   const float depth = PlaneDepthForTerms(&pb, x, y, plane);
+  const float3 m = PlaneReferenceTerm(src_params, plane);
   float ms = 0.0f, rp = 0.0f, pc = 0.0f;
   int n = 0;
   for (int j = 0; j < NUM_SOURCES; ++j) {
     if (bits != 0u && !((bits >> j) & 1u)) continue;
     PlaneInSource view;
-    ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, plane, x, y, &view);
+    ProjectPlaneInSource(src_params + j * SRC_PARAM_STRIDE, m, x, y, &view);
     ms += SourceCost(&patch, x, y, plane, src_params, view_info, images, j, &view);
     if (geometric) rp += SourceGeometricCost(&pb, x, y, depth, j);
     pc += SourcePhotoConsistencyAt(&pb, x, y, view.centre, j);
