@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
     cl::Buffer d_labels(ctx.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, n * 2, labels.data());
     cl::Buffer d_bound(ctx.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, boundaries.size() * 4, boundaries.data());
     cl::Buffer d_winners(ctx.context(), CL_MEM_READ_WRITE, 8 * n * 4);
+    cl::Buffer d_evals(ctx.context(), CL_MEM_READ_WRITE, n * 4);  // unread: no SKIP_UNMATCHED
     for (const char* propagation : {"acmmp", "deformed"}) {
       for (int scales : {1, 3}) {
         for (const char* search : {"balanced", "serial"}) {
@@ -62,7 +63,8 @@ int main(int argc, char** argv) {
           cl::Program& program = ctx.Program({"domains.cl"}, DomainProgramOptions(o, ctx.info().type));
           cl::Kernel k = ctx.Kernel(program, "DomainArgmin");
           SetDomainKernelArgs(k, d_costs, width, height, d_labels, d_bound, {widths[0], widths[1], widths[2]},
-                              {heights[0], heights[1], heights[2]}, {offsets[0], offsets[1], offsets[2]}, d_winners);
+                              {heights[0], heights[1], heights[2]}, {offsets[0], offsets[1], offsets[2]}, d_winners,
+                              d_evals);
           auto run = [&] {
             for (int color = 0; color < 2; ++color) {
               k.setArg(8, cl_int(color));

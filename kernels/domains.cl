@@ -29,9 +29,11 @@
 //    pass of a full-size temple view from 16.5 to 9.8 s on PoCL (bench/README.md). Both
 //    variants return identical winners (tests/kernels/domains_test.cpp).
 //
+// Skipped pixels (SKIP_UNMATCHED, see SearchesDomains): no search, every winner -1.
+//
 // Defines: PROPAGATION_ACMMP or PROPAGATION_DEFORMED; PROP_SCALES (1..3); PROP_PATCH_SIDE
 //          (pixels, 47); DOMAIN_SEARCH_SERIAL; DOMAIN_TILE (work-group size, power of two);
-//          DOMAIN_CHUNK (triples per round, power of two).
+//          DOMAIN_CHUNK (triples per round, power of two); SKIP_UNMATCHED (optional).
 // Launch: global (ceil(width / 2) rounded up to DOMAIN_TILE, height), local (DOMAIN_TILE, 1).
 
 // Same rounding on every device as the C++ twin (see common.cl).
@@ -249,6 +251,18 @@ CANDIDATE_INLINE int2 DomainPartOffset(const DomainPart* part, int k) {
 
 #endif
 
+// A part with no candidate (DomainPartCount 0 in either variant).
+inline DomainPart EmptyDomainPart(int level) {
+  DomainPart part;
+  part.own_end = (float2)(0.0f, 0.0f);
+  part.opp_end = (float2)(0.0f, 0.0f);
+  part.own_start = 0;
+  part.own_n = 0;
+  part.opp_take = 0;
+  part.level = level;
+  return part;
+}
+
 // The parts of all 8 domains at every level for pixel (x, y): parts[level * 8 + d].
 inline void PixelDomains(const DomainImage* img, int x, int y, DomainPart* parts) {
   for (int level = 0; level < PROP_SCALES; ++level) {
@@ -293,7 +307,23 @@ inline ushort PixelLabel(__global const ushort* labels, int index) {
 #define DOMAIN_ARGS                                                                       \
   __global const float *costs, int width, int height, __global const ushort *labels,      \
       __global const uchar4 *boundaries, int4 level_width, int4 level_height,             \
-      int4 level_offset, int color, __global int *winners
+      int4 level_offset, int color, __global int *winners, __global const uint *evaluations
+
+// Whether the pixel's domains are searched. With SKIP_UNMATCHED (the host defines it for
+// PatchMatchOptions::SkipsUnmatchedPixels) CheckerboardUpdate leaves a pixel whose window is
+// flat at every level as it is, so its winners would go unread. Such a pixel is known by its
+// evaluation counter: InitHypotheses counts NUM_SOURCES at every matched pixel and nothing
+// at an unmatched one, and nothing counts there later, so a counter still 0 after the init
+// means unmatched, without building the window here. Otherwise `evaluations` is not read.
+inline bool SearchesDomains(__global const uint* evaluations, int index) {
+#ifdef SKIP_UNMATCHED
+  return evaluations[index] != 0u;
+#else
+  (void)evaluations;
+  (void)index;
+  return true;
+#endif
+}
 
 #define MAKE_DOMAIN_IMAGE(img)                                                            \
   DomainImage img;                                                                        \
@@ -313,6 +343,10 @@ __kernel void DomainArgmin(DOMAIN_ARGS) {
   const int x = 2 * get_global_id(0) + ((y & 1) ^ color);
   if (y >= height || x >= width) return;
   const int center = y * width + x;
+  if (!SearchesDomains(evaluations, center)) {
+    for (int d = 0; d < NUM_DOMAINS; ++d) winners[NUM_DOMAINS * center + d] = -1;
+    return;
+  }
   const ushort label = PixelLabel(labels, center);
   DomainPart parts[PROP_SCALES * NUM_DOMAINS];
   PixelDomains(&img, x, y, parts);
@@ -365,22 +399,27 @@ __kernel __attribute__((reqd_work_group_size(DOMAIN_TILE, 1, 1))) void DomainArg
   const int y = get_global_id(1);
   const int x = 2 * get_global_id(0) + ((y & 1) ^ color);
   const bool valid = y < height && x < width;
+  const bool searched = valid && SearchesDomains(evaluations, y * width + x);
 
   // 1. Geometry and segment sizes of this work-item's pixel (a segment = one pixel's domain).
+  //    A pixel not searched has empty segments (parts of no candidate, so the walk below
+  //    steps over them) and keeps the initial -1 winners.
   int sizes[NUM_DOMAINS];
   pixel_x[lid] = x;
   pixel_y[lid] = y;
-  pixel_label[lid] = valid ? PixelLabel(labels, y * width + x) : (ushort)0;
+  pixel_label[lid] = searched ? PixelLabel(labels, y * width + x) : (ushort)0;
   {
     DomainPart mine[PROP_SCALES * NUM_DOMAINS];
-    if (valid) PixelDomains(&img, x, y, mine);
+    if (searched) PixelDomains(&img, x, y, mine);
     for (int d = 0; d < NUM_DOMAINS; ++d) sizes[d] = 0;
     for (int level = 0; level < PROP_SCALES; ++level) {
       for (int d = 0; d < NUM_DOMAINS; ++d) {
         const int i = level * NUM_DOMAINS + d;
-        if (valid) {
+        if (searched) {
           parts[lid * PROP_SCALES * NUM_DOMAINS + i] = mine[i];
           sizes[d] += DomainPartCount(&mine[i]);
+        } else if (valid) {
+          parts[lid * PROP_SCALES * NUM_DOMAINS + i] = EmptyDomainPart(level);
         }
       }
     }

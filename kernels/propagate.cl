@@ -9,7 +9,8 @@
 // with the same view weights.
 //
 // Defines: NUM_SOURCES, NUM_VIEW_SAMPLES, WINDOW_RADIUS, WINDOW_STEP, SIGMA_SPATIAL,
-//          SIGMA_COLOR; REFINE_NONE (defined: skip refinement).
+//          SIGMA_COLOR; REFINE_NONE (defined: skip refinement); SKIP_UNMATCHED (optional:
+//          pixels whose window is flat at every level are left as they are).
 // Launch: global (ceil(width / 2) rounded up, height rounded up), any local size; work-items
 //         beyond the image return. Every row is visited for odd sizes too.
 
@@ -25,6 +26,13 @@ __kernel void CheckerboardUpdate(PROBLEM_ARGS, __global float4* planes, __global
   const int center = y * width + x;
   uint evals = 0;
 
+#ifdef SKIP_UNMATCHED
+  // Not matched (flat at every level): C_ms = COST_MAX for every plane, so the pixel is never
+  // output whatever it holds (the host defines SKIP_UNMATCHED only then); it keeps its plane,
+  // cost and views. On the temple ~45 % of the pixels at min_texture 0.5. Known before the
+  // window is built: its evaluation counter is still 0 (domains.cl SearchesDomains).
+  if (evaluations[center] == 0u) return;
+#endif
   RefPatch patch;
   BuildRefPatch(images, view_info, boundaries, x, y, &patch);
 

@@ -53,6 +53,7 @@ std::string PatchMatchProgramOptions(const PatchMatchOptions& options, int num_s
   if (options.refine == "gipuma") s << " -DREFINE_GIPUMA";
   if (options.refine == "spherical") s << " -DREFINE_SPHERICAL";
   if (options.planar_prior) s << " -DPLANAR_PRIOR";
+  if (options.SkipsUnmatchedPixels()) s << " -DSKIP_UNMATCHED";
   if (options.min_texture > 0) {
     s << " -DMIN_REF_VARIANCE=" << FloatLiteral(std::max(1e-5f, options.min_texture * options.min_texture));
   }
@@ -68,6 +69,7 @@ std::string DomainProgramOptions(const PatchMatchOptions& options, const std::st
   const bool serial = options.domain_search == "serial" ||
                       (options.domain_search == "auto" && device_type == "cpu");
   if (serial) s += " -DDOMAIN_SEARCH_SERIAL";
+  if (options.SkipsUnmatchedPixels()) s += " -DSKIP_UNMATCHED";
   return s;
 }
 
@@ -87,7 +89,8 @@ std::string CorrectlyRoundedOption(const cl::Device& device) {
 void SetDomainKernelArgs(cl::Kernel& kernel, const cl::Buffer& costs, int width, int height,
                          const cl::Buffer& labels, const cl::Buffer& boundaries,
                          const std::array<int, 3>& level_width, const std::array<int, 3>& level_height,
-                         const std::array<int, 3>& level_offset, const cl::Buffer& winners) {
+                         const std::array<int, 3>& level_offset, const cl::Buffer& winners,
+                         const cl::Buffer& evaluations) {
   kernel.setArg(0, costs);
   kernel.setArg(1, width);
   kernel.setArg(2, height);
@@ -97,6 +100,7 @@ void SetDomainKernelArgs(cl::Kernel& kernel, const cl::Buffer& costs, int width,
   kernel.setArg(6, cl_int4{{level_height[0], level_height[1], level_height[2], 0}});
   kernel.setArg(7, cl_int4{{level_offset[0], level_offset[1], level_offset[2], 0}});
   kernel.setArg(9, winners);
+  kernel.setArg(10, evaluations);
 }
 
 cl::NDRange DomainGlobalSize(int width, int height) {

@@ -243,7 +243,7 @@ void KernelSteps::Rescore() {
 
 void KernelSteps::DomainArgmin(int color) {
   SetDomainKernelArgs(domain_, costs_, p_.width, p_.height, labels_, boundaries_, p_.boundary_width,
-                      p_.boundary_height, p_.boundary_offset, winners_);
+                      p_.boundary_height, p_.boundary_offset, winners_, evals_);
   domain_.setArg(8, cl_int(color));
   ctx_.Launch(domain_, DomainGlobalSize(p_.width, p_.height), DomainLocalSize());
 }

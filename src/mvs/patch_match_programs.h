@@ -30,11 +30,13 @@ std::string CacheHintOption(const std::string& device_type);
 
 // Binds the arguments of kernels/domains.cl DomainArgmin except the colour (argument 8):
 // level-0 costs and labels, the boundary distances of up to 3 levels (per-level width, height
-// and offset into `boundaries`), and the winners buffer (8 ints per pixel).
+// and offset into `boundaries`), the winners buffer (8 ints per pixel) and the evaluation
+// counters (1 uint per pixel; read only by a program built with SKIP_UNMATCHED).
 void SetDomainKernelArgs(cl::Kernel& kernel, const cl::Buffer& costs, int width, int height,
                          const cl::Buffer& labels, const cl::Buffer& boundaries,
                          const std::array<int, 3>& level_width, const std::array<int, 3>& level_height,
-                         const std::array<int, 3>& level_offset, const cl::Buffer& winners);
+                         const std::array<int, 3>& level_offset, const cl::Buffer& winners,
+                         const cl::Buffer& evaluations);
 
 // Launch geometry of DomainArgmin for a width x height image (one colour per launch).
 cl::NDRange DomainGlobalSize(int width, int height);

@@ -26,6 +26,7 @@ TEST(Method, FlagsAreTheDeparturesFromTheDefaults) {
   EXPECT_EQ(set["--PatchMatch.deformed_where"], "crossing");
   EXPECT_EQ(set["--PatchMatch.multiscale_max_texture"], "4");
   EXPECT_EQ(set["--PatchMatch.min_texture"], "0.5");
+  EXPECT_EQ(set["--PatchMatch.skip_unmatched"], "true");
   EXPECT_EQ(set["--PatchMatch.propagation"], "deformed");
   EXPECT_EQ(set["--PatchMatch.prop_scales"], "3");
   EXPECT_EQ(set["--PatchMatch.refine"], "spherical");

@@ -49,7 +49,9 @@ Field RandomField(int width, int height, uint32_t seed) {
   return f;
 }
 
-std::vector<int> RunKernel(ocl::ClContext& ctx, const Field& f, const std::string& options, int color) {
+// `evaluations`: the counters a SKIP_UNMATCHED program reads (0 = not searched); all 1 without.
+std::vector<int> RunKernel(ocl::ClContext& ctx, const Field& f, const std::string& options, int color,
+                           std::vector<uint32_t> evaluations = {}) {
   cl::Program& program = ctx.Program({"domains.cl"}, options);
   cl::Kernel k = ctx.Kernel(program, "DomainArgmin");
   std::vector<cl_uchar4> boundaries;
@@ -64,21 +66,24 @@ std::vector<int> RunKernel(ocl::ClContext& ctx, const Field& f, const std::strin
   cl::Buffer d_bound(ctx.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, boundaries.size() * 4, boundaries.data());
   std::vector<int> winners(8 * n, -2);
   cl::Buffer d_winners(ctx.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, 8 * n * 4, winners.data());
+  if (evaluations.empty()) evaluations.assign(n, 1u);
+  cl::Buffer d_evals(ctx.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, n * 4, evaluations.data());
   SetDomainKernelArgs(k, d_costs, f.width, f.height, d_labels, d_bound,
                       {f.levels.width[0], f.levels.width[1], f.levels.width[2]},
                       {f.levels.height[0], f.levels.height[1], f.levels.height[2]},
-                      {offsets[0], offsets[1], offsets[2]}, d_winners);
+                      {offsets[0], offsets[1], offsets[2]}, d_winners, d_evals);
   k.setArg(8, cl_int(color));
   ctx.Launch(k, DomainGlobalSize(f.width, f.height), DomainLocalSize());
   ctx.queue().enqueueReadBuffer(d_winners, CL_TRUE, 0, 8 * n * 4, winners.data());
   return winners;
 }
 
-std::string Options(bool deformed, int scales, bool serial) {
+std::string Options(bool deformed, int scales, bool serial, bool skip = false) {
   std::string s = std::string("-cl-std=CL1.2 ") + (deformed ? "-DPROPAGATION_DEFORMED" : "-DPROPAGATION_ACMMP") +
                   " -DPROP_SCALES=" + std::to_string(scales) + " -DPROP_PATCH_SIDE=47 -DDOMAIN_TILE=" +
                   std::to_string(kDomainTile) + " -DDOMAIN_CHUNK=" + std::to_string(kDomainChunk);
   if (serial) s += " -DDOMAIN_SEARCH_SERIAL";
+  if (skip) s += " -DSKIP_UNMATCHED";
   return s;
 }
 
@@ -145,6 +150,52 @@ TEST(Domains, BalancedSerialAndTwinPickIdenticalWinners) {
           EXPECT_GT(found, 0);
           EXPECT_GT(empty, 0);
         }
+      }
+    }
+  }
+}
+
+// SKIP_UNMATCHED: a pixel whose evaluation counter is 0 (unmatched, left alone by the update)
+// is not searched and gets -1 in every domain; every other pixel's winners are those of the
+// search without the switch, whose candidates still include the skipped pixels. Serial,
+// balanced (whose walk must step over the skipped pixels' empty segments) and twin agree.
+TEST(Domains, PixelsWithoutEvaluationsAreNotSearched) {
+  const auto devices = test::TestDevices();
+  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  for (const DeviceInfo& device : devices) {
+    ocl::ClContext ctx(device);
+    int seed = 0;
+    for (bool deformed : {false, true}) {
+      const int scales = 3;
+      const Field f = RandomField(deformed ? 77 : 53, deformed ? 45 : 31, 300 + seed++);
+      std::mt19937 rng(7 + seed);
+      std::vector<uint32_t> evaluations(f.costs.size());
+      for (auto& e : evaluations) e = rng() % 3 == 0 ? 0u : 1u + rng() % 50;
+      reference::DomainSettings settings;
+      settings.deformed = deformed;
+      settings.scales = scales;
+      for (int color = 0; color < 2; ++color) {
+        const auto all = reference::DomainArgmin(f.costs, f.width, f.height, f.labels, f.levels, settings, color);
+        const auto twin = reference::DomainArgmin(f.costs, f.width, f.height, f.labels, f.levels, settings,
+                                                  color, &evaluations);
+        const auto serial = RunKernel(ctx, f, Options(deformed, scales, true, true), color, evaluations);
+        const auto balanced = RunKernel(ctx, f, Options(deformed, scales, false, true), color, evaluations);
+        int skipped = 0, searched = 0;
+        for (size_t i = 0; i < twin.size(); ++i) {
+          const size_t pixel = i / 8;
+          const bool own_colour = static_cast<int>((pixel % f.width + pixel / f.width) & 1) == color;
+          if (own_colour && evaluations[pixel] == 0) {
+            ASSERT_EQ(twin[i], -1) << "entry " << i;
+            skipped += i % 8 == 0;
+          } else {
+            ASSERT_EQ(twin[i], all[i]) << "entry " << i;
+            searched += own_colour && i % 8 == 0;
+          }
+          ASSERT_EQ(serial[i], twin[i]) << device.Id() << " serial, deformed=" << deformed << " entry " << i;
+          ASSERT_EQ(balanced[i], twin[i]) << device.Id() << " balanced, deformed=" << deformed << " entry " << i;
+        }
+        EXPECT_GT(skipped, 100);
+        EXPECT_GT(searched, skipped);  // a third of the counters are 0
       }
     }
   }

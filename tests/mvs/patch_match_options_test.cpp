@@ -176,5 +176,25 @@ TEST(PatchMatchOptions, PhotometricScaleIsAPowerOfTwoAndNeedsAGeometricPass) {
   EXPECT_EQ(CheckMessage(options), "");
 }
 
+// skip_unmatched acts only where an unmatched pixel (cost >= 2 weight_ms whatever its plane)
+// can never be output: not with the planar prior, which gives flat pixels an output cost, and
+// not once max_output_cost reaches 2 weight_ms.
+TEST(PatchMatchOptions, UnmatchedPixelsAreSkippedOnlyWhereTheyCannotBeOutput) {
+  PatchMatchOptions o = FullSdMvsOptions();
+  EXPECT_TRUE(o.SkipsUnmatchedPixels());
+  EXPECT_FALSE(PatchMatchOptions().SkipsUnmatchedPixels());
+  PatchMatchOptions prior = o;
+  prior.planar_prior = true;
+  EXPECT_FALSE(prior.SkipsUnmatchedPixels());
+  PatchMatchOptions lenient = o;
+  lenient.max_output_cost = 2.0f;
+  EXPECT_FALSE(lenient.SkipsUnmatchedPixels());
+  PatchMatchOptions light = o;
+  light.weight_ms = 0.5f;
+  EXPECT_FALSE(light.SkipsUnmatchedPixels());
+  light.max_output_cost = 0.9f;
+  EXPECT_TRUE(light.SkipsUnmatchedPixels());
+}
+
 }  // namespace
 }  // namespace sdmvs

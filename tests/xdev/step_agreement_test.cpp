@@ -284,7 +284,8 @@ TEST_F(StepAgreementTest, EqualPlanesAreScoredOnce) {
 // its pixels). The left half of the reference, every level, is set to one gray value: the
 // pixels whose window is flat at every level (by the twin's BuildRefPatch) must count 0
 // evaluations after init and one update, the others some, and kernel and twin must agree on
-// every pixel's count, plane and cost.
+// every pixel's count, plane and cost. With skip_unmatched (the SD-MVS options) the update
+// must leave the flat pixels it visits exactly as Init made them (plane, cost, views).
 TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
   const std::string dir = test::TempDir();
   const Workspace ws = test::SmallSyntheticWorkspace(dir, 4, 128, 96);
@@ -317,15 +318,22 @@ TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
           reference::CheckerboardUpdatePixel(pb, settings, x, y, 0, RngIteration(problem.pass, 0, 0), &h);
         }
       }
-      // Flat pixels: every level of the twin's reference window is flat.
+      // Flat pixels: every level of the twin's reference window is flat. Those this update
+      // visited (colour 0) and left as Init made them: with skip_unmatched all of them.
       uint64_t flat_evals = 0, textured_evals = 0;
-      size_t flat = 0, differ = 0;
+      size_t flat = 0, differ = 0, flat_updated = 0, flat_kept = 0;
       for (int y = 0; y < H; ++y) {
         for (int x = 0; x < W; ++x) {
           const size_t i = static_cast<size_t>(y) * W + x;
           if (!reference::Matchable(reference::BuildRefPatch(pb, x, y), pb.window.min_ref_variance)) {
             ++flat;
             flat_evals += got.evaluations[i];
+            if ((x + y) % 2 == 0) {
+              ++flat_updated;
+              flat_kept += std::memcmp(&got.planes[4 * i], &init.planes[4 * i], 4 * sizeof(float)) == 0 &&
+                           std::memcmp(&got.costs[i], &init.costs[i], sizeof(float)) == 0 &&
+                           got.selected[i] == init.selected[i];
+            }
           } else {
             textured_evals += got.evaluations[i];
           }
@@ -335,13 +343,14 @@ TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
         }
       }
       const std::string label = device.Id() + " cost_scales " + std::to_string(options.cost_scales);
-      std::printf("%s: %zu flat pixels of %d, evaluations flat %llu textured %llu\n", label.c_str(), flat,
-                  W * H, static_cast<unsigned long long>(flat_evals),
-                  static_cast<unsigned long long>(textured_evals));
+      std::printf("%s: %zu flat pixels of %d (%zu updated, %zu kept), evaluations flat %llu textured %llu\n",
+                  label.c_str(), flat, W * H, flat_updated, flat_kept,
+                  static_cast<unsigned long long>(flat_evals), static_cast<unsigned long long>(textured_evals));
       EXPECT_GT(flat, static_cast<size_t>(W * H / 16)) << label;
       EXPECT_EQ(flat_evals, 0u) << label;
       EXPECT_GT(textured_evals, 0u) << label;
       if (device.type == "cpu") EXPECT_EQ(differ, 0u) << label;
+      if (options.SkipsUnmatchedPixels()) EXPECT_EQ(flat_kept, flat_updated) << label;
     }
   }
 }

@@ -38,9 +38,10 @@ inline PatchMatchOptions FastOptions() {
 
 // The full SD-MVS configuration: deformed patch (only where the square one crosses an
 // instance boundary) over 3 scales (the coarse ones only for windows flatter than 4 gray
-// levels), deformed propagation over 3 scales, spherical refinement, EM on, w_pc 0.2; the
-// geometric passes with the baseline's matching parts (the step-agreement tests call the
-// kernels with these options directly, so the deformed geometric steps stay covered there).
+// levels), deformed propagation over 3 scales, spherical refinement, EM on, w_pc 0.2, flat
+// pixels left alone by the update; the geometric passes with the baseline's matching parts
+// (the step-agreement tests call the kernels with these options directly, so the deformed
+// geometric steps stay covered there).
 inline PatchMatchOptions SdMvsOptions() {
   PatchMatchOptions o = FastOptions();
   o.cost_patch = "deformed";
@@ -53,6 +54,7 @@ inline PatchMatchOptions SdMvsOptions() {
   o.em = "on";
   o.weight_pc = 0.2f;
   o.geom_parts = "baseline";
+  o.skip_unmatched = true;
   return o;
 }
 
@@ -67,6 +69,7 @@ inline std::vector<std::pair<std::string, PatchMatchOptions>> SwitchConfiguratio
   o.refine = "gipuma";
   o.cost_scales = 2;
   o.min_texture = 2.0f;
+  o.skip_unmatched = true;
   o.domain_search = "balanced";
   configs.emplace_back("gipuma, 2 scales, min_texture, balanced", o);
   o = FastOptions();

@@ -44,6 +44,14 @@ struct PatchMatchOptions {
   std::string deformed_where = "everywhere";
   float min_texture = 0.0f;          // gray levels: weighted std of the reference window below
                                      // which a pixel is not matched (0 = only exactly flat)
+  // A pixel not matched (its window flatter than min_texture at every cost level) has
+  // C_ms = 2 for every plane, so its cost is at least 2 weight_ms: above max_output_cost, it
+  // is never written, whatever plane it holds. With skip_unmatched it keeps its plane, cost
+  // and views through propagation and refinement instead of being searched by C_rp and C_pc
+  // alone (SkipsUnmatchedPixels says when it applies: not with the planar prior, which gives
+  // such pixels an output cost). Its plane still serves its neighbours as a candidate and the
+  // other views as a source depth.
+  bool skip_unmatched = false;       // true | false
   // Schedule (§3.8): random init, photometric pass, then geometric passes.
   int num_iterations = 3;            // red+black sweeps of the photometric pass
   int num_geom_passes = 2;           // geometric passes after the photometric one
@@ -112,6 +120,11 @@ struct PatchMatchOptions {
   // True when the instance masks shape the patch or the propagation (in any pass: the
   // photometric pass uses every part, see geom_parts).
   bool UsesInstanceMasks() const { return cost_patch == "deformed" || propagation == "deformed"; }
+  // skip_unmatched where it changes no output: without the planar prior and with the
+  // unmatched cost 2 weight_ms above max_output_cost.
+  bool SkipsUnmatchedPixels() const {
+    return skip_unmatched && !planar_prior && 2.0f * weight_ms > max_output_cost;
+  }
   // photometric_scale as a number (1, 2 or 4); throws Error when it is still "auto", which
   // only a workspace resolves (ResolvePhotometricScale).
   int PhotometricScale() const;
@@ -159,6 +172,9 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
         "the instance boundary, the paper) | everywhere");
   visit("min_texture", o.min_texture,
         "gray levels: weighted std of the reference window below which a pixel is not matched");
+  visit("skip_unmatched", o.skip_unmatched,
+        "pixels not matched (min_texture) keep their plane through propagation and refinement "
+        "(never output either way; not with planar_prior) (true | false)");
   visit("num_iterations", o.num_iterations, "red+black sweeps of the photometric pass");
   visit("num_geom_passes", o.num_geom_passes, "geometric passes after the photometric one (0..5)");
   visit("num_geom_iterations", o.num_geom_iterations, "sweeps per geometric pass");

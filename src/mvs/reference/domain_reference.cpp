@@ -116,12 +116,17 @@ Int2 DomainPartOffset(const DomainPart& part, int k, bool deformed) {
 
 std::vector<int> DomainArgmin(const std::vector<float>& costs, int width, int height,
                               const std::vector<uint16_t>& labels, const DomainLevels& levels,
-                              const DomainSettings& settings, int color) {
+                              const DomainSettings& settings, int color,
+                              const std::vector<uint32_t>* evaluations) {
   std::vector<int> winners(static_cast<size_t>(width) * height * 8, -2);
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
       if (((x + y) & 1) != color) continue;
       const int center = y * width + x;
+      if (evaluations && (*evaluations)[center] == 0) {
+        std::fill(winners.begin() + 8 * center, winners.begin() + 8 * center + 8, -1);
+        continue;
+      }
       std::vector<DomainPart> parts;
       for (int level = 0; level < settings.scales; ++level) {
         std::array<Float2, 8> ends{};

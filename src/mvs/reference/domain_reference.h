@@ -40,9 +40,11 @@ DomainPart MakeDomainPart(const std::array<Float2, 8>& ends, int d, int level, b
 int DomainPartCount(const DomainPart& part, bool deformed);
 Int2 DomainPartOffset(const DomainPart& part, int k, bool deformed);
 
-// winners[8 * p + d] for every pixel p of `color` (other entries left at -2).
+// winners[8 * p + d] for every pixel p of `color` (other entries left at -2). With
+// `evaluations` (SKIP_UNMATCHED), a pixel whose counter is 0 is not searched: winners -1.
 std::vector<int> DomainArgmin(const std::vector<float>& costs, int width, int height,
                               const std::vector<uint16_t>& labels, const DomainLevels& levels,
-                              const DomainSettings& settings, int color);
+                              const DomainSettings& settings, int color,
+                              const std::vector<uint32_t>* evaluations = nullptr);
 
 }  // namespace sdmvs::reference

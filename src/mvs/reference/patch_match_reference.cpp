@@ -112,8 +112,9 @@ std::vector<float> ReferenceSteps::CostTerms() {
 }
 
 void ReferenceSteps::DomainArgmin(int color) {
-  const std::vector<int> winners = reference::DomainArgmin(h_.costs, p_.width, p_.height, p_.labels,
-                                                           domain_levels_, domain_settings_, color);
+  const std::vector<int> winners =
+      reference::DomainArgmin(h_.costs, p_.width, p_.height, p_.labels, domain_levels_, domain_settings_,
+                              color, update_.skip_unmatched ? &h_.evaluations : nullptr);
   for (int y = 0; y < p_.height; ++y) {
     for (int x = (y & 1) ^ color; x < p_.width; x += 2) {
       const size_t i = static_cast<size_t>(y) * p_.width + x;

@@ -28,6 +28,7 @@ UpdateSettings MakeUpdateSettings(const PatchMatchOptions& options, uint32_t vie
   settings.seed_lo = static_cast<uint32_t>(options.seed & 0xffffffffu);
   settings.seed_hi = static_cast<uint32_t>(options.seed >> 32);
   settings.view_id = view_id;
+  settings.skip_unmatched = options.SkipsUnmatchedPixels();
   return settings;
 }
 
@@ -36,6 +37,7 @@ void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settin
   const int S = pb.num_sources;
   const int center = y * pb.width + x;
   uint32_t evals = 0;
+  if (settings.skip_unmatched && h->evaluations[center] == 0) return;
   const RefPatch patch = BuildRefPatch(pb, x, y);
 
   int winner[kNumCandidates];
