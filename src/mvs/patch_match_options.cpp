@@ -155,9 +155,9 @@ PatchMatchOptions FullSdMvsOptions() {
   // textured synthetic 90.28 -> 90.07 %. 0.75 was 10 s faster still but took 2.5 points off
   // the weakly textured scene and 0.3 off Art.
   o.min_texture = 0.5f;
-  // Those pixels (about 45 % of the temple's) are then left alone by propagation and
-  // refinement: they are never output either way. Measured (session 20, as above): temple
-  // view 6 photometric pass 6.2 -> 5.3 s, its geometric passes 6.8 -> 5.7 s; points inside
+  // Those pixels (about 45 % of the temple's) are then left alone by propagation, refinement
+  // and the domain search: they are never output either way. Measured (session 20, as above):
+  // temple `sdmvs run` 180.0 / 179.4 -> 144.2 s; points inside
   // the box + 5 mm 169,999 -> 169,412 (share 91.85 -> 91.90 %); walnut F1 at 0.5 / 1 / 2 mm
   // .9551 / .9800 / .9913 -> .9549 / .9805 / .9915; Art within 1 / 2 % 79.35 / 84.73 ->
   // 79.34 / 84.73 %; Aloe the same maps; synthetic textured 90.67 -> 90.67 %, weakly textured
