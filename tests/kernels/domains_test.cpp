@@ -49,6 +49,18 @@ Field RandomField(int width, int height, uint32_t seed) {
   return f;
 }
 
+// The field of one domain variant: larger for the deformed domains, whose branches reach farther.
+Field VariantField(bool deformed, uint32_t seed) {
+  return RandomField(deformed ? 77 : 53, deformed ? 45 : 31, seed);
+}
+
+reference::DomainSettings Settings(bool deformed, int scales) {
+  reference::DomainSettings settings;
+  settings.deformed = deformed;
+  settings.scales = scales;
+  return settings;
+}
+
 // `evaluations`: the counters a SKIP_UNMATCHED program reads (0 = not searched); all 1 without.
 std::vector<int> RunKernel(ocl::ClContext& ctx, const Field& f, const std::string& options, int color,
                            std::vector<uint32_t> evaluations = {}) {
@@ -132,10 +144,8 @@ TEST(Domains, BalancedSerialAndTwinPickIdenticalWinners) {
     int seed = 0;
     for (bool deformed : {false, true}) {
       for (int scales : {1, 3}) {
-        const Field f = RandomField(deformed ? 77 : 53, deformed ? 45 : 31, 100 + seed++);
-        reference::DomainSettings settings;
-        settings.deformed = deformed;
-        settings.scales = scales;
+        const Field f = VariantField(deformed, 100 + seed++);
+        const reference::DomainSettings settings = Settings(deformed, scales);
         for (int color = 0; color < 2; ++color) {
           const auto twin = reference::DomainArgmin(f.costs, f.width, f.height, f.labels, f.levels, settings, color);
           const auto serial = RunKernel(ctx, f, Options(deformed, scales, true), color);
@@ -167,13 +177,11 @@ TEST(Domains, PixelsWithoutEvaluationsAreNotSearched) {
     int seed = 0;
     for (bool deformed : {false, true}) {
       const int scales = 3;
-      const Field f = RandomField(deformed ? 77 : 53, deformed ? 45 : 31, 300 + seed++);
+      const Field f = VariantField(deformed, 300 + seed++);
       std::mt19937 rng(7 + seed);
       std::vector<uint32_t> evaluations(f.costs.size());
       for (auto& e : evaluations) e = rng() % 3 == 0 ? 0u : 1u + rng() % 50;
-      reference::DomainSettings settings;
-      settings.deformed = deformed;
-      settings.scales = scales;
+      const reference::DomainSettings settings = Settings(deformed, scales);
       for (int color = 0; color < 2; ++color) {
         const auto all = reference::DomainArgmin(f.costs, f.width, f.height, f.labels, f.levels, settings, color);
         const auto twin = reference::DomainArgmin(f.costs, f.width, f.height, f.labels, f.levels, settings,
