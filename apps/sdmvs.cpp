@@ -760,6 +760,7 @@ int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace
                      {"views_skipped", depth.views_skipped},
                      {"view_seconds", depth.view_seconds},
                      {"evaluations", depth.evaluations},
+                     {"samples", depth.samples},
                      {"peak_device_bytes", depth.peak_device_bytes},
                      {"estimated_device_bytes", depth.memory.device_bytes},
                      {"estimated_host_bytes", depth.memory.host_bytes}};

@@ -148,10 +148,12 @@ int Run(int argc, char** argv) {
       views_run && iterations_per_view ? compute_seconds / (views_run * iterations_per_view) : 0.0;
   json["evaluations"] = report.evaluations;
   json["evaluations_per_second"] = compute_seconds > 0 ? report.evaluations / compute_seconds : 0.0;
+  json["samples"] = report.samples;
+  json["samples_per_evaluation"] = report.evaluations > 0 ? report.samples / report.evaluations : 0.0;
   json["peak_host_rss_bytes"] = sdmvs::PeakResidentBytes();
   json["peak_device_bytes"] = report.peak_device_bytes;
-  // Device time per kernel; the cost-evaluating kernels' flop from the evaluation count.
-  const double cost_flops = report.evaluations * sdmvs::CostFlopsPerEvaluation(options);
+  // Device time per kernel; the cost-evaluating kernels' flop from the sample lanes counted.
+  const double cost_flops = report.samples * sdmvs::CostFlopsPerSample(options);
   double cost_kernel_seconds = 0;
   nlohmann::json kernels = nlohmann::json::object();
   for (const auto& [name, k] : report.kernels) {
@@ -160,7 +162,7 @@ int Run(int argc, char** argv) {
   }
   json["method"] = method;
   json["kernels"] = kernels;
-  json["cost_flops_per_evaluation"] = sdmvs::CostFlopsPerEvaluation(options);
+  json["cost_flops_per_sample"] = sdmvs::CostFlopsPerSample(options);
   json["cost_kernel_gflops"] = cost_kernel_seconds > 0 ? cost_flops / cost_kernel_seconds * 1e-9 : 0.0;
   double peak_gflops = 0;
   if (peak) {
@@ -173,8 +175,9 @@ int Run(int argc, char** argv) {
   for (const auto& [name, k] : report.kernels) {
     std::fprintf(stderr, "%-28s %9lld %10.3f\n", name.c_str(), static_cast<long long>(k.launches), k.seconds);
   }
-  std::fprintf(stderr, "cost kernels: %.2f GFLOP/s (%.0f flop per evaluation)", json["cost_kernel_gflops"].get<double>(),
-               sdmvs::CostFlopsPerEvaluation(options));
+  std::fprintf(stderr, "cost kernels: %.2f GFLOP/s (%.1f sample lanes per evaluation x %.1f flop)",
+               json["cost_kernel_gflops"].get<double>(), json["samples_per_evaluation"].get<double>(),
+               sdmvs::CostFlopsPerSample(options));
   if (peak) std::fprintf(stderr, ", device peak %.1f GFLOP/s = %.1f %%", peak_gflops, 100.0 * json["cost_kernel_share_of_peak"].get<double>());
   std::fprintf(stderr, "\n");
 

@@ -60,12 +60,6 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-// Samples of one cost evaluation per level: the square window's count.
-int SamplesPerLevel(const sdmvs::PatchMatchOptions& o) {
-  const int per_axis = (2 * o.window_radius) / o.window_step + 1;
-  return per_axis * per_axis;
-}
-
 int Run(int argc, char** argv) {
   CLI::App app("bench_suite: depth + fusion on the temple, the walnut and a 1-megapixel "
                "synthetic scene; JSON lines on stdout, a table on stderr",
@@ -159,8 +153,7 @@ int Run(int argc, char** argv) {
   double peak_gflops = 0;
   const sdmvs::DeviceInfo device_info = sdmvs::SelectDevice(device);
   if (!no_peak) peak_gflops = sdmvs::MeasurePeakGflops(device_info).gflops;
-  const double flops_per_eval = sdmvs::CostFlopsPerEvaluation(options);
-  const int samples_per_eval = SamplesPerLevel(options) * options.cost_scales;
+  const double flops_per_sample = sdmvs::CostFlopsPerSample(options);
 
   struct Row {
     std::string scene, stage;
@@ -213,7 +206,9 @@ int Run(int argc, char** argv) {
       if (name == "CheckerboardUpdate" || name == "InitHypotheses") cost_kernel_seconds += k.seconds;
     }
     const double cost_gflops =
-        cost_kernel_seconds > 0 ? depth.evaluations * flops_per_eval / cost_kernel_seconds * 1e-9 : 0.0;
+        cost_kernel_seconds > 0 ? depth.samples * flops_per_sample / cost_kernel_seconds * 1e-9 : 0.0;
+    // Measured: the sample lanes of every evaluation (levels a pixel samples, its window's lanes).
+    const double samples_per_eval = depth.evaluations > 0 ? depth.samples / depth.evaluations : 0.0;
 
     nlohmann::json common = {{"bench", "suite"}, {"version", SDMVS_VERSION}, {"scene", scene.name},
                              {"device", depth.device}, {"preset", preset.name}, {"method", method}};
@@ -229,10 +224,10 @@ int Run(int argc, char** argv) {
     d["device_seconds"] = device_seconds;
     d["evaluations"] = depth.evaluations;
     d["evaluations_per_second"] = depth.seconds > 0 ? depth.evaluations / depth.seconds : 0.0;
-    d["sample_evaluations_per_second"] =
-        depth.seconds > 0 ? depth.evaluations * samples_per_eval / depth.seconds : 0.0;
+    d["samples"] = depth.samples;
+    d["sample_evaluations_per_second"] = depth.seconds > 0 ? depth.samples / depth.seconds : 0.0;
     d["samples_per_evaluation"] = samples_per_eval;
-    d["cost_flops_per_evaluation"] = flops_per_eval;
+    d["cost_flops_per_sample"] = flops_per_sample;
     d["cost_kernel_gflops"] = cost_gflops;
     d["device_peak_gflops"] = peak_gflops;
     d["cost_kernel_share_of_peak"] = peak_gflops > 0 ? cost_gflops / peak_gflops : 0.0;
@@ -247,7 +242,7 @@ int Run(int argc, char** argv) {
 
     // The evaluations are counted per pixel, not per kernel. InitHypotheses scores every source
     // once per pixel and launch (kernels/init.cl; one launch per view pass), CheckerboardUpdate
-    // the rest.
+    // the rest; each kernel's samples at the stage's mean lanes per evaluation.
     double init_evaluations = 0;
     if (depth.kernels.count("InitHypotheses") && num_views > 0) {
       init_evaluations = std::min(depth.evaluations, pixel_sources *
@@ -262,7 +257,8 @@ int Run(int argc, char** argv) {
       kj["share_of_device_time"] = device_seconds > 0 ? k.seconds / device_seconds : 0.0;
       if (name == "CheckerboardUpdate" || name == "InitHypotheses") {
         const double evals = name == "InitHypotheses" ? init_evaluations : depth.evaluations - init_evaluations;
-        const double gflops = k.seconds > 0 ? evals * flops_per_eval / k.seconds * 1e-9 : 0.0;
+        const double gflops =
+            k.seconds > 0 ? evals * samples_per_eval * flops_per_sample / k.seconds * 1e-9 : 0.0;
         kj["evaluations"] = evals;
         kj["evaluations_per_second"] = k.seconds > 0 ? evals / k.seconds : 0.0;
         kj["gflops"] = gflops;

@@ -79,7 +79,20 @@ typedef struct {
   float var[COST_SCALES];                  // weighted variance of value
   int scales;                              // levels averaged into C_ms at this pixel
   int matchable;  // 1 unless every level's var < MIN_REF_VARIANCE (then every cost is COST_MAX)
+  // Sample lanes one evaluation (hypothesis x source) computes: per level that is sampled (not
+  // flat), the window's count rounded up to the lanes BilateralNccCost runs (SampledLanes); 0
+  // exactly when not matchable. What the benchmarks' flop count multiplies, instead of
+  // assuming every level of every pixel.
+  int lanes;
 } RefPatch;
+
+// Lanes BilateralNccCost computes for a level window of `count` samples: whole chunks of 8, a
+// last chunk of at most 4 samples as 4 lanes.
+inline int SampledLanes(int count) {
+  const int chunks = (count + SAMPLE_LANES - 1) / SAMPLE_LANES;
+  const bool half_tail = count - (chunks - 1) * SAMPLE_LANES <= SAMPLE_LANES / 2;
+  return half_tail ? (chunks - 1) * SAMPLE_LANES + SAMPLE_LANES / 2 : chunks * SAMPLE_LANES;
+}
 
 // Centre offset along one axis of a patch whose samples reach `reach` pixels either side, for
 // an instance that extends `neg` pixels before and `pos` pixels after the pixel: the smallest
@@ -211,8 +224,11 @@ inline void BuildRefPatch(__global const float* images, __global const int* info
 #endif
   }
   patch->matchable = 0;
+  patch->lanes = 0;
   for (int level = 0; level < patch->scales; ++level) {
-    patch->matchable |= !(patch->var[level] < MIN_REF_VARIANCE);
+    const int sampled = !(patch->var[level] < MIN_REF_VARIANCE);
+    patch->matchable |= sampled;
+    if (sampled) patch->lanes += SampledLanes(patch->count[level]);
   }
 }
 

@@ -10,6 +10,8 @@
 // new state; RescoreHypotheses then gives the init cost and views under the weights the M-step
 // chose, from the kept C_ms,j and C_rp,j, C_pc,j computed again (a projection and a read or
 // two each), which is what a second InitHypotheses would give without a second NCC.
+// sample_lanes: per pixel the window sample lanes one of its evaluations computes (RefPatch
+// lanes, the same in every launch of a pass), so the host can count the samples of the pass.
 //
 // Defines: NUM_SOURCES, WINDOW_RADIUS, WINDOW_STEP, SIGMA_SPATIAL, SIGMA_COLOR.
 
@@ -48,7 +50,7 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
                              __global const float* init_depth, __global const float* init_normal,
                              int use_init, uint rng_iteration, uint seed_lo, uint seed_hi,
                              uint view_id, int keep_terms, __global float* source_costs,
-                             __global float* terms) {
+                             __global float* terms, __global ushort* sample_lanes) {
   MAKE_PROBLEM(pb);
   const int x = get_global_id(0), y = get_global_id(1);
   if (x >= width || y >= height) return;
@@ -126,6 +128,7 @@ __kernel void InitHypotheses(PROBLEM_ARGS, __global float4* planes, __global flo
   costs[center] = cost;
   selected[center] = bits;
   evaluations[center] += (uint)(NUM_SOURCES * patch.matchable);
+  sample_lanes[center] = (ushort)patch.lanes;
 }
 
 // The init cost and selected views of the current planes under the current weights from the

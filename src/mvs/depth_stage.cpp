@@ -213,6 +213,7 @@ struct ViewPassResult {
   int rank = 0;
   double seconds = 0;
   double evaluations = 0;
+  double samples = 0;
   uint64_t peak_device_bytes = 0;  // of the rank's PatchMatch so far
   std::array<float, 3> weights = {0, 0, 0};
   std::string em_log;
@@ -220,7 +221,8 @@ struct ViewPassResult {
 
   std::string Encode() const {
     nlohmann::json json = {{"view", view}, {"pass", pass}, {"seconds", seconds},
-                           {"evaluations", evaluations}, {"peak", peak_device_bytes},
+                           {"evaluations", evaluations}, {"samples", samples},
+                           {"peak", peak_device_bytes},
                            {"weights", weights}, {"em", em_log}};
     json["kernels"] = nlohmann::json::object();
     for (const auto& [name, k] : kernels) json["kernels"][name] = {k.launches, k.seconds};
@@ -234,6 +236,7 @@ struct ViewPassResult {
     r.rank = rank;
     r.seconds = json.at("seconds").get<double>();
     r.evaluations = json.at("evaluations").get<double>();
+    r.samples = json.at("samples").get<double>();
     r.peak_device_bytes = json.at("peak").get<uint64_t>();
     r.weights = json.at("weights").get<std::array<float, 3>>();
     r.em_log = json.at("em").get<std::string>();
@@ -285,6 +288,7 @@ class ViewPassRunner {
       out = run(in);
       out.seconds += first.seconds;
       out.evaluations += first.evaluations;
+      out.samples += first.samples;
       for (const auto& [name, k] : first.kernels) {
         out.kernels[name].launches += k.launches;
         out.kernels[name].seconds += k.seconds;
@@ -310,6 +314,7 @@ class ViewPassRunner {
     result.pass = pass;
     result.seconds = out.seconds;
     result.evaluations = out.evaluations;
+    result.samples = out.samples;
     result.peak_device_bytes = patch_match_ ? patch_match_->peak_device_bytes() : 0;
     result.weights = out.weights;
     result.em_log = out.em_log;
@@ -612,6 +617,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& req
     ++report.views_computed;
     report.view_seconds.push_back(r.seconds);
     report.evaluations += r.evaluations;
+    report.samples += r.samples;
     report.peak_device_bytes = std::max(report.peak_device_bytes, r.peak_device_bytes);
     PassWeights record;
     record.view = name;

@@ -186,6 +186,7 @@ PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
   b.costs = n * sizeof(float);
   b.selected = n * sizeof(cl_uint);
   b.evals = n * sizeof(cl_uint);
+  b.sample_lanes = n * sizeof(cl_ushort);
   b.winners = 8 * n * sizeof(cl_int);
   b.labels = label_count * sizeof(cl_ushort);
   b.boundaries = label_count * sizeof(cl_uchar4);
@@ -202,13 +203,13 @@ PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
 
 uint64_t PatchMatchBuffers::Total() const {
   return images + params + info + depths + laplacians + planes + costs + selected + evals +
-         winners + labels + boundaries + init_depth + init_normal + out_depth + out_normal +
+         sample_lanes + winners + labels + boundaries + init_depth + init_normal + out_depth + out_normal +
          out_cost + terms + source_costs + prior;
 }
 
 uint64_t PatchMatchBuffers::Largest() const {
   return std::max({images, params, info, depths, laplacians, planes, costs, selected, evals,
-                   winners, labels, boundaries, init_depth, init_normal, out_depth, out_normal,
+                   sample_lanes, winners, labels, boundaries, init_depth, init_normal, out_depth, out_normal,
                    out_cost, terms, source_costs, prior});
 }
 
@@ -220,7 +221,7 @@ std::string PatchMatchBuffers::Describe() const {
   };
   std::string text = "image pyramids " + mib(images);
   if (laplacians > sizeof(float)) text += ", Laplacians " + mib(laplacians);
-  text += ", hypotheses and costs " + mib(planes + costs + selected + evals + winners);
+  text += ", hypotheses and costs " + mib(planes + costs + selected + evals + sample_lanes + winners);
   if (depths > sizeof(float)) text += ", source depth maps " + mib(depths);
   if (init_depth > sizeof(float)) text += ", previous pass " + mib(init_depth + init_normal);
   if (labels > sizeof(cl_ushort)) text += ", labels and boundaries " + mib(labels + boundaries);
@@ -243,10 +244,13 @@ uint64_t PatchMatch::EstimateDeviceBytes(int width, int height, int num_sources,
   return largest;
 }
 
-double CostFlopsPerEvaluation(const PatchMatchOptions& options) {
+double CostFlopsPerSample(const PatchMatchOptions& options) {
   const int per_axis = (2 * options.window_radius) / options.window_step + 1;
-  const int lanes = (per_axis * per_axis + 7) / 8 * 8;
-  return options.cost_scales * (40.0 * lanes + 90.0);
+  const int samples = per_axis * per_axis;
+  // cost.cl SampledLanes: chunks of 8, a last chunk of at most 4 as 4 lanes.
+  const int chunks = (samples + 7) / 8;
+  const int lanes = samples - (chunks - 1) * 8 <= 4 ? (chunks - 1) * 8 + 4 : chunks * 8;
+  return 40.0 + 90.0 / lanes;
 }
 
 PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {

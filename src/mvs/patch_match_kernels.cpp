@@ -74,6 +74,7 @@ KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, 
   costs_ = Make(plan_.costs, "costs");
   selected_ = Make(plan_.selected, "selected views");
   evals_ = Make(plan_.evals, "evaluation counters");
+  sample_lanes_ = Make(plan_.sample_lanes, "sample lanes");
   winners_ = Make(plan_.winners, "domain winners");
   labels_ = Make(plan_.labels, "instance labels");
   boundaries_ = Make(plan_.boundaries, "boundary distances");
@@ -96,6 +97,7 @@ KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, 
     q.enqueueWriteBuffer(prior_, CL_FALSE, 0, Bytes(p.prior), p.prior.data());
     q.enqueueWriteBuffer(labels_, CL_FALSE, 0, Bytes(p.labels), p.labels.data());
     q.enqueueFillBuffer(evals_, cl_uint(0), 0, N * sizeof(cl_uint));
+    q.enqueueFillBuffer(sample_lanes_, cl_ushort(0), 0, N * sizeof(cl_ushort));
     q.enqueueFillBuffer(winners_, cl_int(-1), 0, 8 * N * sizeof(cl_int));
     q.enqueueFillBuffer(boundaries_, cl_uchar4{{0, 0, 0, 0}}, 0, p.labels.size() * sizeof(cl_uchar4));
   } catch (const cl::Error& e) {
@@ -189,6 +191,7 @@ void KernelSteps::LaunchInit(bool keep_terms) {
   // Without keep_terms the kernel writes neither output: any buffer stands in.
   init_.setArg(kFirst + 12, keep_terms ? source_costs_ : costs_);
   init_.setArg(kFirst + 13, keep_terms ? terms_buffer_ : costs_);
+  init_.setArg(kFirst + 14, sample_lanes_);
   ctx_.Launch(init_, cl::NDRange(RoundUp(p_.width, 16), RoundUp(p_.height, 4)), cl::NDRange(16, 4));
 }
 
@@ -294,16 +297,20 @@ void KernelSteps::Export(PatchMatchOutput* out) {
   out->normal = DenseMap(W, H, 3);
   out->cost = DenseMap(W, H, 1);
   std::vector<cl_uint> evals(N);
+  std::vector<cl_ushort> lanes(N);
   try {
     cl::CommandQueue& q = ctx_.queue();
     q.enqueueReadBuffer(out_depth_, CL_FALSE, 0, N * sizeof(float), out->depth.data.data());
     q.enqueueReadBuffer(out_normal_, CL_FALSE, 0, 3 * N * sizeof(float), out->normal.data.data());
     q.enqueueReadBuffer(out_cost_, CL_FALSE, 0, N * sizeof(float), out->cost.data.data());
+    q.enqueueReadBuffer(sample_lanes_, CL_FALSE, 0, N * sizeof(cl_ushort), lanes.data());
     q.enqueueReadBuffer(evals_, CL_TRUE, 0, N * sizeof(cl_uint), evals.data());
   } catch (const cl::Error& e) {
     ctx_.Fail(e, "reading back the maps of " + p_.view);
   }
   out->evaluations = std::accumulate(evals.begin(), evals.end(), 0.0);
+  out->samples = 0;
+  for (size_t i = 0; i < N; ++i) out->samples += static_cast<double>(evals[i]) * lanes[i];
 }
 
 HypothesisState KernelSteps::ReadState() {
@@ -339,6 +346,16 @@ void KernelSteps::WriteState(const HypothesisState& s) {
   } catch (const cl::Error& e) {
     ctx_.Fail(e, "writing the hypotheses of " + p_.view);
   }
+}
+
+std::vector<uint16_t> KernelSteps::ReadSampleLanes() {
+  std::vector<uint16_t> lanes(p_.num_pixels());
+  try {
+    ctx_.queue().enqueueReadBuffer(sample_lanes_, CL_TRUE, 0, lanes.size() * sizeof(cl_ushort), lanes.data());
+  } catch (const cl::Error& e) {
+    ctx_.Fail(e, "reading the sample lanes of " + p_.view);
+  }
+  return lanes;
 }
 
 std::vector<int> KernelSteps::ReadWinners() {

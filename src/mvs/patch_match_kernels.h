@@ -35,6 +35,7 @@ class KernelSteps : public PatchMatchSteps {
   void WriteState(const HypothesisState& state) override;
   std::vector<int> ReadWinners() override;
   void WriteWinners(const std::vector<int>& winners) override;
+  std::vector<uint16_t> ReadSampleLanes() override;
 
   // Device bytes of the buffers this object holds now (the cost-terms buffers from their first
   // use).
@@ -58,7 +59,7 @@ class KernelSteps : public PatchMatchSteps {
   std::vector<std::pair<cl::Buffer, size_t>> owned_;
   cl::Kernel init_, rescore_, update_, filter_, export_, terms_, domain_;
   cl::Buffer images_, params_, info_, depths_, laplacians_, planes_, costs_, selected_, evals_,
-      winners_, labels_, boundaries_, init_depth_, init_normal_, prior_, out_depth_, out_normal_, out_cost_,
+      sample_lanes_, winners_, labels_, boundaries_, init_depth_, init_normal_, prior_, out_depth_, out_normal_, out_cost_,
       terms_buffer_, source_costs_;
 };
 

@@ -58,6 +58,9 @@ class PatchMatchSteps {
   virtual void WriteState(const HypothesisState& state) = 0;
   virtual std::vector<int> ReadWinners() = 0;  // 8 N, as DomainArgmin left them
   virtual void WriteWinners(const std::vector<int>& winners) = 0;
+  // N, the sample lanes one evaluation of each pixel computes, as the last Init wrote them
+  // (init.cl sample_lanes; Export's `samples` is the sum of evaluations x lanes).
+  virtual std::vector<uint16_t> ReadSampleLanes() = 0;
 };
 
 // The pass: init with the problem's weights; with an M-step, the cost terms of the init

@@ -39,13 +39,14 @@ TEST(MemoryEstimate, PyramidAndBufferSizesByHand) {
   EXPECT_EQ(b.labels, ref_levels * 2);
   EXPECT_EQ(b.boundaries, ref_levels * 4);
   EXPECT_EQ(b.winners, 8u * 64 * 48 * 4);
+  EXPECT_EQ(b.sample_lanes, 64u * 48 * 2);  // one ushort per pixel
   EXPECT_EQ(b.terms, 0u);
   EXPECT_EQ(b.Largest(), b.winners);
   const uint64_t n = 64 * 48;
   EXPECT_EQ(b.prior, 16u);  // one unused float4 without --PatchMatch.planar_prior
   // The parameter blocks: 2 sources x SRC_PARAM_STRIDE (32) floats; view info 3 x 12 ints.
   EXPECT_EQ(b.Total(), b.images + b.laplacians + b.depths + b.labels + b.boundaries +
-                           n * (16 + 4 + 4 + 4 + 32 + 4 + 12 + 4 + 12 + 4) + 2 * 32 * 4 + 3 * 12 * 4 + 16);
+                           n * (16 + 4 + 4 + 4 + 2 + 32 + 4 + 12 + 4 + 12 + 4) + 2 * 32 * 4 + 3 * 12 * 4 + 16);
   // The planar prior: one float4 per pixel, and the photometric pass's second run has init maps.
   options.planar_prior = true;
   const PatchMatchPassShape photometric = PatchMatchPassShape::For(64, 48, {{64, 48}, {32, 24}}, 0, options);

@@ -27,6 +27,7 @@
 #include <cstdio>
 #include <cstring>
 #include <random>
+#include <set>
 
 #include "cl/context.h"
 #include "mvs/pass_inputs.h"
@@ -285,7 +286,9 @@ TEST_F(StepAgreementTest, EqualPlanesAreScoredOnce) {
 // pixels whose window is flat at every level (by the twin's BuildRefPatch) must count 0
 // evaluations after init and one update, the others some, and kernel and twin must agree on
 // every pixel's count, plane and cost. With skip_unmatched (the SD-MVS options) the update
-// must leave the flat pixels it visits exactly as Init made them (plane, cost, views).
+// must leave the flat pixels it visits exactly as Init made them (plane, cost, views). The
+// sample lanes Init writes per pixel (what the benchmarks' flop count multiplies) must be the
+// twin's SampledLanes: 0 at flat pixels, one level's or several levels' lanes elsewhere.
 TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
   const std::string dir = test::TempDir();
   const Workspace ws = test::SmallSyntheticWorkspace(dir, 4, 128, 96);
@@ -305,6 +308,7 @@ TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
       KernelSteps kernel(ctx, options, problem);
       kernel.Init();
       const HypothesisState init = kernel.ReadState();
+      const std::vector<uint16_t> lanes = kernel.ReadSampleLanes();
       kernel.DomainArgmin(0);
       const std::vector<int> winners = kernel.ReadWinners();
       kernel.Update(0, 0);
@@ -320,12 +324,18 @@ TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
       }
       // Flat pixels: every level of the twin's reference window is flat. Those this update
       // visited (colour 0) and left as Init made them: with skip_unmatched all of them.
+      // The sample lanes Init wrote: the twin's SampledLanes of the pixel's window, 0 at the flat
+      // pixels; with cost scales gated by texture, both one level's and several levels' lanes occur.
       uint64_t flat_evals = 0, textured_evals = 0;
-      size_t flat = 0, differ = 0, flat_updated = 0, flat_kept = 0;
+      size_t flat = 0, differ = 0, flat_updated = 0, flat_kept = 0, lanes_differ = 0;
+      std::set<uint16_t> lane_counts;
       for (int y = 0; y < H; ++y) {
         for (int x = 0; x < W; ++x) {
           const size_t i = static_cast<size_t>(y) * W + x;
-          if (!reference::Matchable(reference::BuildRefPatch(pb, x, y), pb.window.min_ref_variance)) {
+          const reference::RefPatch patch = reference::BuildRefPatch(pb, x, y);
+          lanes_differ += lanes[i] != reference::SampledLanes(patch, pb.window.min_ref_variance);
+          lane_counts.insert(lanes[i]);
+          if (!reference::Matchable(patch, pb.window.min_ref_variance)) {
             ++flat;
             flat_evals += got.evaluations[i];
             if ((x + y) % 2 == 0) {
@@ -343,6 +353,10 @@ TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
         }
       }
       const std::string label = device.Id() + " cost_scales " + std::to_string(options.cost_scales);
+      std::string counts;
+      for (const uint16_t c : lane_counts) counts += " " + std::to_string(c);
+      std::printf("%s: sample lanes per evaluation:%s (%zu pixels differ from the twin)\n", label.c_str(),
+                  counts.c_str(), lanes_differ);
       std::printf("%s: %zu flat pixels of %d (%zu updated, %zu kept), evaluations flat %llu textured %llu\n",
                   label.c_str(), flat, W * H, flat_updated, flat_kept,
                   static_cast<unsigned long long>(flat_evals), static_cast<unsigned long long>(textured_evals));
@@ -350,6 +364,15 @@ TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
       EXPECT_EQ(flat_evals, 0u) << label;
       EXPECT_GT(textured_evals, 0u) << label;
       if (device.type == "cpu") EXPECT_EQ(differ, 0u) << label;
+      // Integers from thresholds on float statistics: exact where kernel and twin agree bit for
+      // bit (CPUs); elsewhere a window's variance within rounding of a threshold may flip.
+      if (device.type == "cpu") EXPECT_EQ(lanes_differ, 0u) << label;
+      EXPECT_LE(lanes_differ, static_cast<size_t>(W * H / 100)) << label;
+      EXPECT_EQ(lane_counts.count(0), 1u) << label;
+      EXPECT_EQ(lane_counts.count(36), 1u) << label;  // one square level: 4 chunks of 8 and 4 lanes
+      if (options.cost_scales > 1) {  // flatter windows sample more than one level
+        EXPECT_GT(*lane_counts.rbegin(), 40u) << label;
+      }
       if (options.SkipsUnmatchedPixels()) EXPECT_EQ(flat_kept, flat_updated) << label;
     }
   }

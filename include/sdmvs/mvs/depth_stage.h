@@ -118,6 +118,7 @@ struct DepthStageReport {
   double seconds = 0;                 // wall time of the whole stage
   std::vector<double> view_seconds;   // per computed view and pass, in order
   double evaluations = 0;             // hypothesis x source cost evaluations that sample (all passes)
+  double samples = 0;                 // their window sample lanes (PatchMatchOutput::samples)
   uint64_t peak_device_bytes = 0;    // counted by the allocator over all passes
   DepthStageMemory memory;            // the estimate checked before the first pass
   std::vector<PassWeights> weights;   // per computed view pass, in order

@@ -60,6 +60,10 @@ struct PatchMatchOutput {
   // hypothesis x source cost evaluations, counting only pixels whose reference window is not
   // flat at every level (a flat one costs COST_MAX without sampling, cost.cl RefPatch::matchable)
   double evaluations = 0;
+  // hypothesis x source x window-sample evaluations: each evaluation counted with the sample
+  // lanes its pixel's window computes (RefPatch lanes: the levels that are sampled, flat ones
+  // not, each level's samples rounded up to the lanes BilateralNccCost runs)
+  double samples = 0;
   double seconds = 0;
   uint64_t device_bytes = 0;  // bytes this pass allocated on the device (counted by the allocator)
   std::array<float, 3> weights = {0, 0, 0};  // (w_ms, w_rp, w_pc) this pass ran with
@@ -67,11 +71,11 @@ struct PatchMatchOutput {
   std::map<std::string, KernelStats> kernels;  // per kernel name, this pass
 };
 
-// Floating-point operations of one hypothesis x source evaluation of the matching cost
-// (the `evaluations` counted by the kernels), for the benchmarks' GFLOP/s: per pyramid level,
-// NUM_SAMPLES rounded up to 8 lanes x 40 flop (homography 15 incl. the divide, bilinear
-// sample 14, NCC sums 7, level scaling 4) plus ~90 for the homography and the NCC itself.
-double CostFlopsPerEvaluation(const PatchMatchOptions& options);
+// Floating-point operations per sample lane of the matching cost (PatchMatchOutput::samples),
+// for the benchmarks' GFLOP/s: 40 per lane (homography 15 incl. the divide, bilinear sample 14,
+// NCC sums 7, level scaling 4) plus the ~90 of one level's homography and NCC spread over the
+// square window's lanes (36 for 11 x 11 every 2 pixels).
+double CostFlopsPerSample(const PatchMatchOptions& options);
 
 // The device memory one pass may take: the depth stage's --max_device_memory (or the device's
 // global memory) and the device's largest single allocation.
@@ -118,6 +122,7 @@ struct PatchMatchBuffers {
   uint64_t costs = 0;
   uint64_t selected = 0;     // selected-view bit masks
   uint64_t evals = 0;        // evaluation counters
+  uint64_t sample_lanes = 0; // window sample lanes per evaluation, per pixel (InitHypotheses)
   uint64_t winners = 0;      // propagation-domain winners
   uint64_t labels = 0;       // instance labels, every level the kernels read
   uint64_t boundaries = 0;   // boundary distances, same levels

@@ -160,6 +160,19 @@ bool Matchable(const RefPatch& patch, float min_ref_variance) {
   return matchable;
 }
 
+uint32_t SampledLanes(const RefPatch& patch, float min_ref_variance) {
+  uint32_t lanes = 0;
+  for (const RefPatchLevel& level : patch) {
+    if (FlatLevel(level, min_ref_variance)) continue;
+    const int count = static_cast<int>(level.ox.size());
+    const int chunks = (count + kSampleLanes - 1) / kSampleLanes;
+    const bool half_tail = count - (chunks - 1) * kSampleLanes <= kSampleLanes / 2;
+    lanes += static_cast<uint32_t>(half_tail ? (chunks - 1) * kSampleLanes + kSampleLanes / 2
+                                             : chunks * kSampleLanes);
+  }
+  return lanes;
+}
+
 float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat3& h,
                        const float* src, int src_width, int src_height, float min_ref_variance) {
   const RefPatchLevel& p = patch[level];

@@ -55,6 +55,10 @@ RefPatch BuildRefPatch(const Pyramid& ref, const std::vector<std::vector<std::ar
 // False when every level's window is flatter than min_ref_variance (cost.cl RefPatch::matchable):
 // every cost is then kCostMax, nothing is sampled and no evaluation is counted.
 bool Matchable(const RefPatch& patch, float min_ref_variance);
+// Sample lanes one hypothesis x source evaluation of the kernel computes (cost.cl RefPatch::lanes):
+// per level that is not flat, its sample count rounded up to the lanes BilateralNccCost runs
+// (chunks of 8, a last chunk of at most 4 as 4 lanes); 0 exactly when not Matchable.
+uint32_t SampledLanes(const RefPatch& patch, float min_ref_variance);
 float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat3& h,
                        const float* src, int src_width, int src_height,
                        float min_ref_variance = 1e-5f);

@@ -56,6 +56,7 @@ InitResult InitHypothesis(const ProblemView& pb, int x, int y, bool use_init, co
   r.cost = cost;
   r.selected = bits;
   r.evaluations = Matchable(patch, pb.window.min_ref_variance) ? static_cast<uint32_t>(S) : 0u;
+  r.sample_lanes = SampledLanes(patch, pb.window.min_ref_variance);
   return r;
 }
 

@@ -18,6 +18,7 @@ struct InitResult {
   float cost = 0;
   uint32_t selected = 0;
   uint32_t evaluations = 0;  // added to the pixel's counter
+  uint32_t sample_lanes = 0; // SampledLanes of the pixel's window (init.cl sample_lanes)
 };
 
 // Every source's unweighted terms of one pixel's hypothesis (init.cl keep_terms keeps ms).

@@ -35,6 +35,7 @@ ReferenceSteps::ReferenceSteps(const PatchMatchOptions& options, const PackedPro
   h_.selected.assign(N, 0u);
   h_.evaluations.assign(N, 0u);
   h_.winners.assign(8 * N, -1);
+  sample_lanes_.assign(N, 0);
 }
 
 void ReferenceSteps::SetWeights(float w_ms, float w_rp, float w_pc) {
@@ -73,6 +74,7 @@ void ReferenceSteps::InitEveryPixel(std::vector<float>* terms) {
       h_.costs[i] = r.cost;
       h_.selected[i] = r.selected;
       h_.evaluations[i] += r.evaluations;
+      sample_lanes_[i] = static_cast<uint16_t>(r.sample_lanes);
       if (terms != nullptr) {
         std::copy(kept.ms.begin(), kept.ms.end(), kept_ms_.begin() + S * i);
         const std::array<float, 3> t = MeanTermsOverSelected(kept, r.selected);
@@ -161,6 +163,8 @@ void ReferenceSteps::Export(PatchMatchOutput* out) {
     }
   }
   out->evaluations = std::accumulate(h_.evaluations.begin(), h_.evaluations.end(), 0.0);
+  out->samples = 0;
+  for (size_t i = 0; i < N; ++i) out->samples += static_cast<double>(h_.evaluations[i]) * sample_lanes_[i];
 }
 
 HypothesisState ReferenceSteps::ReadState() {
@@ -184,6 +188,8 @@ void ReferenceSteps::WriteState(const HypothesisState& s) {
 }
 
 std::vector<int> ReferenceSteps::ReadWinners() { return h_.winners; }
+
+std::vector<uint16_t> ReferenceSteps::ReadSampleLanes() { return sample_lanes_; }
 
 void ReferenceSteps::WriteWinners(const std::vector<int>& winners) {
   Require(winners.size() == 8 * p_.num_pixels(), p_.view + ": domain winners of the wrong size");

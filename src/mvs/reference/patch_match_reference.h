@@ -39,6 +39,7 @@ class ReferenceSteps : public PatchMatchSteps {
   void WriteState(const HypothesisState& state) override;
   std::vector<int> ReadWinners() override;
   void WriteWinners(const std::vector<int>& winners) override;
+  std::vector<uint16_t> ReadSampleLanes() override;
 
  private:
   const PatchMatchOptions options_;
@@ -53,6 +54,7 @@ class ReferenceSteps : public PatchMatchSteps {
 
   HypothesisBuffers h_;
   std::vector<float> kept_ms_;  // num_sources C_ms,j per pixel, by InitKeepingTerms
+  std::vector<uint16_t> sample_lanes_;  // per pixel, by the last Init
 };
 
 // Same contract as sdmvs::PatchMatch::Run (device_bytes is 0).
