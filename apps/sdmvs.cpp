@@ -193,8 +193,8 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
   if (flags.depth) {
     app->add_option("--method", s.method,
                     "acmmp (the ACMMP-class baseline, the --PatchMatch defaults) | sdmvs (every "
-                    "SD-MVS part: deformed patches and propagation, 2 cost and 3 propagation "
-                    "scales, spherical refinement, EM; see README \"Methods\"); flags given "
+                    "SD-MVS part: deformed patches and propagation, propagation over 3 scales "
+                    "(the cost at 1, see README), spherical refinement, EM; see README \"Methods\"); flags given "
                     "explicitly win, and the method's values win over the preset's")
         ->group(general)
         ->capture_default_str();

@@ -38,6 +38,7 @@ int Run(int argc, char** argv) {
   sdmvs::PatchMatchOptions options;
   sdmvs::DepthStageOptions stage;
   bool keep = false, peak = false;
+  int cost_scales = 0;
   std::string method = "baseline";
   app.add_option("workspace", workspace_path, "workspace folder")->required();
   app.add_option("--views", views, "i:j, views i..j-1 (default: all)");
@@ -58,6 +59,9 @@ int Run(int argc, char** argv) {
   app.add_flag("--keep", keep, "keep the scratch folder");
   app.add_option("--method", method, "baseline (the ACMMP-class defaults) | sdmvs (every SD-MVS part on)")
       ->capture_default_str();
+  app.add_option("--cost_scales", cost_scales, "cost levels (1..3); 0 = the method's")
+      ->check(CLI::Range(0, 3))
+      ->capture_default_str();
   app.add_flag("--peak", peak, "also measure the device's fp32 peak and report the cost kernel's share");
   try {
     app.parse(argc, argv);
@@ -76,6 +80,7 @@ int Run(int argc, char** argv) {
   } else if (method != "baseline") {
     throw sdmvs::Error("--method '" + method + "': expected baseline or sdmvs");
   }
+  if (cost_scales > 0) options.cost_scales = cost_scales;
   if (!views.empty()) {
     const size_t colon = views.find(':');
     sdmvs::Require(colon != std::string::npos, "--views '" + views + "': expected i:j");

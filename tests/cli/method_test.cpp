@@ -1,5 +1,7 @@
 // --method: `sdmvs` sets exactly the fields where FullSdMvsOptions() departs from the defaults;
-// explicit flags beat the method, and the method beats the preset.
+// explicit flags beat the method, and a preset still sets what it alone sets. (The method would
+// beat a preset on a field both set; since the full method's cost_scales is the default 1 no
+// field is set by both.)
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -22,7 +24,7 @@ TEST(Method, FlagsAreTheDeparturesFromTheDefaults) {
   const auto flags = MethodFlags("sdmvs");
   std::map<std::string, std::string> set(flags.begin(), flags.end());
   EXPECT_EQ(set["--PatchMatch.cost_patch"], "deformed");
-  EXPECT_EQ(set["--PatchMatch.cost_scales"], "2");
+  EXPECT_EQ(set.count("--PatchMatch.cost_scales"), 0u);  // 1, the default
   EXPECT_EQ(set["--PatchMatch.deformed_where"], "crossing");
   EXPECT_EQ(set["--PatchMatch.multiscale_max_texture"], "4");
   EXPECT_EQ(set["--PatchMatch.min_texture"], "0.5");
@@ -72,7 +74,7 @@ TEST(MethodCli, MethodSetsTheSwitchesAndExplicitFlagsWin) {
   EXPECT_EQ(code, 1);  // options fine, workspace missing
   EXPECT_TRUE(Has(b, "method = sdmvs")) << b;
   EXPECT_TRUE(Has(b, "cost_patch = deformed")) << b;
-  EXPECT_TRUE(Has(b, "cost_scales = 2")) << b;         // the method beats the preset's 1
+  EXPECT_TRUE(Has(b, "prop_scales = 3")) << b;
   EXPECT_TRUE(Has(b, "refine = acmmp")) << b;          // the explicit flag beats the method
   EXPECT_TRUE(Has(b, "max_image_size = 640")) << b;    // the preset still sets what it alone sets
   // From a config file too.

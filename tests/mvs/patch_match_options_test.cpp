@@ -98,6 +98,7 @@ TEST(PatchMatchOptions, GeometricPassesTakeTheBaselineMatchingParts) {
   ASSERT_EQ(full.geom_parts, "baseline");
   full.seed = 7;
   full.num_geom_iterations = 4;
+  full.cost_scales = 2;  // the method's is the default 1; a user's 2 is reset for the geometric passes too
   const PatchMatchOptions baseline;
   const PatchMatchOptions photometric = full.ForPass(false);
   const PatchMatchOptions geometric = full.ForPass(true);

@@ -10,8 +10,8 @@
 
 namespace sdmvs {
 
-// Every SD-MVS part switched on (DESIGN §3.9): deformed cost patch, 2 cost scales, deformed
-// propagation over 3 levels, spherical refinement, EM, initial weights (1, 0.2, 0.2), windows
+// Every SD-MVS part switched on (DESIGN §3.9): deformed cost patch (one cost scale: the
+// coarse levels measurably hurt, see patch_match_options.cpp), deformed propagation over 3 levels, spherical refinement, EM, initial weights (1, 0.2, 0.2), windows
 // flatter than half a gray level not matched (min_texture 0.5) and their pixels left alone by
 // propagation and refinement (skip_unmatched). The PatchMatchOptions defaults are the
 // ACMMP-class baseline.
