@@ -16,6 +16,7 @@
 #include "mvs/patch_match_steps.h"
 #include "mvs/problem_packing.h"
 #include "mvs/pyramid.h"
+#include "mvs/reference/cost_reference.h"
 #include "mvs/source_params.h"
 
 namespace sdmvs {
@@ -246,11 +247,7 @@ uint64_t PatchMatch::EstimateDeviceBytes(int width, int height, int num_sources,
 
 double CostFlopsPerSample(const PatchMatchOptions& options) {
   const int per_axis = (2 * options.window_radius) / options.window_step + 1;
-  const int samples = per_axis * per_axis;
-  // cost.cl SampledLanes: chunks of 8, a last chunk of at most 4 as 4 lanes.
-  const int chunks = (samples + 7) / 8;
-  const int lanes = samples - (chunks - 1) * 8 <= 4 ? (chunks - 1) * 8 + 4 : chunks * 8;
-  return 40.0 + 90.0 / lanes;
+  return 40.0 + 90.0 / reference::WindowSampleLanes(per_axis * per_axis);
 }
 
 PatchMatchOutput PatchMatch::Run(const PatchMatchInput& in) {

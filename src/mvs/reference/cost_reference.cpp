@@ -160,15 +160,16 @@ bool Matchable(const RefPatch& patch, float min_ref_variance) {
   return matchable;
 }
 
+int WindowSampleLanes(int count) {
+  const int chunks = (count + kSampleLanes - 1) / kSampleLanes;
+  const bool half_tail = count - (chunks - 1) * kSampleLanes <= kSampleLanes / 2;
+  return half_tail ? (chunks - 1) * kSampleLanes + kSampleLanes / 2 : chunks * kSampleLanes;
+}
+
 uint32_t SampledLanes(const RefPatch& patch, float min_ref_variance) {
   uint32_t lanes = 0;
   for (const RefPatchLevel& level : patch) {
-    if (FlatLevel(level, min_ref_variance)) continue;
-    const int count = static_cast<int>(level.ox.size());
-    const int chunks = (count + kSampleLanes - 1) / kSampleLanes;
-    const bool half_tail = count - (chunks - 1) * kSampleLanes <= kSampleLanes / 2;
-    lanes += static_cast<uint32_t>(half_tail ? (chunks - 1) * kSampleLanes + kSampleLanes / 2
-                                             : chunks * kSampleLanes);
+    if (!FlatLevel(level, min_ref_variance)) lanes += WindowSampleLanes(static_cast<int>(level.ox.size()));
   }
   return lanes;
 }

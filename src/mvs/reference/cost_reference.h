@@ -59,6 +59,8 @@ bool Matchable(const RefPatch& patch, float min_ref_variance);
 // per level that is not flat, its sample count rounded up to the lanes BilateralNccCost runs
 // (chunks of 8, a last chunk of at most 4 as 4 lanes); 0 exactly when not Matchable.
 uint32_t SampledLanes(const RefPatch& patch, float min_ref_variance);
+// The lanes BilateralNccCost runs for one level window of `count` samples (cost.cl SampledLanes).
+int WindowSampleLanes(int count);
 float BilateralNccCost(const RefPatch& patch, int level, int x, int y, const Mat3& h,
                        const float* src, int src_width, int src_height,
                        float min_ref_variance = 1e-5f);
