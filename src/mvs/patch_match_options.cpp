@@ -152,23 +152,6 @@ PatchMatchOptions FullSdMvsOptions() {
   // flatter than 4 gray levels at level 0).
   o.deformed_where = "crossing";
   o.multiscale_max_texture = 4.0f;
-  // Windows flatter than half a gray level at every cost level (8-bit quantization noise alone
-  // has a standard deviation of 0.29) are not matched: on the temple about 9 % of the pixels
-  // beyond the exactly flat 37 % (unweighted 11 x 11 windows). Measured (session 19; full size, walnut at
-  // 640 px), 0 -> 0.5: temple `sdmvs run` 208.9 -> 183.3 s, points inside the box + 5 mm
-  // 169,798 -> 169,999; walnut F1 at 0.5 / 1 / 2 mm .9545 / .9804 / .9914 -> .9551 / .9800 /
-  // .9913; Art within 1 / 2 % 79.37 / 84.77 -> 79.35 / 84.73 %; Aloe the same maps; weakly
-  // textured synthetic 90.28 -> 90.07 %. 0.75 was 10 s faster still but took 2.5 points off
-  // the weakly textured scene and 0.3 off Art.
-  o.min_texture = 0.5f;
-  // Those pixels (about 45 % of the temple's) are then left alone by propagation, refinement
-  // and the domain search: they are never output either way. Measured (session 20, as above):
-  // temple `sdmvs run` 180.0 / 179.4 -> 144.2 s; points inside
-  // the box + 5 mm 169,999 -> 169,412 (share 91.85 -> 91.90 %); walnut F1 at 0.5 / 1 / 2 mm
-  // .9551 / .9800 / .9913 -> .9549 / .9805 / .9915; Art within 1 / 2 % 79.35 / 84.73 ->
-  // 79.34 / 84.73 %; Aloe the same maps; synthetic textured 90.67 -> 90.67 %, weakly textured
-  // 90.07 -> 90.12 %.
-  o.skip_unmatched = true;
   o.propagation = "deformed";
   o.prop_scales = 3;
   o.refine = "spherical";

@@ -183,7 +183,10 @@ TEST(PatchMatchOptions, PhotometricScaleIsAPowerOfTwoAndNeedsAGeometricPass) {
 TEST(PatchMatchOptions, UnmatchedPixelsAreSkippedOnlyWhereTheyCannotBeOutput) {
   PatchMatchOptions o = FullSdMvsOptions();
   EXPECT_TRUE(o.SkipsUnmatchedPixels());
-  EXPECT_FALSE(PatchMatchOptions().SkipsUnmatchedPixels());
+  EXPECT_TRUE(PatchMatchOptions().SkipsUnmatchedPixels());  // both methods since session 22
+  PatchMatchOptions off = o;
+  off.skip_unmatched = false;
+  EXPECT_FALSE(off.SkipsUnmatchedPixels());
   PatchMatchOptions prior = o;
   prior.planar_prior = true;
   EXPECT_FALSE(prior.SkipsUnmatchedPixels());

@@ -261,7 +261,8 @@ TEST_F(StepAgreementTest, EqualPlanesAreScoredOnce) {
         evals_got += got.evaluations[i] - state.evaluations[i];
         evals_all += h.evaluations[i] - state.evaluations[i];
       }
-      const std::string label = device.Id() + " cost_scales " + std::to_string(options.cost_scales);
+      const std::string label = device.Id() + " cost_scales " + std::to_string(options.cost_scales) +
+                                (options.SkipsUnmatchedPixels() ? "" : " unskipped");
       std::printf("%s: %zu of %zu pixels the same; evaluations %llu (every candidate scored: %llu)\n",
                   label.c_str(), same, N, static_cast<unsigned long long>(evals_got),
                   static_cast<unsigned long long>(evals_all));
@@ -285,8 +286,10 @@ TEST_F(StepAgreementTest, EqualPlanesAreScoredOnce) {
 // its pixels). The left half of the reference, every level, is set to one gray value: the
 // pixels whose window is flat at every level (by the twin's BuildRefPatch) must count 0
 // evaluations after init and one update, the others some, and kernel and twin must agree on
-// every pixel's count, plane and cost. With skip_unmatched (the SD-MVS options) the update
-// must leave the flat pixels it visits exactly as Init made them (plane, cost, views). The
+// every pixel's count, plane and cost. With skip_unmatched (the defaults and the SD-MVS
+// options) the update must leave the flat pixels it visits exactly as Init made them (plane,
+// cost, views); without it (UnskippedOptions, with C_pc so that flat pixels' costs differ
+// between planes) it searches them and moves most, as the twin does. The
 // sample lanes Init writes per pixel (what the benchmarks' flop count multiplies) must be the
 // twin's SampledLanes: 0 at flat pixels, one level's or several levels' lanes elsewhere.
 TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
@@ -294,7 +297,11 @@ TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
   const Workspace ws = test::SmallSyntheticWorkspace(dir, 4, 128, 96);
   for (const DeviceInfo& device : devices_) {
     ocl::ClContext ctx(device);
-    for (const PatchMatchOptions& options : {test::FastOptions(), test::SdMvsOptions()}) {
+    // Unskipped with C_pc: a flat pixel's cost then differs between planes (2 w_ms + w_pc C_pc),
+    // so the update that searches it moves it, and a kernel that skipped it would not.
+    PatchMatchOptions searched = test::UnskippedOptions();
+    searched.weight_pc = 0.2f;
+    for (const PatchMatchOptions& options : {test::FastOptions(), test::SdMvsOptions(), searched}) {
       PassInputs inputs(ws, options, SegmentationOptions{});
       PackedProblem problem = PackProblem(inputs.Input(1, 0), options);
       const int W = problem.width, H = problem.height;
@@ -352,7 +359,8 @@ TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
                     std::memcmp(&got.costs[i], &h.costs[i], sizeof(float)) != 0;
         }
       }
-      const std::string label = device.Id() + " cost_scales " + std::to_string(options.cost_scales);
+      const std::string label = device.Id() + " cost_scales " + std::to_string(options.cost_scales) +
+                                (options.SkipsUnmatchedPixels() ? "" : " unskipped");
       std::string counts;
       for (const uint16_t c : lane_counts) counts += " " + std::to_string(c);
       std::printf("%s: sample lanes per evaluation:%s (%zu pixels differ from the twin)\n", label.c_str(),
@@ -373,7 +381,11 @@ TEST_F(StepAgreementTest, FlatWindowsAreNotSampledAndCountNoEvaluations) {
       if (options.cost_scales > 1) {  // flatter windows sample more than one level
         EXPECT_GT(*lane_counts.rbegin(), 40u) << label;
       }
-      if (options.SkipsUnmatchedPixels()) EXPECT_EQ(flat_kept, flat_updated) << label;
+      if (options.SkipsUnmatchedPixels()) {
+        EXPECT_EQ(flat_kept, flat_updated) << label;
+      } else {
+        EXPECT_LT(flat_kept, flat_updated / 2) << label;
+      }
     }
   }
 }

@@ -36,12 +36,22 @@ inline PatchMatchOptions FastOptions() {
   return o;
 }
 
+// FastOptions with every pixel matched and searched: min_texture 0 (only exactly flat windows
+// are unmatched) and skip_unmatched false, the defaults before session 22, so the kernels' path
+// that propagates and refines unmatched pixels stays compared with the twin.
+inline PatchMatchOptions UnskippedOptions() {
+  PatchMatchOptions o = FastOptions();
+  o.min_texture = 0.0f;
+  o.skip_unmatched = false;
+  return o;
+}
+
 // The full SD-MVS configuration: deformed patch (only where the square one crosses an
 // instance boundary) over 3 scales (the coarse ones only for windows flatter than 4 gray
 // levels), deformed propagation over 3 scales, spherical refinement, EM on, w_pc 0.2, flat
-// pixels left alone by the update; the geometric passes with the baseline's matching parts
-// (the step-agreement tests call the kernels with these options directly, so the deformed
-// geometric steps stay covered there).
+// pixels left alone by the update (the defaults' min_texture and skip_unmatched); the
+// geometric passes with the baseline's matching parts (the step-agreement tests call the
+// kernels with these options directly, so the deformed geometric steps stay covered there).
 inline PatchMatchOptions SdMvsOptions() {
   PatchMatchOptions o = FastOptions();
   o.cost_patch = "deformed";
@@ -54,7 +64,6 @@ inline PatchMatchOptions SdMvsOptions() {
   o.em = "on";
   o.weight_pc = 0.2f;
   o.geom_parts = "baseline";
-  o.skip_unmatched = true;
   return o;
 }
 
@@ -72,12 +81,12 @@ inline std::vector<std::pair<std::string, PatchMatchOptions>> SwitchConfiguratio
   o.skip_unmatched = true;
   o.domain_search = "balanced";
   configs.emplace_back("gipuma, 2 scales, min_texture, balanced", o);
-  o = FastOptions();
+  o = UnskippedOptions();
   o.refine = "none";
   o.cost_patch = "deformed";
   o.prop_scales = 3;
   o.weight_pc = 0.2f;
-  configs.emplace_back("none, deformed patch, acmmp 3 scales, w_pc", o);
+  configs.emplace_back("none, deformed patch, acmmp 3 scales, w_pc, unskipped", o);
   o = FastOptions();
   o.refine = "spherical";
   o.propagation = "deformed";

@@ -42,7 +42,14 @@ struct PatchMatchOptions {
   // elsewhere it stays square) or "everywhere" (every pixel's window follows its instance's
   // extent, so mid-instance windows stretch along the instance).
   std::string deformed_where = "everywhere";
-  float min_texture = 0.0f;          // gray levels: weighted std of the reference window below
+  // Windows flatter than half a gray level at every cost level (8-bit quantization noise alone
+  // has a standard deviation of 0.29) are not matched: on the temple about 9 % of the pixels
+  // beyond the exactly flat 37 % (unweighted 11 x 11 windows). The full method since session
+  // 19 (measured there, 0 -> 0.5: temple `sdmvs run` 208.9 -> 183.3 s, points inside the box +
+  // 5 mm 169,798 -> 169,999; walnut F1 at 0.5 / 1 / 2 mm .9545 / .9804 / .9914 -> .9551 /
+  // .9800 / .9913; 0.75 took 2.5 points off the weakly textured scene and 0.3 off Art), both
+  // methods since session 22 (with skip_unmatched; the baseline measured below).
+  float min_texture = 0.5f;          // gray levels: weighted std of the reference window below
                                      // which a pixel is not matched (0 = only exactly flat)
   // A pixel not matched (its window flatter than min_texture at every cost level) has
   // C_ms = 2 for every plane, so its cost is at least 2 weight_ms: above max_output_cost, it
@@ -51,7 +58,15 @@ struct PatchMatchOptions {
   // alone (SkipsUnmatchedPixels says when it applies: not with the planar prior, which gives
   // such pixels an output cost). Its plane still serves its neighbours as a candidate and the
   // other views as a source depth.
-  bool skip_unmatched = false;       // true | false
+  // Measured for the full method (session 20): temple `sdmvs run` 180.0 / 179.4 -> 144.2 s,
+  // points inside the box + 5 mm 169,999 -> 169,412, walnut, Art, Aloe and the synthetic scenes
+  // within 0.05 points. For the baseline (session 22, min_texture 0 -> 0.5 with this): temple
+  // `sdmvs run` 144.6 -> 99.8 s, inside 166,456 of 173,704 (95.83 %) -> 165,403 of 172,552
+  // (95.86 %); `--preset fast` 44.7 -> 34.5 s, 158,044 -> 156,681 inside; walnut at 640 px F1
+  // at 0.5 / 1 / 2 mm .9581 / .9815 / .9918 -> .9599 / .9827 / .9926; Art within 1 / 2 %
+  // 79.50 / 84.86 -> 79.44 / 84.79 %; Aloe 70.59 / 90.77 % both; synthetic textured 88.96 ->
+  // 88.93 %, weakly textured 87.81 -> 87.73 %.
+  bool skip_unmatched = true;        // true | false
   // Schedule (§3.8): random init, photometric pass, then geometric passes.
   int num_iterations = 3;            // red+black sweeps of the photometric pass
   int num_geom_passes = 2;           // geometric passes after the photometric one
