@@ -11,10 +11,11 @@
 namespace sdmvs {
 
 // Every SD-MVS part switched on (DESIGN §3.9): deformed cost patch (one cost scale: the
-// coarse levels measurably hurt, see patch_match_options.cpp), deformed propagation over 3 levels, spherical refinement, EM, initial weights (1, 0.2, 0.2), windows
-// flatter than half a gray level not matched (min_texture 0.5) and their pixels left alone by
-// propagation and refinement (skip_unmatched). The PatchMatchOptions defaults are the
-// ACMMP-class baseline.
+// coarse levels measurably hurt, see patch_match_options.cpp), deformed propagation over 3
+// levels, spherical refinement, EM, initial weights (1, 0.2, 0.2). The PatchMatchOptions
+// defaults are the ACMMP-class baseline; both leave windows flatter than half a gray level
+// unmatched (min_texture 0.5) and their pixels alone in propagation and refinement
+// (skip_unmatched), the full method since sessions 19-20, the baseline since session 22.
 PatchMatchOptions FullSdMvsOptions();
 
 // The options of a named method: "acmmp" (the PatchMatchOptions defaults) or "sdmvs"
