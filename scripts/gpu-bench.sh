@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # The performance benchmark on a machine with an NVIDIA OpenCL device (issue 7): builds
-# bench_suite, bench_domains and cross_device (Release, into build-gpu/), lists the OpenCL devices, runs
+# bench_suite, bench_domains, bench_sampling and cross_device (Release, into build-gpu/), lists the
+# OpenCL devices, runs
 # bench/bench_suite (temple, walnut, 1-megapixel synthetic scene: per stage and per kernel wall
 # and device time, evaluations/s, GFLOP/s against the measured peak, host RSS, device bytes) on
 # the GPU, bench/bench_domains (the load-balanced and the serial domain search), then
 # bench/cross_device (--configs defaults) on every pair of devices present, like
 # scripts/gpu-check.sh (which also runs the sd-mvs configuration and the kernel tests).
+# bench/bench_sampling prints the ceiling the cost kernels' inner loop has on the device (the
+# same NCC loop alone, per-pixel, across pixels with gathers, and with the gathers taken out).
 # Meant to finish in under 8 minutes on a 16-core H100 machine; not yet run on one (no GPU was
 # lent when it was written): check the stamps of the first run.
 #
@@ -58,7 +61,7 @@ jobs="$(sdmvs_build_jobs)"
 stamp "configure + build ($jobs jobs) into $build"
 if ! cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DSDMVS_BUILD_TESTS=ON \
       -DSDMVS_BUILD_BENCH=ON "${launcher[@]}" > "$log/configure.log" 2>&1 ||
-   ! cmake --build "$build" --target bench_suite bench_domains cross_device -j"$jobs" > "$log/build.log" 2>&1; then
+   ! cmake --build "$build" --target bench_suite bench_domains bench_sampling cross_device -j"$jobs" > "$log/build.log" 2>&1; then
   tail -30 "$log/configure.log" "$log/build.log" 2>/dev/null
   stamp "build FAILED (logs in $log)"
   exit 1
@@ -93,6 +96,16 @@ stamp "bench_domains ${domain_args[*]}"
 rc=$?
 cat "$log/domains.jsonl"
 if [ "$rc" -ne 0 ]; then status=$rc; stamp "bench_domains exit $rc"; fi
+
+# The cost kernels' inner loop alone in three layouts (bench/README.md, bench_sampling): the
+# share of the peak the matching cost can reach on this device at all.
+sampling_args=(--device "$device")
+if [ "$small" -eq 1 ]; then sampling_args+=(--width 192 --height 96 --no_peak); fi
+stamp "bench_sampling ${sampling_args[*]}"
+"$build/bench_sampling" "${sampling_args[@]}" > "$log/sampling.jsonl" 2> "$log/sampling_table.txt"
+rc=$?
+cat "$log/sampling_table.txt"
+if [ "$rc" -ne 0 ]; then status=$rc; stamp "bench_sampling exit $rc"; fi
 
 if [ "$cross" -eq 1 ]; then
   cross_args=(--output "$log/cross_scratch" --configs defaults)
