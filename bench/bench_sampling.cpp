@@ -1,12 +1,12 @@
 // bench_sampling: how much of a device's fp32 peak the matching cost's inner loop can reach at
 // all. It times the same synthetic NCC workload (kernels/sampling_ceiling.cl: 36 bilinear
 // samples per evaluation through a per-evaluation homography, nothing else of
-// CheckerboardUpdate) in three layouts — today's per-pixel one, one float16 lane per pixel
-// with gathered bilinear pairs, and that layout with contiguous loads instead of gathers —
-// and counts its samples with the cost kernels' flop model (CostFlopsPerSample), so its
-// GFLOP/s compare directly with bench_depth's "cost kernels" line. The two real layouts are
-// checked against the C++ twin on a subset of pixels. One JSON line on stdout, a table on
-// stderr.
+// CheckerboardUpdate) in five layouts — today's per-pixel one, the same reading a quad image,
+// one float16 lane per pixel with gathered bilinear pairs, the same reading the quad image,
+// and that layout with contiguous loads instead of gathers — and counts its samples with the
+// cost kernels' flop model (CostFlopsPerSample), so its GFLOP/s compare directly with
+// bench_depth's "cost kernels" line. The four real layouts are checked against the C++ twin
+// on a subset of pixels. One JSON line on stdout, a table on stderr.
 //
 //   bench_sampling [--width 576] [--height 400] [--hypotheses 9] [--warps 8] [--repeats 3]
 //                  [--device auto] [--no_peak]
@@ -27,7 +27,7 @@
 using namespace sdmvs;
 
 int main(int argc, char** argv) {
-  CLI::App app{"bench_sampling: the matching cost's inner loop alone, three layouts"};
+  CLI::App app{"bench_sampling: the matching cost's inner loop alone, five layouts"};
   SamplingWorkload workload;
   int repeats = 3;
   std::string device = "auto";
@@ -52,16 +52,16 @@ int main(int argc, char** argv) {
                            {"height", workload.height}, {"hypotheses", workload.num_hypotheses},
                            {"warps", workload.num_warps}, {"samples", workload.samples()},
                            {"cost_flops_per_sample", flops_per_sample}, {"device_peak_gflops", peak}};
-    std::fprintf(stderr, "%-14s %9s %11s %9s %7s %12s\n", "layout", "seconds", "Gsamples/s", "GFLOP/s", "%peak",
+    std::fprintf(stderr, "%-16s %9s %11s %9s %7s %12s\n", "layout", "seconds", "Gsamples/s", "GFLOP/s", "%peak",
                  "twin error");
-    for (SamplingLayout layout : {SamplingLayout::kPerPixel, SamplingLayout::kAcrossPixels, SamplingLayout::kContiguous}) {
+    for (SamplingLayout layout : AllSamplingLayouts()) {
       const SamplingRun run = RunSamplingWorkload(ctx, layout, workload, repeats);
       const double rate = workload.samples() / run.seconds;
       const double gflops = rate * flops_per_sample * 1e-9;
       nlohmann::json l = {{"seconds", run.seconds}, {"samples_per_second", rate}, {"gflops", gflops},
                           {"share_of_peak", peak > 0 ? gflops / peak : 0.0}};
       double worst = -1;  // the contiguous layout's values are not the cost: not checked
-      if (layout != SamplingLayout::kContiguous) {
+      if (SamplingLayoutComputesCost(layout)) {
         worst = 0;
         const size_t pixels = run.costs.size();
         for (size_t p = 0; p < pixels; p += 97) {
@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
       line["layouts"][SamplingLayoutName(layout)] = l;
       char share[16] = "-";
       if (peak > 0) std::snprintf(share, sizeof(share), "%.1f%%", 100.0 * gflops / peak);
-      std::fprintf(stderr, "%-14s %9.3f %11.3f %9.1f %7s %12s\n", SamplingLayoutName(layout), run.seconds,
+      std::fprintf(stderr, "%-16s %9.3f %11.3f %9.1f %7s %12s\n", SamplingLayoutName(layout), run.seconds,
                    rate * 1e-9, gflops, share, worst < 0 ? "(not cost)" : std::to_string(worst).c_str());
     }
     if (peak > 0) std::fprintf(stderr, "device peak %.1f GFLOP/s; %.1f flop per sample\n", peak, flops_per_sample);

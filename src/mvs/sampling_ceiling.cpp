@@ -12,11 +12,41 @@ namespace sdmvs {
 const char* SamplingLayoutName(SamplingLayout layout) {
   switch (layout) {
     case SamplingLayout::kPerPixel: return "per_pixel";
+    case SamplingLayout::kPerPixelQuads: return "per_pixel_quads";
     case SamplingLayout::kAcrossPixels: return "across_pixels";
+    case SamplingLayout::kAcrossQuads: return "across_quads";
     case SamplingLayout::kContiguous: return "contiguous";
   }
   return "?";
 }
+
+bool SamplingLayoutComputesCost(SamplingLayout layout) { return layout != SamplingLayout::kContiguous; }
+
+const std::vector<SamplingLayout>& AllSamplingLayouts() {
+  static const std::vector<SamplingLayout> layouts = {
+      SamplingLayout::kPerPixel, SamplingLayout::kPerPixelQuads, SamplingLayout::kAcrossPixels,
+      SamplingLayout::kAcrossQuads, SamplingLayout::kContiguous};
+  return layouts;
+}
+
+namespace {
+
+const char* KernelName(SamplingLayout layout) {
+  switch (layout) {
+    case SamplingLayout::kPerPixel: return "SamplingPerPixel";
+    case SamplingLayout::kPerPixelQuads: return "SamplingPerPixelQuads";
+    case SamplingLayout::kAcrossPixels: return "SamplingAcrossPixels";
+    case SamplingLayout::kAcrossQuads: return "SamplingAcrossQuads";
+    case SamplingLayout::kContiguous: return "SamplingContiguous";
+  }
+  return "?";
+}
+
+bool PerPixel(SamplingLayout layout) {
+  return layout == SamplingLayout::kPerPixel || layout == SamplingLayout::kPerPixelQuads;
+}
+
+}  // namespace
 
 void SamplingWorkload::Check() const {
   Require(width >= 16 && width % 16 == 0, "sampling workload: --width must be a positive multiple of 16");
@@ -39,30 +69,31 @@ SamplingRun RunSamplingWorkload(ocl::ClContext& ctx, SamplingLayout layout,
   workload.Check();
   const int iw = workload.image_width(), ih = workload.image_height();
   const std::vector<float> image = reference::SamplingCeilingImage(iw, ih, workload.seed);
-  const std::string kernel_name = layout == SamplingLayout::kPerPixel       ? "SamplingPerPixel"
-                                  : layout == SamplingLayout::kAcrossPixels ? "SamplingAcrossPixels"
-                                                                            : "SamplingContiguous";
+  const std::vector<float> quads = reference::SamplingQuadImage(image, iw, ih);
+  const std::string kernel_name = KernelName(layout);
   cl::Program& program = ctx.Program({"common.cl", "sampling_ceiling.cl"}, "-cl-std=CL1.2");
   cl::Kernel kernel = ctx.Kernel(program, kernel_name);
   const size_t pixels = static_cast<size_t>(workload.width) * workload.height;
   cl::Buffer d_image = ctx.Allocate(image.size() * sizeof(float), "sampling-workload image", CL_MEM_READ_ONLY);
+  cl::Buffer d_quads = ctx.Allocate(quads.size() * sizeof(float), "sampling-workload quad image", CL_MEM_READ_ONLY);
   cl::Buffer d_out = ctx.Allocate(pixels * sizeof(float), "sampling-workload costs");
   SamplingRun run;
   run.costs.resize(pixels);
   try {
     ctx.queue().enqueueWriteBuffer(d_image, CL_TRUE, 0, image.size() * sizeof(float), image.data());
+    ctx.queue().enqueueWriteBuffer(d_quads, CL_TRUE, 0, quads.size() * sizeof(float), quads.data());
     kernel.setArg(0, d_image);
-    kernel.setArg(1, cl_int(iw));
-    kernel.setArg(2, cl_int(ih));
-    kernel.setArg(3, cl_int2{{reference::kSamplingMargin, reference::kSamplingMargin}});
-    kernel.setArg(4, cl_int(workload.num_hypotheses));
-    kernel.setArg(5, cl_int(workload.num_warps));
-    kernel.setArg(6, d_out);
+    kernel.setArg(1, d_quads);
+    kernel.setArg(2, cl_int(iw));
+    kernel.setArg(3, cl_int(ih));
+    kernel.setArg(4, cl_int2{{reference::kSamplingMargin, reference::kSamplingMargin}});
+    kernel.setArg(5, cl_int(workload.num_hypotheses));
+    kernel.setArg(6, cl_int(workload.num_warps));
+    kernel.setArg(7, d_out);
   } catch (const cl::Error& e) {
     ctx.Fail(e, "sampling-workload upload and arguments");
   }
-  const bool per_pixel = layout == SamplingLayout::kPerPixel;
-  const cl::NDRange global(per_pixel ? workload.width : workload.width / 16, workload.height);
+  const cl::NDRange global(PerPixel(layout) ? workload.width : workload.width / 16, workload.height);
   auto launch = [&] {
     const auto start = std::chrono::steady_clock::now();
     ctx.Launch(kernel, global, cl::NullRange);
@@ -77,7 +108,7 @@ SamplingRun RunSamplingWorkload(ocl::ClContext& ctx, SamplingLayout layout,
   } catch (const cl::Error& e) {
     ctx.Fail(e, "sampling-workload read-back");
   }
-  ctx.Release(image.size() * sizeof(float) + pixels * sizeof(float));
+  ctx.Release((image.size() + quads.size() + pixels) * sizeof(float));
   return run;
 }
 

@@ -1,4 +1,4 @@
-// The matching cost's inner loop alone, in three layouts (kernels/sampling_ceiling.cl), run
+// The matching cost's inner loop alone, in five layouts (kernels/sampling_ceiling.cl), run
 // on a synthetic workload: bench_sampling times it to show what share of a device's fp32 peak
 // bilinear sampling leaves for the cost kernels (issue 7), and
 // tests/kernels/sampling_ceiling_test.cpp checks the layouts against the C++ twin
@@ -11,12 +11,17 @@
 
 namespace sdmvs {
 
-// Which kernel of sampling_ceiling.cl: today's per-pixel layout, one float16 lane per pixel
-// with gathered bilinear pairs, or that layout with contiguous loads instead of gathers (the
-// arithmetic alone; its costs are not the NCC).
-enum class SamplingLayout { kPerPixel, kAcrossPixels, kContiguous };
+// Which kernel of sampling_ceiling.cl: today's per-pixel layout, the same reading a quad image
+// (each texel's 2 x 2 neighbourhood as one float4), one float16 lane per pixel with gathered
+// bilinear pairs, the same reading the quad image, or that layout with contiguous loads
+// instead of gathers (the arithmetic alone; its costs are not the NCC).
+enum class SamplingLayout { kPerPixel, kPerPixelQuads, kAcrossPixels, kAcrossQuads, kContiguous };
 
-const char* SamplingLayoutName(SamplingLayout layout);  // "per_pixel", "across_pixels", "contiguous"
+// "per_pixel", "per_pixel_quads", "across_pixels", "across_quads", "contiguous"
+const char* SamplingLayoutName(SamplingLayout layout);
+// Whether the layout computes the workload's cost (all but kContiguous).
+bool SamplingLayoutComputesCost(SamplingLayout layout);
+const std::vector<SamplingLayout>& AllSamplingLayouts();
 
 struct SamplingWorkload {
   int width = 576;           // output pixels per row; a multiple of 16
@@ -36,7 +41,8 @@ struct SamplingRun {
   double seconds = 0;        // the fastest of the timed launches
 };
 
-// Uploads the workload's texture (reference::SamplingCeilingImage), launches `layout` once
+// Uploads the workload's texture (reference::SamplingCeilingImage) and its quad image,
+// launches `layout` once
 // untimed (PoCL builds the work-group function there), then `repeats` times; costs from the
 // last launch.
 SamplingRun RunSamplingWorkload(ocl::ClContext& ctx, SamplingLayout layout,

@@ -1,5 +1,5 @@
 // The sampling-ceiling workload (kernels/sampling_ceiling.cl) against its C++ twin, on every
-// test device: bench_sampling's rates are only worth printing if the two real layouts compute
+// test device: bench_sampling's rates are only worth printing if the four real layouts compute
 // the cost they claim to. Tolerance: the sample values are the twin's bits (same float
 // operations), so a total differs only by float summation — 36 samples per NCC, 12
 // evaluations per pixel, each cost within ~1e-5 of the double twin on this texture — and 1e-4
@@ -33,7 +33,8 @@ TEST(SamplingCeiling, LayoutsComputeTheTwinsCost) {
   const std::vector<float> image = reference::SamplingCeilingImage(w.image_width(), w.image_height(), w.seed);
   for (const DeviceInfo& device : devices) {
     ocl::ClContext ctx(device);
-    for (SamplingLayout layout : {SamplingLayout::kPerPixel, SamplingLayout::kAcrossPixels}) {
+    for (SamplingLayout layout : AllSamplingLayouts()) {
+      if (!SamplingLayoutComputesCost(layout)) continue;
       const SamplingRun run = RunSamplingWorkload(ctx, layout, w, 1);
       double worst = 0;
       for (int y = 0; y < w.height; ++y) {

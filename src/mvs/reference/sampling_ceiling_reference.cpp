@@ -49,6 +49,16 @@ std::vector<float> SamplingCeilingImage(int width, int height, uint32_t seed) {
   return image;
 }
 
+std::vector<float> SamplingQuadImage(const std::vector<float>& image, int width, int height) {
+  const size_t n = static_cast<size_t>(width) * height;
+  std::vector<float> quads(4 * n, 0.0f);
+  for (size_t i = 0; i < n; ++i) {
+    const size_t corners[4] = {i, i + 1, i + width, i + width + 1};
+    for (int c = 0; c < 4; ++c) quads[4 * i + c] = corners[c] < n ? image[corners[c]] : 0.0f;
+  }
+  return quads;
+}
+
 double SamplingCeilingCost(const std::vector<float>& image, int width, int height, int x, int y,
                            int num_hypotheses, int num_warps) {
   const float centre = image[static_cast<size_t>(y) * width + x];

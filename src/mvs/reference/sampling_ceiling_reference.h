@@ -19,6 +19,11 @@ constexpr int kSamplingMargin = 8;
 // followed by kSamplingImagePadding zeros. Deterministic in `seed`.
 std::vector<float> SamplingCeilingImage(int width, int height, uint32_t seed);
 
+// The quad image of `image` (width x height, as above): 4 floats per pixel i, image[i],
+// [i + 1], [i + width], [i + width + 1], zeros where a corner is past the image's last row
+// (never read: the sampler keeps x0 <= width - 2 and y0 <= height - 2).
+std::vector<float> SamplingQuadImage(const std::vector<float>& image, int width, int height);
+
 // The kernel's per-pixel output at image pixel (x, y): the sum over num_hypotheses x
 // num_warps evaluations of clamp(1 - NCC, 0, 2).
 double SamplingCeilingCost(const std::vector<float>& image, int width, int height, int x, int y,
