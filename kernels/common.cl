@@ -290,19 +290,34 @@ inline void GatherQuads8(__global const float* image, int8 i, int row, float8* a
 // multiply-add, a + t (b - a): fma rounds once, the same on every device and in the C++ twin
 // (std::fma), and it is 2 operations instead of 3 with contraction off. At px = width - 1
 // exactly (ax = 1) this gives a + (b - a), b to within rounding.
-inline float8 SampleCorner8(__global const float* image, int width, int height, float8 qx,
-                            float8 qy) {
+// Its two halves, shared with the sampling-ceiling bench's other samplers
+// (sampling_ceiling.cl): CornerTexels8 clamps the 8 positions into the image and returns each
+// lane's upper-left texel index with the weights (ax, ay) towards its right and lower
+// neighbours; BilinearFromCorners8 interpolates the corners a b / c d with them.
+FORCE_INLINE int8 CornerTexels8(int width, int height, float8 qx, float8 qy, float8* ax,
+                                float8* ay) {
   const float8 px = clamp(qx, 0.0f, (float)(width - 1));
   const float8 py = clamp(qy, 0.0f, (float)(height - 1));
   const int8 x0 = min(convert_int8(px), (int8)(max(width - 2, 0)));
   const int8 y0 = min(convert_int8(py), (int8)(max(height - 2, 0)));
-  const float8 ax = px - convert_float8(x0);
-  const float8 ay = py - convert_float8(y0);
-  float8 a, b, c, d;
-  GatherQuads8(image, y0 * width + x0, height > 1 ? width : 0, &a, &b, &c, &d);
+  *ax = px - convert_float8(x0);
+  *ay = py - convert_float8(y0);
+  return y0 * width + x0;
+}
+
+FORCE_INLINE float8 BilinearFromCorners8(float8 ax, float8 ay, float8 a, float8 b, float8 c,
+                                         float8 d) {
   const float8 top = fma(ax, b - a, a);
   const float8 bottom = fma(ax, d - c, c);
   return fma(ay, bottom - top, top);
+}
+
+inline float8 SampleCorner8(__global const float* image, int width, int height, float8 qx,
+                            float8 qy) {
+  float8 ax, ay, a, b, c, d;
+  const int8 i = CornerTexels8(width, height, qx, qy, &ax, &ay);
+  GatherQuads8(image, i, height > 1 ? width : 0, &a, &b, &c, &d);
+  return BilinearFromCorners8(ax, ay, a, b, c, d);
 }
 
 // SampleCorner8 on 4 positions (the last, half-full chunk of a window, see cost.cl).

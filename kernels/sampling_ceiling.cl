@@ -53,21 +53,14 @@
 // four corners from one float4, split into corners by two rounds of even/odd shuffles.
 inline float8 SampleQuad8(__global const float4* quads, int width, int height, float8 qx,
                           float8 qy) {
-  const float8 px = clamp(qx, 0.0f, (float)(width - 1));
-  const float8 py = clamp(qy, 0.0f, (float)(height - 1));
-  const int8 x0 = min(convert_int8(px), (int8)(max(width - 2, 0)));
-  const int8 y0 = min(convert_int8(py), (int8)(max(height - 2, 0)));
-  const float8 ax = px - convert_float8(x0);
-  const float8 ay = py - convert_float8(y0);
-  const int8 i = y0 * width + x0;
+  float8 ax, ay;
+  const int8 i = CornerTexels8(width, height, qx, qy, &ax, &ay);
   const float16 lo = (float16)(quads[i.s0], quads[i.s1], quads[i.s2], quads[i.s3]);
   const float16 hi = (float16)(quads[i.s4], quads[i.s5], quads[i.s6], quads[i.s7]);
   const float8 ac_lo = lo.even, bd_lo = lo.odd, ac_hi = hi.even, bd_hi = hi.odd;
   const float8 a = (float8)(ac_lo.even, ac_hi.even), c = (float8)(ac_lo.odd, ac_hi.odd);
   const float8 b = (float8)(bd_lo.even, bd_hi.even), d = (float8)(bd_lo.odd, bd_hi.odd);
-  const float8 top = fma(ax, b - a, a);
-  const float8 bottom = fma(ax, d - c, c);
-  return fma(ay, bottom - top, top);
+  return BilinearFromCorners8(ax, ay, a, b, c, d);
 }
 
 // The per-pixel body; SAMPLE(qx, qy) is the float8 bilinear sampler.
