@@ -100,6 +100,9 @@ void VisitWorkspaceOptions(WorkspaceOptions& o, Visitor&& visit) {
         "without --bbox: sparse (fusion keeps points inside the sparse points' box, outermost "
         "0.5 % per axis cut, grown by --roi_margin per side) | none (keep every fused point)");
   visit("roi_margin", o.roi_margin, "--roi sparse: growth per side, fraction of the box's extent");
+  visit("support_plane", o.support_plane,
+        "with a region of interest: auto (fusion removes the plane the object stands on when the "
+        "cameras surround it) | remove (for any capture) | keep");
 }
 
 template <typename Visitor>
@@ -554,9 +557,37 @@ FusionReport Fuse(const Workspace& workspace, const Settings& s, Cluster& cluste
 }
 
 void PrintFusionReport(const FusionReport& report) {
+  if (report.support_plane_tested) {
+    const SupportPlane& sp = report.support_plane;
+    std::ostringstream line;
+    line << std::setprecision(4);
+    if (sp.removed) {
+      line << "support plane: removed " << sp.removed_points << " points on or under the plane ("
+           << sp.normal.x() << "," << sp.normal.y() << "," << sp.normal.z() << ") . X = " << sp.offset
+           << " (up to " << sp.distance << " above it, " << sp.removal_distance
+           << " under the object; --support_plane keep keeps them)";
+    } else {
+      line << "support plane: none removed (" << sp.reason << ")";
+    }
+    std::cout << line.str() << "\n";
+  }
   std::cout << "fused.ply: " << report.path << " (" << report.num_points << " points";
   if (report.seconds > 0) std::cout << ", fused in " << Seconds(report.seconds);
   std::cout << ")\n";
+}
+
+nlohmann::json SupportPlaneJson(const SupportPlane& sp) {
+  nlohmann::json j = {{"object_centric", sp.object_centric}, {"found", sp.found},
+                      {"removed", sp.removed}, {"distance", sp.distance},
+                      {"removal_distance", sp.removal_distance}};
+  if (sp.found) {
+    j["normal"] = {sp.normal.x(), sp.normal.y(), sp.normal.z()};
+    j["offset"] = sp.offset;
+    j["inliers"] = sp.inliers;
+  }
+  if (sp.removed) j["removed_points"] = sp.removed_points;
+  else j["reason"] = sp.reason;
+  return j;
 }
 
 // The banner, the workspace and the --views check, on every rank: they fail alike everywhere
@@ -786,6 +817,7 @@ int FinishRun(Settings& s, const std::vector<std::string>& argv, const Workspace
     report["seconds"]["fusion"] = fusion.seconds;
     report["estimated_fusion_host_bytes"] = EstimateFusionHostBytes(workspace, s.fusion);
     report["points"] = fusion.num_points;
+    if (fusion.support_plane_tested) report["roi"]["support_plane"] = SupportPlaneJson(fusion.support_plane);
     report["fused_path"] = fusion.path;
     // Clean and mesh; an output newer than its input is kept unless --overwrite.
     std::string surface_input = fusion.path;

@@ -445,4 +445,23 @@ std::vector<std::vector<uint32_t>> ReadPlyVisibility(const std::string& vis_path
   return visibility;
 }
 
+void KeepPoints(PointCloud* cloud, const std::vector<uint8_t>& keep) {
+  Require(keep.size() == cloud->points.size(), "KeepPoints: " + std::to_string(keep.size()) +
+                                                   " flags for " + std::to_string(cloud->points.size()) +
+                                                   " points");
+  size_t kept = 0;
+  for (size_t i = 0; i < keep.size(); ++i) {
+    if (!keep[i]) continue;
+    cloud->points[kept] = cloud->points[i];
+    if (!cloud->normals.empty()) cloud->normals[kept] = cloud->normals[i];
+    if (!cloud->colors.empty()) cloud->colors[kept] = cloud->colors[i];
+    if (!cloud->visibility.empty()) cloud->visibility[kept] = std::move(cloud->visibility[i]);
+    ++kept;
+  }
+  cloud->points.resize(kept);
+  if (!cloud->normals.empty()) cloud->normals.resize(kept);
+  if (!cloud->colors.empty()) cloud->colors.resize(kept);
+  if (!cloud->visibility.empty()) cloud->visibility.resize(kept);
+}
+
 }  // namespace sdmvs

@@ -164,6 +164,8 @@ void WorkspaceOptions::Check() const {
   SparseRoiOptions sparse_roi;
   sparse_roi.margin = roi_margin;
   sparse_roi.Check();
+  Require(support_plane == "auto" || support_plane == "remove" || support_plane == "keep",
+          "--support_plane must be one of auto, remove, keep; got '" + support_plane + "'");
   Require(depth_min == 0 || depth_max == 0 || depth_min < depth_max,
           "--depth_min (" + std::to_string(depth_min) + ") must be below --depth_max (" +
               std::to_string(depth_max) + ")");
@@ -184,6 +186,7 @@ void WorkspaceOptions::Print() const {
             << "  bbox = " << bbox << "\n"
             << "  roi = " << roi << "\n"
             << "  roi_margin = " << roi_margin << "\n"
+            << "  support_plane = " << support_plane << "\n"
             << "  max_image_size = " << max_image_size << "\n";
 }
 
@@ -235,6 +238,7 @@ Workspace LoadWorkspace(const std::string& root_in, const WorkspaceOptions& opti
     }
   }
 
+  ws.support_plane = options.support_plane;
   if (options.bbox.empty() && options.roi == "sparse") {
     SparseRoiOptions sparse_roi;
     sparse_roi.margin = options.roi_margin;

@@ -84,20 +84,12 @@ void FusionOptions::Print() const {
 }
 
 void CropToBox(PointCloud* cloud, const Eigen::Vector3f& min, const Eigen::Vector3f& max) {
-  size_t kept = 0;
-  for (size_t i = 0; i < cloud->points.size(); ++i) {
+  std::vector<uint8_t> keep(cloud->points.size());
+  for (size_t i = 0; i < keep.size(); ++i) {
     const Eigen::Vector3f& p = cloud->points[i];
-    if ((p.array() < min.array()).any() || (p.array() > max.array()).any()) continue;
-    cloud->points[kept] = p;
-    if (!cloud->normals.empty()) cloud->normals[kept] = cloud->normals[i];
-    if (!cloud->colors.empty()) cloud->colors[kept] = cloud->colors[i];
-    if (!cloud->visibility.empty()) cloud->visibility[kept] = std::move(cloud->visibility[i]);
-    ++kept;
+    keep[i] = !((p.array() < min.array()).any() || (p.array() > max.array()).any());
   }
-  cloud->points.resize(kept);
-  if (!cloud->normals.empty()) cloud->normals.resize(kept);
-  if (!cloud->colors.empty()) cloud->colors.resize(kept);
-  if (!cloud->visibility.empty()) cloud->visibility.resize(kept);
+  KeepPoints(cloud, keep);
 }
 
 PointCloud FuseDepthMaps(const std::vector<FusionView>& views, const std::vector<Problem>& problems,
@@ -243,6 +235,10 @@ bool FusedCloudExists(const FusionReport& report, size_t* num_points) {
 void WriteFusedCloud(const Workspace& workspace, PointCloud* cloud, FusionReport* report) {
   if (workspace.has_roi) {
     CropToBox(cloud, workspace.roi_min.cast<float>(), workspace.roi_max.cast<float>());
+    SupportPlaneOptions support;
+    support.mode = workspace.support_plane;
+    report->support_plane = RemoveSupportPlane(cloud, workspace.model, workspace.roi_min, workspace.roi_max, support);
+    report->support_plane_tested = true;
   }
   WritePlyVisibility(report->path, *cloud);
   if (cloud->points.empty()) std::filesystem::remove(report->path + ".vis");

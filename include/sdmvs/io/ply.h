@@ -27,4 +27,8 @@ PointCloud ReadPly(const std::string& path);  // throws Error naming path
 PointCloud ReadPlyFromBytes(const std::string& bytes, const std::string& name);
 std::vector<std::vector<uint32_t>> ReadPlyVisibility(const std::string& vis_path);
 
+// Keeps the points i with keep[i] != 0 (keep has one entry per point), in order, with their
+// normals, colours and views.
+void KeepPoints(PointCloud* cloud, const std::vector<uint8_t>& keep);
+
 }  // namespace sdmvs

@@ -28,6 +28,10 @@ struct WorkspaceOptions {
   // per-view ones); "none" = keep every fused point. Fewer than 50 sparse points: none.
   std::string roi = "sparse";
   double roi_margin = 0.25;            // fraction of the sparse box's extent, per side
+  // With a region of interest (sparse or --bbox): what fusion does with the plane an object
+  // stands on (sdmvs/mvs/support_plane.h): auto = remove it when the cameras surround the
+  // object, remove = also for other captures, keep = never.
+  std::string support_plane = "auto";
 
   void Check() const;   // throws Error naming the option
   void Print() const;   // to stdout, one "  name = value" line per field
@@ -43,6 +47,7 @@ struct Workspace {
   std::string roi_source;         // "bbox" (--bbox), "sparse" (--roi sparse) or "" (none)
   int roi_points = 0;             // sparse points the "sparse" box came from
   Eigen::Vector3d roi_min = Eigen::Vector3d::Zero(), roi_max = Eigen::Vector3d::Zero();
+  std::string support_plane = "auto";  // WorkspaceOptions::support_plane
 
   std::string DepthMapPath(int view, const std::string& kind) const;   // kind: photometric|geometric
   std::string NormalMapPath(int view, const std::string& kind) const;

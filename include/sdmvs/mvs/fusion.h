@@ -11,6 +11,7 @@
 #include "sdmvs/core/model.h"
 #include "sdmvs/io/ply.h"
 #include "sdmvs/io/workspace.h"
+#include "sdmvs/mvs/support_plane.h"
 
 namespace sdmvs {
 
@@ -43,6 +44,10 @@ void CropToBox(PointCloud* cloud, const Eigen::Vector3f& min, const Eigen::Vecto
 
 struct FusionReport {
   size_t num_points = 0;
+  // The support plane test of the cropped cloud (workspace.support_plane); `tested` is false
+  // without a region of interest or when fusion was skipped (resume).
+  bool support_plane_tested = false;
+  SupportPlane support_plane;
   double seconds = 0;
   std::string path;
 };
