@@ -452,10 +452,14 @@ void KeepPoints(PointCloud* cloud, const std::vector<uint8_t>& keep) {
   size_t kept = 0;
   for (size_t i = 0; i < keep.size(); ++i) {
     if (!keep[i]) continue;
-    cloud->points[kept] = cloud->points[i];
-    if (!cloud->normals.empty()) cloud->normals[kept] = cloud->normals[i];
-    if (!cloud->colors.empty()) cloud->colors[kept] = cloud->colors[i];
-    if (!cloud->visibility.empty()) cloud->visibility[kept] = std::move(cloud->visibility[i]);
+    // A point before the first dropped one stays where it is: moving a vector onto itself
+    // would empty it (libstdc++), losing that point's views.
+    if (kept != i) {
+      cloud->points[kept] = cloud->points[i];
+      if (!cloud->normals.empty()) cloud->normals[kept] = cloud->normals[i];
+      if (!cloud->colors.empty()) cloud->colors[kept] = cloud->colors[i];
+      if (!cloud->visibility.empty()) cloud->visibility[kept] = std::move(cloud->visibility[i]);
+    }
     ++kept;
   }
   cloud->points.resize(kept);

@@ -158,6 +158,35 @@ TEST(Ply, ReadsBigEndianWithFaces) {
   }
 }
 
+TEST(Ply, KeepPointsKeepsOrderAndEveryAttribute) {
+  PointCloud cloud;
+  for (int i = 0; i < 5; ++i) {
+    cloud.points.emplace_back(static_cast<float>(i), 0.0f, 0.0f);
+    cloud.normals.emplace_back(0.0f, static_cast<float>(i), 0.0f);
+    cloud.colors.push_back({static_cast<uint8_t>(i), 0, 0});
+    cloud.visibility.push_back({static_cast<uint32_t>(i), 7u});
+  }
+  KeepPoints(&cloud, {1, 0, 1, 1, 0});
+  ASSERT_EQ(cloud.points.size(), 3u);
+  ASSERT_EQ(cloud.normals.size(), 3u);
+  ASSERT_EQ(cloud.colors.size(), 3u);
+  ASSERT_EQ(cloud.visibility.size(), 3u);
+  const int kept[3] = {0, 2, 3};
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(cloud.points[k].x(), static_cast<float>(kept[k]));
+    EXPECT_EQ(cloud.normals[k].y(), static_cast<float>(kept[k]));
+    EXPECT_EQ(cloud.colors[k][0], kept[k]);
+    EXPECT_EQ(cloud.visibility[k], (std::vector<uint32_t>{static_cast<uint32_t>(kept[k]), 7u}));
+  }
+  // Without normals, colours or views only the points.
+  PointCloud bare;
+  bare.points.resize(2);
+  KeepPoints(&bare, {0, 1});
+  EXPECT_EQ(bare.points.size(), 1u);
+  EXPECT_TRUE(bare.normals.empty());
+  EXPECT_THROW(KeepPoints(&bare, {1, 1}), Error);
+}
+
 TEST(Ply, RejectsBadFiles) {
   const std::string dir = test::TempDir();
   auto expect_error = [&](const std::string& name, const std::string& content) {
