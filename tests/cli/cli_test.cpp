@@ -247,6 +247,12 @@ TEST_F(Cli, RunFuseAndResumeOnATinyScene) {
       ASSERT_LE(p[a], report["roi"]["max"][a].get<double>());
     }
   }
+  // Three views on an arc do not surround anything: the support plane test says so and keeps
+  // every point (support_plane.h).
+  ASSERT_TRUE(report["roi"].contains("support_plane")) << report["roi"].dump();
+  EXPECT_EQ(report["roi"]["support_plane"]["removed"], false);
+  EXPECT_EQ(report["roi"]["support_plane"]["object_centric"], false);
+  EXPECT_NE(r.out.find("support plane: none removed ("), std::string::npos) << r.out;
 
   // Resume: nothing is recomputed.
   r = Sdmvs("run ws --output_path out --quiet" + fast, dir_);
@@ -262,6 +268,9 @@ TEST_F(Cli, RunFuseAndResumeOnATinyScene) {
   r = Sdmvs("fuse ws --output_path out --overwrite --quiet --roi_margin 0 --Fusion.min_consistent 1", dir_);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_LT(ReadPly(dir_ + "/out/fused.ply").points.size(), cloud.points.size());
+  r = Sdmvs("fuse ws --output_path out --overwrite --quiet --support_plane flat", dir_);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("--support_plane must be one of auto, remove, keep"), std::string::npos) << r.err;
 
   // Re-fusing with a stricter rule gives fewer points; only fused.ply changes.
   r = Sdmvs("fuse ws --output_path out --overwrite --Fusion.min_consistent 2", dir_);
