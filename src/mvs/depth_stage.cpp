@@ -31,6 +31,7 @@
 #include "mvs/reference/patch_match_reference.h"
 #include "sdmvs/mvs/patch_match.h"
 #include "sdmvs/mvs/planar_prior.h"
+#include "sdmvs/mvs/source_agreement.h"
 #include "sdmvs/util/atomic_file.h"
 #include "sdmvs/util/byte_size.h"
 #include "sdmvs/util/progress.h"
@@ -58,14 +59,24 @@ DenseMap PackPassMaps(const PatchMatchOutput& out) {
 }
 
 // COLMAP-facing maps: depth 0 (and normal 0) where the cost is too high or out of range.
+// The pixels a user map shows: cost at most max_cost, or (geometric maps) at least
+// rescue_min sources agreeing (`agreeing`: CountAgreeingSources, empty = none), and a finite
+// depth inside the problem's range.
+bool Written(const PatchMatchOutput& out, size_t i, const Problem& problem, float max_cost,
+             const std::vector<uint8_t>& agreeing, int rescue_min) {
+  const float d = out.depth.data[i];
+  const bool confirmed = out.cost.data[i] <= max_cost ||
+                         (!agreeing.empty() && rescue_min > 0 && agreeing[i] >= rescue_min);
+  return confirmed && d >= problem.depth_min && d <= problem.depth_max && std::isfinite(d);
+}
+
 void WriteUserMaps(const Workspace& ws, int view, const std::string& kind,
-                   const PatchMatchOutput& out, const Problem& problem, float max_cost) {
+                   const PatchMatchOutput& out, const Problem& problem, float max_cost,
+                   const std::vector<uint8_t>& agreeing = {}, int rescue_min = 0) {
   DenseMap depth = out.depth, normal = out.normal;
   const size_t N = depth.data.size();
   for (size_t i = 0; i < N; ++i) {
-    const float d = depth.data[i];
-    const bool valid = out.cost.data[i] <= max_cost && d >= problem.depth_min &&
-                       d <= problem.depth_max && std::isfinite(d);
+    const bool valid = Written(out, i, problem, max_cost, agreeing, rescue_min);
     if (!valid) {
       depth.data[i] = 0.0f;
       for (int c = 0; c < 3; ++c) normal.data[c * N + i] = 0.0f;
@@ -81,7 +92,8 @@ std::string PreviewPath(const Workspace& ws, int view) {
 }
 
 void WriteDepthPreview(const Workspace& ws, int view, const PatchMatchOutput& out,
-                       const Problem& problem, float max_cost) {
+                       const Problem& problem, float max_cost, const std::vector<uint8_t>& agreeing,
+                       int rescue_min) {
   const int W = out.depth.width, H = out.depth.height;
   cv::Mat gray(H, W, CV_8UC1);
   cv::Mat invalid(H, W, CV_8UC1);
@@ -89,7 +101,7 @@ void WriteDepthPreview(const Workspace& ws, int view, const PatchMatchOutput& ou
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
       const float d = out.depth.At(x, y);
-      const bool valid = out.cost.At(x, y) <= max_cost && d >= problem.depth_min && d <= problem.depth_max;
+      const bool valid = Written(out, static_cast<size_t>(y) * W + x, problem, max_cost, agreeing, rescue_min);
       gray.at<uint8_t>(y, x) = valid ? static_cast<uint8_t>(255.0 * (d - problem.depth_min) / range) : 0;
       invalid.at<uint8_t>(y, x) = valid ? 0 : 255;
     }
@@ -280,7 +292,7 @@ class ViewPassRunner {
       // poor). The prior depends only on this view's first run, and is written before the
       // pass's commit record, so a resumed stage finds it for the geometric passes.
       const PatchMatchOutput first = run(in);
-      PlanarPrior prior = BuildPlanarPrior(first, in.ref.camera);
+      PlanarPrior prior = BuildPlanarPrior(first, in.ref.camera, PlanarPriorOptions(), in.labels);
       WriteDenseMap(PriorMapPath(ws_, view), prior.map);
       const DenseMap init = PriorInitialisedMaps(PackPassMaps(first), prior, kPriorInitMinCost);
       in.init = &init;
@@ -300,11 +312,19 @@ class ViewPassRunner {
       WriteUserMaps(ws_, view, "photometric", out, problem, options_.max_output_cost);
     }
     if (pass == last_pass) {
+      std::vector<uint8_t> agreeing;
       if (options_.IsGeometricPass(pass)) {
-        WriteUserMaps(ws_, view, "geometric", out, problem, options_.max_output_cost);
+        // The sources' latest maps (this pass's input) confirm depths the cost cannot.
+        if (options_.rescue_min_agreeing > 0) {
+          agreeing = CountAgreeingSources(out.depth, in.ref.camera, in.sources,
+                                          options_.agree_max_reproj_error, options_.agree_max_depth_diff);
+        }
+        WriteUserMaps(ws_, view, "geometric", out, problem, options_.max_output_cost, agreeing,
+                      options_.rescue_min_agreeing);
       }
       if (stage_.write_previews) {
-        WriteDepthPreview(ws_, view, out, problem, options_.max_output_cost);
+        WriteDepthPreview(ws_, view, out, problem, options_.max_output_cost, agreeing,
+                          options_.rescue_min_agreeing);
       }
     }
     WriteDenseMap(IntermediateMapPath(ws_, view, pass), PackPassMaps(out));  // the commit record

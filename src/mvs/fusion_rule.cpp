@@ -44,10 +44,9 @@ bool ProjectToSource(const ProjectionCache& sc, const Eigen::Vector3d& X, size_t
   return true;
 }
 
-bool SourceAgrees(const RefPixel& ref, const ProjectionCache& rc, const FusionView& sv,
-                  const ProjectionCache& sc, size_t src_pixel, const Thresholds& limits,
-                  Eigen::Vector3d* point, Eigen::Vector3d* normal) {
-  const double src_depth = sv.depth.Plane(0)[src_pixel];
+bool DepthAgrees(const Eigen::Vector2d& ref_centre, double ref_depth, const ProjectionCache& rc,
+                 const ProjectionCache& sc, size_t src_pixel, double src_depth, double max_reproj_sq,
+                 double max_depth_diff, Eigen::Vector3d* point) {
   if (!(src_depth > 0) || !std::isfinite(src_depth)) return false;
   // Back to the reference: where the source thinks the surface is.
   const Eigen::Vector3d Xs = PixelPoint(sc, src_pixel, src_depth);
@@ -55,8 +54,20 @@ bool SourceAgrees(const RefPixel& ref, const ProjectionCache& rc, const FusionVi
   if (!(xr_cam.z() > 0)) return false;
   const Eigen::Vector3d xr_img = rc.K * xr_cam;
   const Eigen::Vector2d xr(xr_img.x() / xr_img.z(), xr_img.y() / xr_img.z());
-  if (!((xr - ref.centre).squaredNorm() < limits.max_reproj_sq)) return false;
-  if (!(std::abs(xr_cam.z() - ref.depth) / ref.depth < limits.max_depth_diff)) return false;
+  if (!((xr - ref_centre).squaredNorm() < max_reproj_sq)) return false;
+  if (!(std::abs(xr_cam.z() - ref_depth) / ref_depth < max_depth_diff)) return false;
+  *point = Xs;
+  return true;
+}
+
+bool SourceAgrees(const RefPixel& ref, const ProjectionCache& rc, const FusionView& sv,
+                  const ProjectionCache& sc, size_t src_pixel, const Thresholds& limits,
+                  Eigen::Vector3d* point, Eigen::Vector3d* normal) {
+  Eigen::Vector3d Xs;
+  if (!DepthAgrees(ref.centre, ref.depth, rc, sc, src_pixel, sv.depth.Plane(0)[src_pixel],
+                   limits.max_reproj_sq, limits.max_depth_diff, &Xs)) {
+    return false;
+  }
 
   const size_t plane = static_cast<size_t>(sc.width) * sc.height;
   const float ns_c[3] = {sv.normal.data[src_pixel], sv.normal.data[plane + src_pixel],

@@ -74,6 +74,14 @@ bool MakeRefPixel(const FusionView& rv, const ProjectionCache& rc, int x, int y,
 // outside the map.
 bool ProjectToSource(const ProjectionCache& sc, const Eigen::Vector3d& X, size_t* src_pixel);
 
+// The first two tests of SourceAgrees: source pixel `src_pixel` with depth `src_depth`,
+// back-projected and projected into the reference, lands within sqrt(max_reproj_sq) pixels of
+// `ref_centre` at a camera depth within max_depth_diff (relative) of `ref_depth`; on success
+// the source's world point. (Also the depth stage's source agreement, source_agreement.h.)
+bool DepthAgrees(const Eigen::Vector2d& ref_centre, double ref_depth, const ProjectionCache& rc,
+                 const ProjectionCache& sc, size_t src_pixel, double src_depth, double max_reproj_sq,
+                 double max_depth_diff, Eigen::Vector3d* point);
+
 // The three tests (reprojection error, relative depth difference, normal angle) of source
 // pixel `src_pixel` against the reference pixel; on success, the source's world point and
 // unit world normal.

@@ -109,6 +109,13 @@ void PatchMatchOptions::Check() const {
   Require(std::isfinite(max_output_cost) && max_output_cost > 0 && max_output_cost <= 2,
           "--PatchMatch.max_output_cost " + Text(max_output_cost) +
               ": must be in (0, 2] (costs are 1 - NCC)");
+  Require(rescue_min_agreeing >= 0 && rescue_min_agreeing <= 32,
+          "--PatchMatch.rescue_min_agreeing " + std::to_string(rescue_min_agreeing) +
+              ": must be in 0..32 (0 = never)");
+  Require(std::isfinite(agree_max_reproj_error) && agree_max_reproj_error > 0,
+          "--PatchMatch.agree_max_reproj_error " + Text(agree_max_reproj_error) + ": must be > 0 pixels");
+  Require(std::isfinite(agree_max_depth_diff) && agree_max_depth_diff > 0 && agree_max_depth_diff < 1,
+          "--PatchMatch.agree_max_depth_diff " + Text(agree_max_depth_diff) + ": must be in (0, 1)");
 }
 
 void PatchMatchOptions::Print() const {

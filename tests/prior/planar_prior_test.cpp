@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include <opencv2/imgproc.hpp>
 
@@ -110,6 +111,69 @@ TEST(PlanarPrior, InitialisationReplacesOnlyPoorPixelsWithAPrior) {
   EXPECT_EQ(init.At(70, 55, 0), prior.map.At(70, 55, 0));  // hole: cost 2 -> prior
   EXPECT_EQ(init.At(70, 55, 4), 2.0f);                      // cost kept (recomputed by the run)
   EXPECT_EQ(init.At(40, 40, 0), first.At(40, 40, 0));       // good pixel kept
+}
+
+// Two instances side by side, plane A left of x = 80 and plane B (15 % nearer, tilted the other
+// way) right of it, with a textureless disc across the boundary. Triangles across the
+// boundary span a depth edge: without labels most of the disc gets no prior; with labels each
+// instance's own vertices cover their part of the disc with its plane.
+TEST(PlanarPrior, InstanceLabelsKeepEachInstanceOnItsOwnPlane) {
+  const AnalyticPlane a;
+  AnalyticPlane b;
+  b.n = Eigen::Vector3d(-0.25, 0.1, -1).normalized();
+  b.offset = b.n.dot(Eigen::Vector3d(0.1, 0.05, 1) * 3.4);
+  const int W = a.camera.width, H = a.camera.height, split = 80;
+  const auto in_disc = [](int x, int y) { return (x - 84) * (x - 84) + (y - 60) * (y - 60) < 15 * 15; };
+  PatchMatchOutput run = a.Run(0);
+  LabelMap labels;
+  labels.width = W;
+  labels.height = H;
+  labels.labels.assign(static_cast<size_t>(W) * H, 1);
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      const bool right = x >= split;
+      const AnalyticPlane& plane = right ? b : a;
+      labels.labels[static_cast<size_t>(y) * W + x] = right ? 2 : 1;
+      const bool good = !in_disc(x, y);
+      run.depth.At(x, y) = good ? static_cast<float>(plane.Depth(x + 0.5, y + 0.5)) : 1.0f;
+      for (int c = 0; c < 3; ++c) run.normal.At(x, y, c) = good ? static_cast<float>(plane.n[c]) : (c == 2 ? -1.0f : 0.0f);
+      run.cost.At(x, y) = good ? 0.05f : 2.0f;
+    }
+  }
+  // Disc pixels with their own instance's plane, and pixels anywhere with the other's.
+  const auto score = [&](const PlanarPrior& prior, int* own_disc, int* wrong) {
+    *own_disc = *wrong = 0;
+    for (int y = 0; y < H; ++y) {
+      for (int x = 0; x < W; ++x) {
+        const float d = prior.map.At(x, y, 0);
+        if (!(d > 0)) continue;
+        const double want = (x >= split ? b : a).Depth(x + 0.5, y + 0.5);
+        const bool own = std::abs(d - want) <= 1e-4 * want;
+        *own_disc += own && in_disc(x, y);
+        *wrong += !own;
+      }
+    }
+  };
+  int disc = 0;
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) disc += in_disc(x, y);
+  }
+  int with = 0, with_wrong = 0, without = 0, without_wrong = 0;
+  score(BuildPlanarPrior(run, a.camera, PlanarPriorOptions(), &labels), &with, &with_wrong);
+  score(BuildPlanarPrior(run, a.camera), &without, &without_wrong);
+  std::printf("disc pixels %d: on their own plane %d with labels, %d without; pixels on the other "
+              "instance's plane %d with labels, %d without\n", disc, with, without, with_wrong, without_wrong);
+  // Measured: 589 of 697 with labels, 87 without. The rest of the disc lies in A right of A's
+  // last vertex column (a cell's vertex is its first cheapest pixel, here its left column), so
+  // only the all-vertex triangulation reaches it, as it reaches the 97 reliable pixels there
+  // that get B's plane either way (a triangle across the edge passes the 5 % vertex test
+  // where the two planes are close).
+  EXPECT_GT(with, disc * 8 / 10);
+  EXPECT_LT(without, disc / 4);
+  EXPECT_LE(with_wrong, without_wrong);
+  LabelMap small = labels;
+  small.width = 10;
+  EXPECT_THROW(BuildPlanarPrior(run, a.camera, PlanarPriorOptions(), &small), Error);
 }
 
 TEST(PlanarPrior, TooFewReliablePixelsGiveNoPrior) {

@@ -130,6 +130,18 @@ struct PatchMatchOptions {
   float filter_min_cost = 0.001f;    // NCC cost below which a pixel is left unfiltered
   // Output.
   float max_output_cost = 1.2f;      // aggregated cost above which the depth is written as 0
+  // The geometric maps (the last pass, when it is geometric) are also judged by the sources:
+  // a source agrees with a pixel when the pixel's depth, projected into it, lands on a source
+  // pixel whose latest depth projects back within agree_max_reproj_error pixels and
+  // agree_max_depth_diff (relative) of it (fusion's test without the normal; source_agreement.h).
+  // A pixel above max_output_cost is written all the same when at least rescue_min_agreeing
+  // sources agree: where the window is flat, the photometric cost says nothing, and a planar
+  // prior's plane (or a propagated one) that two other views' maps confirm is kept (synthetic
+  // textured scene, session 24, --method sdmvs --PatchMatch.planar_prior true: 93.17 -> 95.32 %
+  // within 1 %; the defaults 88.93 -> 89.38 %; Art and Aloe within +-0.03 points).
+  int rescue_min_agreeing = 2;       // sources; 0 = never rescue
+  float agree_max_reproj_error = 1.0f;  // pixels, forward-backward
+  float agree_max_depth_diff = 0.01f;   // relative depth
   uint64_t seed = 0;                 // RNG key: same seed => identical maps on one device
 
   // True when the instance masks shape the patch or the propagation (in any pass: the
@@ -219,6 +231,12 @@ void VisitPatchMatchOptions(Options& o, Visitor&& visit) {
   visit("filter", o.filter, "checkerboard median filter after every pass (true | false)");
   visit("filter_min_cost", o.filter_min_cost, "cost below which a pixel is left unfiltered");
   visit("max_output_cost", o.max_output_cost, "cost above which a depth is written as 0");
+  visit("rescue_min_agreeing", o.rescue_min_agreeing,
+        "geometric maps: a depth above max_output_cost is written when this many sources' maps "
+        "agree with it (0 = never)");
+  visit("agree_max_reproj_error", o.agree_max_reproj_error,
+        "pixels: forward-backward reprojection error of an agreeing source");
+  visit("agree_max_depth_diff", o.agree_max_depth_diff, "relative depth difference of an agreeing source");
   visit("seed", o.seed, "RNG key: the same seed gives identical maps on one device");
 }
 

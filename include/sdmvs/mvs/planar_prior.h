@@ -13,6 +13,7 @@
 #include "sdmvs/core/camera.h"
 #include "sdmvs/core/dense_map.h"
 #include "sdmvs/mvs/patch_match.h"
+#include "sdmvs/seg/instance_masks.h"
 
 namespace sdmvs {
 
@@ -54,9 +55,12 @@ struct PlanarPrior {
 };
 
 // The prior of one view from its first photometric run (depth, normal and cost maps at the
-// camera's resolution). Throws Error when the maps do not match the camera.
+// camera's resolution). With instance `labels` (same size), a labelled pixel takes its prior
+// from its own instance's vertices first, and only where those leave it uncovered from all
+// vertices. Throws Error when the maps or labels do not match the camera.
 PlanarPrior BuildPlanarPrior(const PatchMatchOutput& run, const Camera& camera,
-                             const PlanarPriorOptions& options = PlanarPriorOptions());
+                             const PlanarPriorOptions& options = PlanarPriorOptions(),
+                             const LabelMap* labels = nullptr);
 
 // The initial hypotheses of the run with the prior: the first run's maps (5 channels depth,
 // nx, ny, nz, cost) where its cost is below `min_cost`, the prior plane where the cost is
