@@ -58,7 +58,6 @@ DenseMap PackPassMaps(const PatchMatchOutput& out) {
   return map;
 }
 
-// COLMAP-facing maps: depth 0 (and normal 0) where the cost is too high or out of range.
 // The pixels a user map shows: cost at most max_cost, or (geometric maps) at least
 // rescue_min sources agreeing (`agreeing`: CountAgreeingSources, empty = none), and a finite
 // depth inside the problem's range.
@@ -70,6 +69,7 @@ bool Written(const PatchMatchOutput& out, size_t i, const Problem& problem, floa
   return confirmed && d >= problem.depth_min && d <= problem.depth_max && std::isfinite(d);
 }
 
+// COLMAP-facing maps: depth 0 (and normal 0) where Written is false.
 void WriteUserMaps(const Workspace& ws, int view, const std::string& kind,
                    const PatchMatchOutput& out, const Problem& problem, float max_cost,
                    const std::vector<uint8_t>& agreeing = {}, int rescue_min = 0) {

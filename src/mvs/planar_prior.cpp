@@ -91,7 +91,9 @@ struct PriorVertex {
 
 // Border anchors (every o.border_spacing pixels and the corners) where `accept`, each with the
 // plane of the nearest of `vertices` (raster distance; ties: the first), skipping anchors on a
-// vertex or where that plane misses the ray.
+// vertex or where that plane misses the ray. They let a textureless area touching the image
+// border (outside the reliable pixels' convex hull) be covered; the triangle tests reject
+// anchors that disagree with their neighbours' planes.
 template <typename Accept>
 std::vector<PriorVertex> BorderAnchors(const std::vector<PriorVertex>& vertices, const Intr& K,
                                        int W, int H, int spacing, const Accept& accept) {
