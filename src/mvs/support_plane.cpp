@@ -26,6 +26,14 @@ struct Plane {
   double offset = 0;
 };
 
+// Two unit vectors spanning the plane with unit normal n (e1, e2, n right-handed).
+void PlaneBasis(const Eigen::Vector3d& n, Eigen::Vector3d* e1, Eigen::Vector3d* e2) {
+  *e1 = n.cross(Eigen::Vector3d::UnitX());
+  if (e1->norm() < 0.5) *e1 = n.cross(Eigen::Vector3d::UnitY());
+  e1->normalize();
+  *e2 = n.cross(*e1);
+}
+
 // Orients `plane` toward the cameras; false when they are not all on one side, at least
 // `clearance` off it.
 bool FacesEveryCamera(const std::vector<Eigen::Vector3d>& centres, double clearance, Plane* plane) {
@@ -94,10 +102,8 @@ bool Refit(const std::vector<Eigen::Vector3d>& points, double distance, Plane* p
 // within footprint_dilation of such a cell.
 std::vector<uint8_t> Footprint(const std::vector<Eigen::Vector3d>& points, const Plane& plane,
                                double distance, const SupportPlaneOptions& o) {
-  Eigen::Vector3d e1 = plane.n.cross(Eigen::Vector3d::UnitX());
-  if (e1.norm() < 0.5) e1 = plane.n.cross(Eigen::Vector3d::UnitY());
-  e1.normalize();
-  const Eigen::Vector3d e2 = plane.n.cross(e1);
+  Eigen::Vector3d e1, e2;
+  PlaneBasis(plane.n, &e1, &e2);
   double u0 = INFINITY, v0 = INFINITY, u1 = -INFINITY, v1 = -INFINITY;
   for (const Eigen::Vector3d& p : points) {
     u0 = std::min(u0, e1.dot(p));
@@ -186,10 +192,8 @@ bool ObjectCentricCapture(const Model& model, const Eigen::Vector3d& centre,
   };
   if (model.views.size() < 3) return fail("fewer than 3 cameras");
   // Azimuths about the normal in the plane through `centre`.
-  Eigen::Vector3d e1 = normal.cross(Eigen::Vector3d::UnitX());
-  if (e1.norm() < 0.5) e1 = normal.cross(Eigen::Vector3d::UnitY());
-  e1.normalize();
-  const Eigen::Vector3d e2 = normal.cross(e1);
+  Eigen::Vector3d e1, e2;
+  PlaneBasis(normal, &e1, &e2);
   std::vector<double> azimuth;
   for (const View& view : model.views) {
     const Eigen::Vector3d c = view.camera.Center();
