@@ -114,9 +114,10 @@ std::vector<uint8_t> Footprint(const std::vector<Eigen::Vector3d>& points, const
   const auto cell_of = [&](double c, double c0) { return static_cast<int64_t>(std::floor((c - c0) / distance)); };
   const int64_t nu = cell_of(u1, u0) + 1, nv = cell_of(v1, v0) + 1;
   std::vector<uint8_t> out(points.size(), 0);
-  // The region bounds the cloud, so a cloud this wide (~1e8 cells) is not one the region's
-  // distance was made for: no footprint, the inner band nowhere.
-  if (nu * nv > (int64_t{1} << 27)) return out;
+  // A cloud cropped to the region spans at most ~173 x 173 cells (the region's diagonal over
+  // 1 % of its longest side); one far wider (over 2^24 cells, 80 MiB of counts) is not one
+  // the distance was made for: no footprint, the full band everywhere.
+  if (nu * nv > (int64_t{1} << 24)) return out;
   std::vector<int> count(static_cast<size_t>(nu * nv), 0);
   std::vector<int64_t> cell(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
