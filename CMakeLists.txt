@@ -35,16 +35,20 @@ if(SDMVS_WITH_MPI AND NOT MPI_C_FOUND)
 endif()
 message(STATUS "sdmvs: MPI scale-out ${SDMVS_WITH_MPI}")
 
-# --- kernels: every kernels/*.cl is embedded into the library as a string -------------------
-file(GLOB SDMVS_KERNEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl)
+# --- kernels: every *.cl of a folder is embedded into a target as a string map ---------------
+# sdmvs_embed_kernels(<output.cpp> <folder> <namespace> <function>)
+function(sdmvs_embed_kernels output dir namespace function)
+  file(GLOB kernel_files CONFIGURE_DEPENDS ${dir}/*.cl)
+  add_custom_command(
+    OUTPUT ${output}
+    COMMAND ${CMAKE_COMMAND} -DOUTPUT=${output} -DKERNEL_DIR=${dir} -DNAMESPACE=${namespace}
+            -DFUNCTION=${function} -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+    DEPENDS ${kernel_files} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
+    COMMENT "Embedding OpenCL kernels of ${dir}")
+endfunction()
 set(SDMVS_EMBEDDED_KERNELS ${CMAKE_BINARY_DIR}/generated/embedded_kernels.cpp)
-add_custom_command(
-  OUTPUT ${SDMVS_EMBEDDED_KERNELS}
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${SDMVS_EMBEDDED_KERNELS}
-          -DKERNEL_DIR=${CMAKE_SOURCE_DIR}/kernels
-          -P ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
-  DEPENDS ${SDMVS_KERNEL_FILES} ${CMAKE_SOURCE_DIR}/cmake/EmbedKernels.cmake
-  COMMENT "Embedding OpenCL kernels")
+sdmvs_embed_kernels(${SDMVS_EMBEDDED_KERNELS} ${CMAKE_SOURCE_DIR}/kernels sdmvs::ocl
+                    EmbeddedKernelSources)
 
 # --- library ---------------------------------------------------------------------------------
 file(GLOB_RECURSE SDMVS_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
@@ -100,7 +104,7 @@ endif()
 
 # --- applications ----------------------------------------------------------------------------
 if(EXISTS ${CMAKE_SOURCE_DIR}/apps/sdmvs.cpp)
-  add_executable(sdmvs_cli apps/sdmvs.cpp)
+  add_executable(sdmvs_cli apps/sdmvs.cpp apps/cli_flags.cpp)
   set_target_properties(sdmvs_cli PROPERTIES OUTPUT_NAME sdmvs)
   target_link_libraries(sdmvs_cli PRIVATE sdmvs CLI11::CLI11)
   install(TARGETS sdmvs_cli RUNTIME DESTINATION bin)
@@ -112,15 +116,27 @@ if(EXISTS ${CMAKE_SOURCE_DIR}/apps/sdmvs-synth.cpp)
 endif()
 
 if(SDMVS_BUILD_BENCH)
+  # The matching cost's inner loop alone (bench_sampling and its test): benchmark code, not the
+  # library's.
+  set(SDMVS_SAMPLING_KERNELS ${CMAKE_BINARY_DIR}/generated/sampling_kernels.cpp)
+  sdmvs_embed_kernels(${SDMVS_SAMPLING_KERNELS} ${CMAKE_SOURCE_DIR}/bench/sampling sdmvs
+                      SamplingKernelSources)
+  add_library(sdmvs_bench_sampling STATIC bench/sampling/sampling_ceiling.cpp
+              bench/sampling/sampling_ceiling_reference.cpp ${SDMVS_SAMPLING_KERNELS})
+  target_include_directories(sdmvs_bench_sampling PUBLIC ${CMAKE_SOURCE_DIR}/bench
+                             ${CMAKE_SOURCE_DIR}/src)
+  target_compile_definitions(sdmvs_bench_sampling PUBLIC
+    CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS)
+  target_link_libraries(sdmvs_bench_sampling PUBLIC sdmvs OpenCL::OpenCL)
+  set_source_files_properties(bench/sampling/sampling_ceiling_reference.cpp PROPERTIES
+                              COMPILE_OPTIONS -ffp-contract=off)
   file(GLOB SDMVS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
   foreach(src ${SDMVS_BENCH_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     # Benchmarks may time single kernels, so they see the internal headers too.
     target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src)
-    target_compile_definitions(${name} PRIVATE
-      CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS)
-    target_link_libraries(${name} PRIVATE sdmvs CLI11::CLI11 OpenCL::OpenCL)
+    target_link_libraries(${name} PRIVATE sdmvs_bench_sampling CLI11::CLI11)
   endforeach()
 endif()
 
@@ -134,7 +150,11 @@ if(SDMVS_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  add_library(sdmvs_test_support STATIC tests/test_support.cpp)
+  # Thin kernels that expose the PatchMatch building blocks to the kernel-vs-twin tests.
+  set(SDMVS_TEST_KERNELS ${CMAKE_BINARY_DIR}/generated/test_kernels.cpp)
+  sdmvs_embed_kernels(${SDMVS_TEST_KERNELS} ${CMAKE_SOURCE_DIR}/tests/kernels/cl sdmvs::test
+                      TestKernelSources)
+  add_library(sdmvs_test_support STATIC tests/test_support.cpp ${SDMVS_TEST_KERNELS})
   target_include_directories(sdmvs_test_support PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(sdmvs_test_support PUBLIC
     SDMVS_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SDMVS_BINARY_DIR="${CMAKE_BINARY_DIR}"
@@ -165,6 +185,14 @@ if(SDMVS_BUILD_TESTS)
       endif()
     endif()
   endforeach()
+  # The benchmark's sampling workload against its twin (bench/sampling).
+  if(TARGET sdmvs_bench_sampling)
+    add_executable(test_bench bench/sampling/sampling_ceiling_test.cpp)
+    target_link_libraries(test_bench PRIVATE sdmvs_test_support sdmvs_bench_sampling)
+    gtest_discover_tests(test_bench
+      PROPERTIES ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;SDMVS_CACHE_DIR=${CMAKE_BINARY_DIR}/kernel-cache"
+      DISCOVERY_TIMEOUT 60)
+  endif()
   # The fuzz-regression test runs each input through the fuzz targets' own harness.
   if(TARGET test_fuzzregress)
     target_include_directories(test_fuzzregress PRIVATE ${CMAKE_SOURCE_DIR}/fuzz)

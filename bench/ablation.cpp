@@ -22,9 +22,10 @@
 #include "sdmvs/eval/depth_eval.h"
 #include "sdmvs/io/ply.h"
 #include "sdmvs/io/workspace.h"
-#include "sdmvs/mvs/depth_stage.h"
-#include "sdmvs/mvs/full_method.h"
-#include "sdmvs/mvs/fusion.h"
+#include "sdmvs/mvs/depth/depth_stage.h"
+#include "sdmvs/mvs/depth/full_method.h"
+#include "sdmvs/mvs/fusion/fusion.h"
+#include "util/text_parse.h"
 
 namespace fs = std::filesystem;
 using namespace sdmvs;
@@ -60,9 +61,7 @@ const std::vector<Row>& Rows() {
 
 std::vector<double> ParseList(const std::string& text) {
   std::vector<double> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) v.push_back(std::stod(item));
+  for (const std::string& item : text::SplitList(text, /*keep_empty=*/true)) v.push_back(std::stod(item));
   return v;
 }
 

@@ -23,10 +23,10 @@
 #include "sdmvs/core/error.h"
 #include "sdmvs/io/workspace.h"
 #include "sdmvs/cl/devices.h"
-#include "sdmvs/mvs/depth_stage.h"
-#include "sdmvs/mvs/full_method.h"
-#include "sdmvs/mvs/patch_match.h"
-#include "sdmvs/mvs/patch_match_options.h"
+#include "sdmvs/mvs/depth/depth_stage.h"
+#include "sdmvs/mvs/depth/full_method.h"
+#include "sdmvs/mvs/depth/patch_match.h"
+#include "sdmvs/mvs/depth/patch_match_options.h"
 #include "sdmvs/util/process_memory.h"
 
 namespace {

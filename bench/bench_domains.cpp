@@ -12,8 +12,8 @@
 #include <random>
 
 #include "cl/context.h"
-#include "mvs/patch_match_programs.h"
-#include "mvs/pyramid.h"
+#include "mvs/depth/patch_match_programs.h"
+#include "mvs/depth/pyramid.h"
 #include "sdmvs/cl/devices.h"
 #include "sdmvs/core/error.h"
 

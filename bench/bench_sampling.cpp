@@ -18,11 +18,11 @@
 #include <iostream>
 
 #include "cl/context.h"
-#include "mvs/reference/sampling_ceiling_reference.h"
-#include "mvs/sampling_ceiling.h"
+#include "sampling/sampling_ceiling_reference.h"
+#include "sampling/sampling_ceiling.h"
 #include "sdmvs/cl/devices.h"
 #include "sdmvs/core/error.h"
-#include "sdmvs/mvs/patch_match.h"
+#include "sdmvs/mvs/depth/patch_match.h"
 
 using namespace sdmvs;
 

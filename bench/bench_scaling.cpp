@@ -38,8 +38,9 @@
 
 #include "sdmvs/dist/cluster.h"
 #include "sdmvs/io/workspace.h"
-#include "sdmvs/mvs/patch_match.h"
-#include "sdmvs/mvs/patch_match_options.h"
+#include "sdmvs/mvs/depth/patch_match.h"
+#include "sdmvs/mvs/depth/patch_match_options.h"
+#include "util/text_parse.h"
 
 namespace fs = std::filesystem;
 
@@ -61,11 +62,7 @@ std::string LoadAverage() {
 
 std::vector<int> ParseList(const std::string& text) {
   std::vector<int> values;
-  std::stringstream list(text);
-  std::string item;
-  while (std::getline(list, item, ',')) {
-    if (!item.empty()) values.push_back(std::stoi(item));
-  }
+  for (const std::string& item : sdmvs::text::SplitList(text)) values.push_back(std::stoi(item));
   return values;
 }
 

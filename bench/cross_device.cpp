@@ -42,19 +42,21 @@
 #include <vector>
 
 #include "cl/context.h"
-#include "mvs/pass_inputs.h"
-#include "mvs/patch_match_kernels.h"
-#include "mvs/problem_packing.h"
+#include "mvs/depth/pass_inputs.h"
+#include "mvs/depth/patch_match_kernels.h"
+#include "mvs/depth/problem_packing.h"
 #include "mvs/reference/patch_match_reference.h"
-#include "mvs/step_agreement.h"
+#include "mvs/depth/step_agreement.h"
 #include "sdmvs/cl/devices.h"
 #include "sdmvs/core/error.h"
 #include "sdmvs/eval/depth_agreement.h"
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/io/workspace.h"
-#include "sdmvs/mvs/depth_stage.h"
-#include "sdmvs/mvs/fusion.h"
+#include "sdmvs/mvs/depth/depth_stage.h"
+#include "sdmvs/mvs/depth/full_method.h"
+#include "sdmvs/mvs/fusion/fusion.h"
 #include "sdmvs/synth/synthetic_scene.h"
+#include "util/text_parse.h"
 
 namespace fs = std::filesystem;
 using sdmvs::PatchMatchOptions;
@@ -83,33 +85,13 @@ struct Settings {
   bool keep = false;
 };
 
-std::vector<std::string> Split(const std::string& text) {
-  std::vector<std::string> items;
-  std::stringstream list(text);
-  std::string item;
-  while (std::getline(list, item, ',')) {
-    if (!item.empty()) items.push_back(item);
-  }
-  return items;
-}
-
 double Since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 PatchMatchOptions ConfigOptions(const std::string& name) {
-  PatchMatchOptions o;  // the defaults: 3 photometric sweeps, 2 geometric passes of 2
-  if (name == "defaults") return o;
-  if (name == "sd-mvs") {
-    o.cost_patch = "deformed";
-    o.cost_scales = 3;
-    o.propagation = "deformed";
-    o.prop_scales = 3;
-    o.refine = "spherical";
-    o.em = "on";
-    o.weight_pc = 0.2f;
-    return o;
-  }
+  if (name == "defaults") return PatchMatchOptions();  // 3 photometric sweeps, 2 geometric passes of 2
+  if (name == "sd-mvs") return sdmvs::FullSdMvsOptions();
   throw sdmvs::Error("--configs '" + name + "': allowed values are defaults, sd-mvs");
 }
 
@@ -240,7 +222,7 @@ int Run(int argc, char** argv) {
     for (const sdmvs::DeviceInfo& d : sdmvs::ListDevices()) devices.push_back(d.Id());
     devices.push_back(sdmvs::reference::kReferenceDeviceName);
   } else {
-    devices = Split(s.devices);
+    devices = sdmvs::text::SplitList(s.devices);
   }
   sdmvs::Require(devices.size() >= 2, "--devices '" + s.devices + "': needs two or more devices to compare");
   for (const std::string& d : devices) std::printf("device %s\n", sdmvs::DescribeDepthDevice(d).c_str());
@@ -254,7 +236,7 @@ int Run(int argc, char** argv) {
   bool all_pass = true;
   StepFactory factory;
   std::vector<std::string> summary;
-  for (const std::string& scene : Split(s.scenes)) {
+  for (const std::string& scene : sdmvs::text::SplitList(s.scenes)) {
     sdmvs::Workspace base;
     if (scene == "synthetic") {
       sdmvs::SynthOptions synth;
@@ -278,7 +260,7 @@ int Run(int argc, char** argv) {
       throw sdmvs::Error("--scenes '" + scene + "': allowed values are synthetic, temple");
     }
     const sdmvs::Camera& c0 = base.model.views[0].camera;
-    for (const std::string& config : Split(s.configs)) {
+    for (const std::string& config : sdmvs::text::SplitList(s.configs)) {
       const PatchMatchOptions options = ConfigOptions(config);
       std::vector<DeviceRun> runs;
       std::vector<std::pair<std::string, uint64_t>> specs;

@@ -1,12 +1,13 @@
 // Helpers shared by the tests: where the shared real data is, temporary folders, and the
 // OpenCL devices every kernel test runs on (SDMVS_DEVICES=all => every device present).
 #pragma once
+#include <map>
 #include <string>
 #include <vector>
 
 #include "sdmvs/cl/devices.h"
 #include "sdmvs/core/model.h"
-#include "sdmvs/mvs/depth_stage.h"
+#include "sdmvs/mvs/depth/depth_stage.h"
 
 namespace sdmvs::test {
 
@@ -17,6 +18,9 @@ std::string TempDir();
 // Devices to run kernel tests on: all with SDMVS_DEVICES=all, else the auto choice; empty
 // (and tests skip) when there is no OpenCL platform.
 std::vector<DeviceInfo> TestDevices();
+// tests/kernels/cl/*.cl (thin kernels exposing single building blocks), embedded at build
+// time; pass it to ClContext::Program beside the library's files.
+const std::map<std::string, std::string>& TestKernelSources();
 // Path of a built executable (sdmvs, sdmvs-synth) in the build tree.
 std::string BinaryPath(const std::string& name);
 // Runs a shell command, returns its exit status; stdout+stderr captured into *output.

@@ -277,17 +277,27 @@ void ClContext::Fail(const cl::Error& e, const std::string& what) const {
 }
 
 cl::Program& ClContext::Program(const std::vector<std::string>& files, const std::string& options) {
+  return Program(files, options, KernelSources());
+}
+
+cl::Program& ClContext::Program(const std::vector<std::string>& files, const std::string& options,
+                                const KernelSources& more) {
   Require(!files.empty(), "building kernels: no kernel file given");
-  const auto& sources = EmbeddedKernelSources();
+  const KernelSources& sources = EmbeddedKernelSources();
   std::string source, names, map_key = "files:";
   for (const std::string& file : files) {
-    const auto it = sources.find(file);
-    if (it == sources.end()) {
+    const auto in_more = more.find(file);
+    const auto in_library = sources.find(file);
+    const std::string* text = in_more != more.end() ? &in_more->second
+                              : in_library != sources.end() ? &in_library->second
+                                                            : nullptr;
+    if (text == nullptr) {
       std::string known;
       for (const auto& entry : sources) known += (known.empty() ? "" : ", ") + entry.first;
+      for (const auto& entry : more) known += ", " + entry.first;
       throw Error("kernel file '" + file + "' is not embedded in this build (known: " + known + ")");
     }
-    source += "#line 1 \"" + file + "\"\n" + it->second;
+    source += "#line 1 \"" + file + "\"\n" + *text;
     if (source.back() != '\n') source += '\n';
     names += (names.empty() ? "" : ", ") + file;
     map_key += file + "\n";

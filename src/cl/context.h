@@ -25,8 +25,11 @@
 
 namespace sdmvs::ocl {
 
-// Map from kernel file name ("common.cl") to its text; generated at build time.
-const std::map<std::string, std::string>& EmbeddedKernelSources();
+// Kernel file name ("common.cl") -> its text.
+using KernelSources = std::map<std::string, std::string>;
+
+// The library's kernels/*.cl, generated at build time (cmake/EmbedKernels.cmake).
+const KernelSources& EmbeddedKernelSources();
 
 // Readable name of an OpenCL error code, e.g. "CL_OUT_OF_RESOURCES (-5)".
 std::string ErrorName(cl_int code);
@@ -58,6 +61,10 @@ class ClContext {
   // holding the whole build log. Each file is preceded
   // by `#line 1 "<file>"`, so build logs name the file and line.
   cl::Program& Program(const std::vector<std::string>& files, const std::string& options);
+  // The same with kernel files of a benchmark or a test beside the library's: a name is
+  // looked up in `more` first, then among the embedded kernels.
+  cl::Program& Program(const std::vector<std::string>& files, const std::string& options,
+                       const KernelSources& more);
 
   // Program from literal source text (tests and self-checks); same caching and errors.
   cl::Program& ProgramFromSource(const std::string& source, const std::string& options);

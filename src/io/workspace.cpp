@@ -13,7 +13,7 @@
 #include "sdmvs/io/middlebury.h"
 #include "sdmvs/io/mvsnet.h"
 #include "sdmvs/io/region_of_interest.h"
-#include "sdmvs/mvs/view_selection.h"
+#include "sdmvs/io/view_selection.h"
 
 namespace fs = std::filesystem;
 
@@ -174,20 +174,10 @@ void WorkspaceOptions::Check() const {
 }
 
 void WorkspaceOptions::Print() const {
-  std::cout << "WorkspaceOptions:\n"
-            << "  input_format = " << input_format << "\n"
-            << "  image_path = " << image_path << "\n"
-            << "  sparse_path = " << sparse_path << "\n"
-            << "  output_path = " << output_path << "\n"
-            << "  max_src_images = " << max_src_images << "\n"
-            << "  min_triangulation_angle = " << min_triangulation_angle << "\n"
-            << "  depth_min = " << depth_min << "\n"
-            << "  depth_max = " << depth_max << "\n"
-            << "  bbox = " << bbox << "\n"
-            << "  roi = " << roi << "\n"
-            << "  roi_margin = " << roi_margin << "\n"
-            << "  support_plane = " << support_plane << "\n"
-            << "  max_image_size = " << max_image_size << "\n";
+  std::cout << "[general]\n";
+  VisitWorkspaceOptions(*this, [](const char* name, const auto& value, const char*) {
+    std::cout << "  " << name << " = " << value << "\n";
+  });
 }
 
 std::string Workspace::DepthMapPath(int view, const std::string& kind) const {

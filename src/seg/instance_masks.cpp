@@ -18,8 +18,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc.hpp>
 
-#include "mvs/reference/boundary_reference.h"
 #include "sdmvs/core/error.h"
+#include "sdmvs/seg/boundary_distances.h"
 #include "sdmvs/core/image.h"
 
 namespace sdmvs {
@@ -165,7 +165,7 @@ void DissolveThinSegments(LabelMap* map, const cv::Mat& colours, int max_width) 
   const int w = map->width, h = map->height;
   const size_t n = map->labels.size();
   std::vector<uint8_t> distances(4 * n);
-  reference::BoundaryDistances(map->labels.data(), w, h, distances.data());
+  BoundaryDistances(map->labels.data(), w, h, distances.data());
   std::vector<int> area(kMaxLabels + 1, 0), thin(kMaxLabels + 1, 0);
   for (size_t i = 0; i < n; ++i) {
     const int run_x = distances[4 * i] + distances[4 * i + 1] + 1;

@@ -1,6 +1,7 @@
 // Strict parsing of whitespace-separated text records (internal): a token must be consumed
 // completely by the number parser, so "1.5x" or "" is an error rather than a silent 1.5 or 0.
 #pragma once
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -31,6 +32,20 @@ inline std::string Trim(const std::string& s) {
   if (b == std::string::npos) return "";
   const size_t e = s.find_last_not_of(ws);
   return s.substr(b, e - b + 1);
+}
+
+// The items of a comma-separated list, as std::getline with ',' reads them: "a,b,,c," -> a, b,
+// c (with keep_empty: a, b, "", c; a last comma ends the list either way).
+inline std::vector<std::string> SplitList(const std::string& text, bool keep_empty = false) {
+  std::vector<std::string> items;
+  size_t start = 0;
+  while (start < text.size()) {
+    const size_t comma = std::min(text.find(',', start), text.size());
+    std::string item = text.substr(start, comma - start);
+    if (keep_empty || !item.empty()) items.push_back(std::move(item));
+    start = comma + 1;
+  }
+  return items;
 }
 
 inline bool ParseDouble(const std::string& token, double* value) {

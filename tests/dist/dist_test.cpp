@@ -33,8 +33,8 @@
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/io/ply.h"
 #include "sdmvs/io/workspace.h"
-#include "sdmvs/mvs/fusion.h"
-#include "sdmvs/mvs/fusion_candidates.h"
+#include "sdmvs/mvs/fusion/fusion.h"
+#include "sdmvs/mvs/fusion/fusion_candidates.h"
 #include "test_support.h"
 
 extern char** environ;

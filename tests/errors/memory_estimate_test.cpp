@@ -10,9 +10,9 @@
 
 #include "child_process.h"
 #include "sdmvs/io/workspace.h"
-#include "sdmvs/mvs/depth_stage.h"
-#include "sdmvs/mvs/fusion.h"
-#include "sdmvs/mvs/patch_match.h"
+#include "sdmvs/mvs/depth/depth_stage.h"
+#include "sdmvs/mvs/fusion/fusion.h"
+#include "sdmvs/mvs/depth/patch_match.h"
 #include "sdmvs/synth/synthetic_scene.h"
 #include "test_support.h"
 

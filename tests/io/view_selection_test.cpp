@@ -1,6 +1,6 @@
 // View selection: MVSNet pair scores against hand-computed angles, ranking, pair lists,
 // the nearest-centre fallback and percentile depth ranges.
-#include "sdmvs/mvs/view_selection.h"
+#include "sdmvs/io/view_selection.h"
 
 #include <gtest/gtest.h>
 

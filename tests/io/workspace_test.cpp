@@ -11,7 +11,7 @@
 #include "sdmvs/core/error.h"
 #include "sdmvs/io/colmap_model.h"
 #include "sdmvs/io/middlebury.h"
-#include "sdmvs/mvs/view_selection.h"
+#include "sdmvs/io/view_selection.h"
 #include "test_support.h"
 
 namespace fs = std::filesystem;

@@ -8,7 +8,7 @@
 #include <random>
 
 #include "cl/context.h"
-#include "mvs/patch_match_programs.h"
+#include "mvs/depth/patch_match_programs.h"
 #include "mvs/reference/domain_reference.h"
 #include "test_support.h"
 

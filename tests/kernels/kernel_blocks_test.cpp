@@ -16,13 +16,13 @@
 #include <Eigen/Geometry>
 
 #include "cl/context.h"
-#include "mvs/pyramid.h"
+#include "mvs/depth/pyramid.h"
 #include "mvs/reference/cost_reference.h"
 #include "mvs/reference/geometry_reference.h"
 #include "mvs/reference/math_reference.h"
 #include "mvs/reference/rng_reference.h"
 #include "mvs/reference/view_selection_reference.h"
-#include "mvs/source_params.h"
+#include "mvs/depth/source_params.h"
 #include "test_support.h"
 
 namespace sdmvs {
@@ -97,7 +97,7 @@ class KernelBlocks : public ::testing::TestWithParam<int> {
 TEST(KernelBlocks, PhiloxAndStreamsAreBitExact) {
   for (const DeviceInfo& device : test::TestDevices()) {
     ocl::ClContext ctx(device);
-    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Program& program = ctx.Program(kFiles, Options(), test::TestKernelSources());
     std::vector<cl_uint4> counters(64);
     for (int i = 0; i < 64; ++i) {
       counters[i] = {{static_cast<cl_uint>(i * 7919u), 0xFFFFFFFFu - i, static_cast<cl_uint>(i << 16), 12345u}};
@@ -158,7 +158,7 @@ TEST(KernelBlocks, PortableExpOnEightLanesIsTheScalarOne) {
   const int items = static_cast<int>(x.size()) / 8;
   for (const DeviceInfo& device : test::TestDevices()) {
     ocl::ClContext ctx(device);
-    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Program& program = ctx.Program(kFiles, Options(), test::TestKernelSources());
     cl::Buffer d_x = Upload(ctx, x);
     cl::Buffer out8(ctx.context(), CL_MEM_WRITE_ONLY, x.size() * sizeof(float));
     cl::Buffer out1(ctx.context(), CL_MEM_WRITE_ONLY, x.size() * sizeof(float));
@@ -218,7 +218,7 @@ TEST(KernelBlocks, HomographyDepthAndBilinearMatchTwinAndDoublePrecision) {
   const std::vector<float> image = TexturedImage(64, 48, 9);
   for (const DeviceInfo& device : test::TestDevices()) {
     ocl::ClContext ctx(device);
-    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Program& program = ctx.Program(kFiles, Options(), test::TestKernelSources());
     cl::Buffer d_params = Upload(ctx, std::vector<float>(params.begin(), params.end()));
     cl::Buffer d_planes = Upload(ctx, planes);
     cl::Buffer d_uv = Upload(ctx, uvs);
@@ -393,7 +393,7 @@ TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
     int max_cost_count = 0, geom_capped = 0, stretched = 0, kept_square = 0, one_level = 0;
     for (const DeviceInfo& device : test::TestDevices()) {
       ocl::ClContext ctx(device);
-      cl::Program& program = ctx.Program(kFiles, options);
+      cl::Program& program = ctx.Program(kFiles, options, test::TestKernelSources());
       cl::Buffer d_images = Upload(ctx, images);
       cl::Buffer d_params = Upload(ctx, std::vector<float>(params.begin(), params.end()));
       cl::Buffer d_info = Upload(ctx, info);
@@ -546,7 +546,7 @@ TEST(KernelBlocks, ViewWeightsMatchTwinExactly) {
   for (int k = 0; k < kSources; ++k) priors[k] = 0.0f;  // item 0: no prior at all => sum 0
   for (const DeviceInfo& device : test::TestDevices()) {
     ocl::ClContext ctx(device);
-    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Program& program = ctx.Program(kFiles, Options(), test::TestKernelSources());
     cl::Buffer d_costs = Upload(ctx, costs);
     cl::Buffer d_priors = Upload(ctx, priors);
     cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, n * (kSources + 1) * sizeof(float));
@@ -596,7 +596,7 @@ TEST(KernelBlocks, RandomAndPerturbedNormalsMatchTwin) {
   const float max_angle = 0.02f * 3.14159265f;
   for (const DeviceInfo& device : test::TestDevices()) {
     ocl::ClContext ctx(device);
-    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Program& program = ctx.Program(kFiles, Options(), test::TestKernelSources());
     cl::Buffer d_uv = Upload(ctx, uvs);
     cl::Buffer d_n = Upload(ctx, normals);
     cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, n * 6 * sizeof(float));
@@ -646,7 +646,7 @@ TEST(KernelBlocks, MedianFilterMatchesTwin) {
   }
   for (const DeviceInfo& device : test::TestDevices()) {
     ocl::ClContext ctx(device);
-    cl::Program& program = ctx.Program(kFiles, Options());
+    cl::Program& program = ctx.Program(kFiles, Options(), test::TestKernelSources());
     cl::Buffer d_planes(ctx.context(), CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, planes.size() * sizeof(cl_float4), planes.data());
     cl::Buffer d_costs = Upload(ctx, costs);
     cl::Kernel k = ctx.Kernel(program, "CheckerboardMedianFilter");

@@ -12,7 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "sdmvs/core/error.h"
-#include "sdmvs/mvs/patch_match.h"
+#include "sdmvs/mvs/depth/patch_match.h"
 #include "test_support.h"
 
 namespace sdmvs {

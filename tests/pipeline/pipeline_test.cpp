@@ -17,10 +17,10 @@
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/io/ply.h"
 #include "sdmvs/io/workspace.h"
-#include "sdmvs/mvs/depth_stage.h"
-#include "sdmvs/mvs/fusion.h"
+#include "sdmvs/mvs/depth/depth_stage.h"
+#include "sdmvs/mvs/fusion/fusion.h"
 #include "sdmvs/synth/synthetic_scene.h"
-#include "mvs/pass_inputs.h"
+#include "mvs/depth/pass_inputs.h"
 #include "test_support.h"
 
 namespace fs = std::filesystem;

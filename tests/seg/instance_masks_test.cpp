@@ -17,8 +17,8 @@
 
 #include "sdmvs/core/error.h"
 #include "sdmvs/io/workspace.h"
-#include "sdmvs/mvs/depth_stage.h"
-#include "sdmvs/mvs/full_method.h"
+#include "sdmvs/mvs/depth/depth_stage.h"
+#include "sdmvs/mvs/depth/full_method.h"
 #include "sdmvs/seg/instance_masks.h"
 #include "test_support.h"
 

@@ -12,8 +12,8 @@
 
 #include "sdmvs/eval/depth_agreement.h"
 #include "sdmvs/io/dense_map_io.h"
-#include "sdmvs/mvs/depth_stage.h"
-#include "sdmvs/mvs/fusion.h"
+#include "sdmvs/mvs/depth/depth_stage.h"
+#include "sdmvs/mvs/fusion/fusion.h"
 #include "test_support.h"
 #include "xdev_scene.h"
 

@@ -30,14 +30,14 @@
 #include <set>
 
 #include "cl/context.h"
-#include "mvs/pass_inputs.h"
-#include "mvs/patch_match_kernels.h"
-#include "mvs/problem_packing.h"
+#include "mvs/depth/pass_inputs.h"
+#include "mvs/depth/patch_match_kernels.h"
+#include "mvs/depth/problem_packing.h"
 #include "mvs/reference/patch_match_reference.h"
 #include "mvs/reference/problem_reference.h"
 #include "mvs/reference/update_reference.h"
-#include "mvs/step_agreement.h"
-#include "sdmvs/mvs/depth_stage.h"
+#include "mvs/depth/step_agreement.h"
+#include "sdmvs/mvs/depth/depth_stage.h"
 #include "test_support.h"
 #include "xdev_scene.h"
 

@@ -7,7 +7,8 @@
 #include <vector>
 
 #include "sdmvs/io/workspace.h"
-#include "sdmvs/mvs/patch_match_options.h"
+#include "sdmvs/mvs/depth/full_method.h"
+#include "sdmvs/mvs/depth/patch_match_options.h"
 #include "sdmvs/synth/synthetic_scene.h"
 
 namespace sdmvs::test {
@@ -37,8 +38,8 @@ inline PatchMatchOptions FastOptions() {
 }
 
 // FastOptions with every pixel matched and searched: min_texture 0 (only exactly flat windows
-// are unmatched) and skip_unmatched false, the defaults before session 22, so the kernels' path
-// that propagates and refines unmatched pixels stays compared with the twin.
+// are unmatched) and skip_unmatched false, so the kernels' path that propagates and refines
+// unmatched pixels stays compared with the twin.
 inline PatchMatchOptions UnskippedOptions() {
   PatchMatchOptions o = FastOptions();
   o.min_texture = 0.0f;
@@ -46,24 +47,17 @@ inline PatchMatchOptions UnskippedOptions() {
   return o;
 }
 
-// The full SD-MVS configuration: deformed patch (only where the square one crosses an
-// instance boundary) over 3 scales (the coarse ones only for windows flatter than 4 gray
-// levels), deformed propagation over 3 scales, spherical refinement, EM on, w_pc 0.2, flat
-// pixels left alone by the update (the defaults' min_texture and skip_unmatched); the
-// geometric passes with the baseline's matching parts (the step-agreement tests call the
-// kernels with these options directly, so the deformed geometric steps stay covered there).
+// The full SD-MVS method (FullSdMvsOptions, the one definition) on FastOptions' schedule and
+// seed, with its matching cost over 3 levels instead of 1, so that the kernels' multi-scale
+// deformed cost (level-l windows deformed by level-l boundaries) stays compared with the twin.
 inline PatchMatchOptions SdMvsOptions() {
-  PatchMatchOptions o = FastOptions();
-  o.cost_patch = "deformed";
-  o.deformed_where = "crossing";
-  o.multiscale_max_texture = 4.0f;
+  const PatchMatchOptions fast = FastOptions();
+  PatchMatchOptions o = FullSdMvsOptions();
+  o.num_iterations = fast.num_iterations;
+  o.num_geom_passes = fast.num_geom_passes;
+  o.num_geom_iterations = fast.num_geom_iterations;
+  o.seed = fast.seed;
   o.cost_scales = 3;
-  o.propagation = "deformed";
-  o.prop_scales = 3;
-  o.refine = "spherical";
-  o.em = "on";
-  o.weight_pc = 0.2f;
-  o.geom_parts = "baseline";
   return o;
 }
 

@@ -37,6 +37,34 @@ struct WorkspaceOptions {
   void Print() const;   // to stdout, one "  name = value" line per field
 };
 
+// Calls visit(name, field, help) for every field, in declaration order: the CLI flags
+// (--<name>), the [general] INI keys and the run report come from this one list. Options is
+// WorkspaceOptions or const WorkspaceOptions.
+template <typename Options, typename Visitor>
+void VisitWorkspaceOptions(Options& o, Visitor&& visit) {
+  visit("input_format", o.input_format, "auto | colmap | mvsnet | middlebury");
+  visit("image_path", o.image_path, "images folder (default <workspace>/images)");
+  visit("sparse_path", o.sparse_path,
+        "sparse model folder (default <workspace>/sparse or sparse/0); middlebury: the *_par.txt");
+  visit("output_path", o.output_path, "where stereo/ and fused.ply go (default: the workspace)");
+  visit("max_image_size", o.max_image_size, "pixels, longest image side; 0 = full resolution");
+  visit("max_src_images", o.max_src_images, "source views per reference view, 1..32");
+  visit("min_triangulation_angle", o.min_triangulation_angle,
+        "degrees: shared sparse points below it do not count for view selection");
+  visit("depth_min", o.depth_min, "scene units; 0 = from sparse points / cams");
+  visit("depth_max", o.depth_max, "scene units; 0 = from sparse points / cams");
+  visit("bbox", o.bbox,
+        "region of interest xmin,ymin,zmin,xmax,ymax,zmax: depth ranges from its corners, fused "
+        "points outside it dropped");
+  visit("roi", o.roi,
+        "without --bbox: sparse (fusion keeps points inside the sparse points' box, outermost "
+        "0.5 % per axis cut, grown by --roi_margin per side) | none (keep every fused point)");
+  visit("roi_margin", o.roi_margin, "--roi sparse: growth per side, fraction of the box's extent");
+  visit("support_plane", o.support_plane,
+        "with a region of interest: auto (fusion removes the plane the object stands on when the "
+        "cameras surround it) | remove (for any capture) | keep");
+}
+
 struct Workspace {
   std::string root;               // the workspace folder as given
   std::string output_root;        // where stereo/ and fused.ply go

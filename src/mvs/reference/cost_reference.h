@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "mvs/pyramid.h"
+#include "mvs/depth/pyramid.h"
 #include "mvs/reference/geometry_reference.h"
 
 namespace sdmvs::reference {

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "mvs/patch_match_steps.h"
+#include "mvs/depth/patch_match_steps.h"
 #include "mvs/reference/domain_reference.h"
 #include "mvs/reference/init_reference.h"
 #include "mvs/reference/problem_reference.h"

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <limits>
 
-#include "mvs/reference/boundary_reference.h"
 #include "mvs/reference/math_reference.h"
-#include "mvs/source_params.h"
+#include "sdmvs/seg/boundary_distances.h"
+#include "mvs/depth/source_params.h"
 
 namespace sdmvs::reference {
 

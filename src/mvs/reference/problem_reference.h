@@ -8,11 +8,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "mvs/problem_packing.h"
-#include "mvs/pyramid.h"
+#include "mvs/depth/problem_packing.h"
+#include "mvs/depth/pyramid.h"
 #include "mvs/reference/cost_reference.h"
 #include "mvs/reference/geometry_reference.h"
-#include "sdmvs/mvs/patch_match_options.h"
+#include "sdmvs/mvs/depth/patch_match_options.h"
 
 namespace sdmvs::reference {
 

@@ -1,0 +1,515 @@
+// The subcommands as library calls: banner, workspace, stage, summary line, report.
+#include "sdmvs/pipeline/commands.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "pipeline/run_report.h"
+#include "sdmvs/core/error.h"
+#include "sdmvs/eval/depth_eval.h"
+#include "sdmvs/util/atomic_file.h"
+#include "sdmvs/util/byte_size.h"
+#include "util/text_parse.h"
+
+namespace sdmvs {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string Seconds(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.2f s", seconds);
+  return text;
+}
+
+bool CoversAllViews(const DepthStageOptions& stage, size_t num_views) {
+  return stage.view_begin == 0 &&
+         (stage.view_end < 0 || stage.view_end >= static_cast<int>(num_views));
+}
+
+void CheckViewRange(const DepthStageOptions& stage, size_t num_views) {
+  const int n = static_cast<int>(num_views);
+  if (stage.view_begin >= n || stage.view_end > n) {
+    throw UsageError("--views " + std::to_string(stage.view_begin) + ":" +
+                     (stage.view_end < 0 ? std::string() : std::to_string(stage.view_end)) +
+                     ": the workspace has " + std::to_string(n) + " views (0:" +
+                     std::to_string(n) + ")");
+  }
+}
+
+// The start banner; picks the depth device (`*device` is what the report names).
+void PrintBanner(const ReconstructionOptions& s, bool depth, bool fusion, const Cluster& cluster,
+                 DeviceInfo* device, std::string* device_line) {
+  if (depth) {
+    const std::string spec = DeviceSpecForRank(s.stage.device, cluster.local_rank());
+    *device = SelectDepthDevice(spec);
+    *device_line = IsReferenceDevice(spec) ? DescribeDepthDevice(spec) : device->Describe();
+  }
+  if (s.quiet) return;
+  std::cout << "sdmvs " << SDMVS_VERSION << "\n";
+  if (depth) std::cout << "device: " << *device_line << "\n";
+  if (cluster.size() > 1) {
+    std::cout << "MPI: " << cluster.size() << " ranks (rank 0 on " << cluster.host()
+              << "; the report lists every rank's device)\n";
+  }
+  // The options as INI sections, so that the banner can be pasted into a --config file.
+  std::cout << "[general]\n";
+  if (depth) std::cout << "  method = " << s.method << "\n  preset = " << s.preset << "\n";
+  if (depth) s.stage.Print();
+  VisitWorkspaceOptions(s.workspace_options, [](const char* name, const auto& value, const char*) {
+    std::cout << "  " << name << " = " << value << "\n";
+  });
+  if (depth) s.patch_match.Print();
+  if (fusion) s.fusion.Print();
+  std::cout << std::flush;
+}
+
+// The output root without loading the model: --output_path or the workspace.
+std::string OutputRoot(const ReconstructionOptions& s) {
+  return s.workspace_options.output_path.empty() ? s.workspace : s.workspace_options.output_path;
+}
+
+std::string InRoot(const std::string& root, const char* name) {
+  return (std::filesystem::path(root) / name).string();
+}
+
+// Resume: true when `output` exists and is not older than `input`.
+bool UpToDate(const std::string& output, const std::string& input) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(output, ec)) return false;
+  const auto out_time = std::filesystem::last_write_time(output, ec);
+  if (ec) return false;
+  const auto in_time = std::filesystem::last_write_time(input, ec);
+  return !ec && out_time >= in_time;
+}
+
+// Where fusion crops, for the banner: the box, and where it came from.
+std::string DescribeRoi(const Workspace& workspace, const WorkspaceOptions& options) {
+  if (!workspace.has_roi) {
+    return options.roi == "none" ? std::string("none (--roi none: fused points are not cropped)")
+                                 : "none (fused points are not cropped: " +
+                                       std::to_string(workspace.roi_points) +
+                                       " sparse points are too few for --roi sparse)";
+  }
+  std::ostringstream out;
+  out << std::setprecision(6) << "fused points kept inside " << workspace.roi_min.x() << ","
+      << workspace.roi_min.y() << "," << workspace.roi_min.z() << "," << workspace.roi_max.x()
+      << "," << workspace.roi_max.y() << "," << workspace.roi_max.z();
+  if (workspace.roi_source == "sparse") {
+    out << " (from " << workspace.roi_points << " sparse points; --roi none keeps all)";
+  } else {
+    out << " (--bbox)";
+  }
+  return out.str();
+}
+
+Workspace LoadAndDescribe(const ReconstructionOptions& s) {
+  const auto start = Clock::now();
+  Workspace workspace = LoadWorkspace(s.workspace, s.workspace_options);
+  if (!s.quiet) {
+    std::cout << "workspace: " << workspace.root << " (" << workspace.format << ", "
+              << workspace.model.views.size() << " views, " << workspace.model.points.size()
+              << " sparse points), loaded in " << Seconds(SecondsSince(start)) << "\n"
+              << "output: " << workspace.output_root << "\n"
+              << "roi: " << DescribeRoi(workspace, s.workspace_options) << "\n"
+              << std::flush;
+  }
+  return workspace;
+}
+
+// Flushed: whoever watches the log (or a test) knows that the depth stage is over.
+void PrintDepthReport(const DepthStageReport& report) {
+  std::cout << "depth: " << report.views_computed << " view passes computed, "
+            << report.views_skipped << " skipped (outputs exist) in " << Seconds(report.seconds);
+  if (report.ranks > 1) std::cout << " on " << report.ranks << " ranks";
+  std::cout << std::endl;
+}
+
+// The memory estimate, after the workspace is loaded and before any work (part of the banner).
+void PrintMemoryEstimate(const ReconstructionOptions& s, const DeviceInfo& device,
+                         const Workspace& workspace, bool depth, bool fusion) {
+  if (s.quiet) return;
+  if (depth && s.patch_match.photometric_scale == "auto") {
+    std::cout << "schedule: --PatchMatch.photometric_scale auto = "
+              << ResolvePhotometricScale(workspace.model, s.patch_match).photometric_scale
+              << " (2 when the largest working image has >= 1 megapixel and num_geom_passes >= 2)\n";
+  }
+  if (depth) {
+    const DepthStageMemory memory =
+        EstimateDepthStageMemory(workspace, s.patch_match, s.stage, s.stage.DeviceBudget(device));
+    std::cout << "memory: " << memory.Describe();
+    if (memory.passes > 0) {
+      std::cout << "; device limit " << FormatBytes(s.stage.DeviceMemoryLimit(device))
+                << (s.stage.max_device_memory == "auto"
+                        ? std::string(" (its global memory; see --max_device_memory)")
+                        : " (--max_device_memory " + s.stage.max_device_memory + ")");
+    }
+    std::cout << "\n";
+  }
+  if (fusion) {
+    std::cout << "memory: fusion host up to "
+              << FormatBytes(EstimateFusionHostBytes(workspace, s.fusion)) << "\n";
+  }
+  std::cout << std::flush;
+}
+
+// Fusion across the ranks when there are several (same bytes), else the one-pass path, which
+// is faster in one process (no candidate files).
+FusionReport Fuse(const Workspace& workspace, const ReconstructionOptions& s, Cluster& cluster) {
+  return cluster.size() > 1 ? RunFusion(workspace, s.fusion, s.stage.overwrite, cluster)
+                            : RunFusion(workspace, s.fusion, s.stage.overwrite);
+}
+
+void PrintFusionReport(const FusionReport& report) {
+  if (report.support_plane_tested) {
+    const SupportPlane& sp = report.support_plane;
+    std::ostringstream line;
+    line << std::setprecision(4);
+    if (sp.removed) {
+      line << "support plane: removed " << sp.removed_points << " points on or under the plane ("
+           << sp.normal.x() << "," << sp.normal.y() << "," << sp.normal.z() << ") . X = " << sp.offset
+           << " (up to " << sp.distance << " above it, " << sp.removal_distance
+           << " under the object; --support_plane keep keeps them)";
+    } else {
+      line << "support plane: none removed (" << sp.reason << ")";
+    }
+    std::cout << line.str() << "\n";
+  }
+  std::cout << "fused.ply: " << report.path << " (" << report.num_points << " points";
+  if (report.seconds > 0) std::cout << ", fused in " << Seconds(report.seconds);
+  std::cout << ")\n";
+}
+
+// The banner, the workspace and the --views check, on every rank: they fail alike everywhere
+// (a missing file, a bad option), and then the job ends with one message.
+Workspace Prepare(const ReconstructionOptions& s, Cluster& cluster, bool depth, bool fusion,
+                  DeviceInfo* device) {
+  Workspace workspace;
+  RunOnEveryRank(cluster, [&] {
+    std::string device_line;
+    PrintBanner(s, depth, fusion, cluster, device, &device_line);
+    workspace = LoadAndDescribe(s);
+    if (depth) CheckViewRange(s.stage, workspace.model.views.size());
+    const size_t n = workspace.model.views.size();
+    PrintMemoryEstimate(s, *device, workspace, depth,
+                        fusion && (!depth || CoversAllViews(s.stage, n)));
+  });
+  return workspace;
+}
+
+// Rank 0's end of `run`: the fusion summary, cleanup, meshing and the report.
+int FinishRun(const ReconstructionOptions& s, const std::vector<std::string>& command,
+              const Workspace& workspace, const DepthStageReport& depth, const FusionReport* fused,
+              double load_seconds, Clock::time_point start) {
+  nlohmann::json report;
+  report["version"] = SDMVS_VERSION;
+  report["command"] = command;
+  report["workspace"] = workspace.root;
+  report["format"] = workspace.format;
+  report["views"] = workspace.model.views.size();
+  report["device"] = depth.device;
+  report["ranks"] = depth.rank_devices;
+  if (!depth.deformed_offset.empty()) report["deformed_offset"] = depth.deformed_offset;
+  report["photometric_scale"] = depth.photometric_scale;
+  report["roi"]["source"] = workspace.has_roi ? workspace.roi_source : std::string("none");
+  if (workspace.has_roi) {
+    report["roi"]["min"] = {workspace.roi_min.x(), workspace.roi_min.y(), workspace.roi_min.z()};
+    report["roi"]["max"] = {workspace.roi_max.x(), workspace.roi_max.y(), workspace.roi_max.z()};
+  }
+  report["options"] = ReconstructionOptionsJson(s);
+  report["seconds"]["load"] = load_seconds;
+  report["seconds"]["depth"] = depth.seconds;
+  report["depth"] = DepthStageJson(depth);
+
+  if (fused != nullptr) {
+    const FusionReport& fusion = *fused;
+    PrintFusionReport(fusion);
+    report["seconds"]["fusion"] = fusion.seconds;
+    report["estimated_fusion_host_bytes"] = EstimateFusionHostBytes(workspace, s.fusion);
+    report["points"] = fusion.num_points;
+    if (fusion.support_plane_tested) {
+      report["roi"]["support_plane"] = SupportPlaneJson(fusion.support_plane);
+    }
+    report["fused_path"] = fusion.path;
+    // Clean and mesh; an output newer than its input is kept unless --overwrite.
+    std::string surface_input = fusion.path;
+    if (s.run_clean) {
+      const std::string cleaned = InRoot(workspace.output_root, "cleaned.ply");
+      if (!s.stage.overwrite && UpToDate(cleaned, fusion.path)) {
+        std::cout << "cleanup: skipped, " << cleaned << " is up to date\n";
+      } else {
+        const CleanupReport cleanup = RunCleanup(fusion.path, cleaned, s.cleanup);
+        report["seconds"]["clean"] = cleanup.seconds;
+        report["cleanup"] = CleanupJson(cleanup);
+      }
+      report["cleaned_path"] = cleaned;
+      surface_input = cleaned;
+    }
+    if (s.run_mesh) {
+      const std::string mesh_path = InRoot(workspace.output_root, "mesh.ply");
+      if (!s.stage.overwrite && UpToDate(mesh_path, surface_input)) {
+        std::cout << "mesh: skipped, " << mesh_path << " is up to date\n";
+      } else {
+        const MeshReport mesh = RunMeshing(surface_input, mesh_path, s.mesh);
+        report["seconds"]["mesh"] = mesh.seconds;
+        report["mesh"] = MeshJson(mesh);
+      }
+      report["mesh_path"] = mesh_path;
+    }
+  } else {
+    std::cout << "fusion: skipped, --views " << s.views << " covers only part of the "
+              << workspace.model.views.size()
+              << " views; run 'sdmvs fuse' when every shard is done\n";
+    report["points"] = nullptr;
+  }
+  const double total = SecondsSince(start);
+  report["seconds"]["total"] = total;
+  const std::string report_path =
+      (std::filesystem::path(workspace.output_root) / "sdmvs-report.json").string();
+  WriteFileAtomically(report_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; });
+  std::cout << "report: " << report_path << "\n"
+            << "total: " << Seconds(total) << "\n";
+  return 0;
+}
+
+// Default mesh input: cleaned.ply when `sdmvs clean` made one, else fused.ply.
+std::string DefaultMeshInput(const std::string& root) {
+  const std::string cleaned = InRoot(root, "cleaned.ply");
+  return std::filesystem::is_regular_file(cleaned) ? cleaned : InRoot(root, "fused.ply");
+}
+
+std::vector<double> ParseTolerances(const std::string& text) {
+  std::vector<double> values;
+  for (const std::string& item : text::SplitList(text, /*keep_empty=*/true)) {
+    size_t used = 0;
+    double value = 0;
+    try {
+      value = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size()) {
+      throw UsageError("--tolerances '" + text +
+                       "': expected comma-separated numbers, e.g. 0.0005,0.001,0.002");
+    }
+    values.push_back(value);
+  }
+  return values;
+}
+
+}  // namespace
+
+void ParseViewRange(const std::string& text, DepthStageOptions* stage) {
+  if (text.empty()) return;
+  const std::string usage =
+      "--views '" + text + "': expected i:j (first view, one past the last), e.g. 0:10";
+  const size_t colon = text.find(':');
+  if (colon == std::string::npos) throw UsageError(usage);
+  const std::string first = text.substr(0, colon), last = text.substr(colon + 1);
+  auto parse = [&](const std::string& part, int fallback) {
+    if (part.empty()) return fallback;
+    size_t used = 0;
+    int value = 0;
+    try {
+      value = std::stoi(part, &used);
+    } catch (const std::exception&) {
+      throw UsageError(usage);
+    }
+    if (used != part.size() || value < 0) throw UsageError(usage);
+    return value;
+  };
+  stage->view_begin = parse(first, 0);
+  stage->view_end = parse(last, -1);
+  if (stage->view_end != -1 && stage->view_end <= stage->view_begin) {
+    throw UsageError("--views '" + text + "': the range is empty (j must be greater than i)");
+  }
+}
+
+int RunDepthCommand(ReconstructionOptions& s, Cluster& cluster) {
+  DeviceInfo device;
+  const Workspace workspace = Prepare(s, cluster, true, false, &device);
+  const DepthStageReport report = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
+  if (cluster.IsRoot()) PrintDepthReport(report);
+  return 0;
+}
+
+int RunFuseCommand(ReconstructionOptions& s, Cluster& cluster) {
+  DeviceInfo device;
+  const Workspace workspace = Prepare(s, cluster, false, true, &device);
+  const FusionReport report = Fuse(workspace, s, cluster);
+  if (cluster.IsRoot()) PrintFusionReport(report);
+  return 0;
+}
+
+int RunPipeline(ReconstructionOptions& s, const std::vector<std::string>& command,
+                Cluster& cluster) {
+  const auto start = Clock::now();
+  DeviceInfo device;
+  const Workspace workspace = Prepare(s, cluster, true, true, &device);
+  const double load_seconds = SecondsSince(start);
+
+  const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
+  // Printed (and flushed) before fusion starts, so a log watcher knows which stage is running.
+  if (cluster.IsRoot()) PrintDepthReport(depth);
+  if (CoversAllViews(s.stage, workspace.model.views.size())) {
+    const FusionReport fusion = Fuse(workspace, s, cluster);
+    // Cleanup, meshing and the report are rank 0's; the other ranks are done.
+    if (!cluster.IsRoot()) return 0;
+    return FinishRun(s, command, workspace, depth, &fusion, load_seconds, start);
+  }
+  if (!cluster.IsRoot()) return 0;
+  return FinishRun(s, command, workspace, depth, nullptr, load_seconds, start);
+}
+
+int RunCleanCommand(const ReconstructionOptions& s) {
+  if (!s.quiet) s.cleanup.Print();
+  const std::string root = OutputRoot(s);
+  RunCleanup(s.input_path.empty() ? InRoot(root, "fused.ply") : s.input_path,
+             s.output_file.empty() ? InRoot(root, "cleaned.ply") : s.output_file, s.cleanup);
+  return 0;
+}
+
+int RunMeshCommand(const ReconstructionOptions& s) {
+  if (!s.quiet) s.mesh.Print();
+  const std::string root = OutputRoot(s);
+  RunMeshing(s.input_path.empty() ? DefaultMeshInput(root) : s.input_path,
+             s.output_file.empty() ? InRoot(root, "mesh.ply") : s.output_file, s.mesh);
+  return 0;
+}
+
+int RunEvalCommand(EvalCommandOptions& e) {
+  if (!e.depth_workspace.empty()) {
+    if (!e.reconstruction.empty()) {
+      throw UsageError("sdmvs eval: give either <cloud> <gt> or --depth_maps <workspace>, not both");
+    }
+    const std::vector<DepthEvalResult> results =
+        EvaluateDepthMaps(e.depth_workspace, e.kind, e.output_path);
+    PrintDepthEval(results);
+    const std::string json =
+        e.json.empty() ? InRoot(e.output_path.empty() ? e.depth_workspace : e.output_path,
+                                "depth_eval.json")
+                       : e.json;
+    const std::string text = DepthEvalToJson(results) + "\n";
+    WriteFileAtomically(json, [&](std::ostream& out) { out << text; });
+    std::cout << "Wrote " << json << "\n";
+    return 0;
+  }
+  if (e.reconstruction.empty() || e.gt.empty()) {
+    throw UsageError("sdmvs eval: expected <cloud.ply> <gt.ply> --tolerances a,b,c, or "
+                     "--depth_maps <workspace> (see 'sdmvs eval --help')");
+  }
+  if (!e.tolerances.empty()) e.cloud.tolerances = ParseTolerances(e.tolerances);
+  std::string json = e.json;
+  if (json.empty()) {
+    json = (std::filesystem::path(e.reconstruction).replace_extension("").string()) + ".eval.json";
+  }
+  RunCloudEval(e.reconstruction, e.gt, e.cloud, json);
+  return 0;
+}
+
+int RunExportCommand(ExportCommandOptions& e) {
+  e.options.formats = text::SplitList(e.formats);
+  e.options.maps = text::SplitList(e.maps);
+  RunExportDepth(e.workspace, e.options, e.output_root);
+  return 0;
+}
+
+int RunDevicesCommand(bool check, bool peak) {
+  const std::vector<DeviceInfo> devices = ListDevices();
+  if (devices.empty()) {
+    std::cerr << "error: no OpenCL device found; install pocl-opencl-icd\n";
+    return 1;
+  }
+  int failures = 0;
+  for (const DeviceInfo& device : devices) {
+    std::cout << device.Describe() << "\n" << std::flush;
+    if (peak) {
+      try {
+        const DevicePeak measured = MeasurePeakGflops(device);
+        std::printf("  peak: %.1f GFLOP/s fp32 multiply-add (%.3g flop in %.3f s)\n",
+                    measured.gflops, measured.flops, measured.seconds);
+        std::fflush(stdout);
+      } catch (const std::exception& e) {
+        std::cout << "  peak FAILED: " << e.what() << "\n" << std::flush;
+        ++failures;
+      }
+    }
+    if (!check) continue;
+    try {
+      std::cout << "  check: " << CheckDevice(device) << "\n" << std::flush;
+    } catch (const std::exception& e) {
+      std::cout << "  check FAILED: " << e.what() << "\n" << std::flush;
+      ++failures;
+    }
+  }
+  if (failures > 0) {
+    std::cerr << "error: " << failures << " of " << devices.size()
+              << " devices failed the self-check\n";
+    return 1;
+  }
+  return 0;
+}
+
+void RequireOneProcess(const std::string& subcommand) {
+  const int ranks = LaunchedRanks();
+  if (ranks > 1) {
+    throw UsageError("sdmvs " + subcommand + " runs in one process, but it was launched as " +
+                     std::to_string(ranks) + " ranks: start it without mpirun / srun (only run, "
+                     "depth and fuse spread over ranks)");
+  }
+}
+
+int RunOnCluster(bool mpi_flag, const ClusterOptions& cluster_options,
+                 ReconstructionOptions* options, const std::function<int(Cluster&)>& command) {
+  const bool mpi = mpi_flag || LaunchedRanks() > 1 || (LaunchedRanks() == 1 && MpiBuilt());
+  if (!mpi) {
+    std::unique_ptr<Cluster> single = MakeSingleProcessCluster();
+    return command(*single);
+  }
+  if (!MpiBuilt()) {
+    std::string how = "--mpi";
+    if (LaunchedRanks() > 1) how = std::to_string(LaunchedRanks()) + " ranks (mpirun / srun)";
+    throw UsageError(how + ": this sdmvs was built without MPI (SDMVS_WITH_MPI=OFF); install "
+                     "libopenmpi-dev and rebuild, or run one process (--views i:j shards "
+                     "without MPI)");
+  }
+  std::unique_ptr<Cluster> cluster = StartMpiCluster(cluster_options);
+  if (!cluster->IsRoot()) {
+    options->quiet = true;  // rank 0 prints for the job
+    options->stage.quiet = true;
+  }
+  try {
+    return command(*cluster);
+  } catch (const JobError& e) {
+    std::cout << std::flush;
+    if (cluster->IsRoot()) std::cerr << std::string("error: ") + e.what() + "\n" << std::flush;
+    return 1;
+  } catch (const std::exception& e) {
+    std::cout << std::flush;
+    if (cluster->size() == 1) throw;
+    // When every rank fails alike (a missing workspace, say), rank 0 aborts first and its line
+    // is the only one; a rank that fails alone speaks after this short wait.
+    if (!cluster->IsRoot()) std::this_thread::sleep_for(std::chrono::seconds(2));
+    // One write: mpirun forwards stderr in pieces, and a split line gets interleaved.
+    const std::string line = "error: rank " + std::to_string(cluster->rank()) + " (" +
+                             cluster->host() + "): " + e.what() + "\n";
+    std::cerr << line << std::flush;
+    cluster->Abort(1);
+  }
+  return 1;  // not reached: Abort ends the process
+}
+
+}  // namespace sdmvs
