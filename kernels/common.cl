@@ -290,8 +290,8 @@ inline void GatherQuads8(__global const float* image, int8 i, int row, float8* a
 // multiply-add, a + t (b - a): fma rounds once, the same on every device and in the C++ twin
 // (std::fma), and it is 2 operations instead of 3 with contraction off. At px = width - 1
 // exactly (ax = 1) this gives a + (b - a), b to within rounding.
-// Its two halves, shared with the sampling-ceiling bench's other samplers
-// (sampling_ceiling.cl): CornerTexels8 clamps the 8 positions into the image and returns each
+// Its two halves, shared with the other samplers of bench_sampling (bench/sampling/):
+// CornerTexels8 clamps the 8 positions into the image and returns each
 // lane's upper-left texel index with the weights (ax, ay) towards its right and lower
 // neighbours; BilinearFromCorners8 interpolates the corners a b / c d with them.
 FORCE_INLINE int8 CornerTexels8(int width, int height, float8 qx, float8 qy, float8* ax,
