@@ -1,4 +1,4 @@
-// bench_suite: the performance benchmark of issue 7 in one command. Runs the full pipeline's
+// bench_suite: the performance benchmark in one command. Runs the full pipeline's
 // timed stages (depth maps, fusion) on up to three scenes — the Middlebury temple, the
 // Robovision walnut (reduced with --walnut_size) and a synthetic scene of about one megapixel
 // per view (rendered here with a fixed seed) — and prints, per scene and stage and per kernel

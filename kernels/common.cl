@@ -24,9 +24,9 @@
 #define COST_MAX 2.0f
 
 // Small per-(plane, source) helpers that PoCL's inliner leaves as calls are forced inline:
-// without it (session 17, temple view 6, runs alternating) the default method's photometric
-// pass took 3.58 s instead of 3.42 s and the full method's geometric passes 4.46 + 4.29 s
-// instead of 4.28 + 4.12 s. Inlining changes no value. Forcing the larger projection helpers
+// without it (temple view 6, runs alternating) the default method's photometric pass takes
+// 3.58 s instead of 3.42 s and the full method's geometric passes 4.46 + 4.29 s instead of
+// 4.28 + 4.12 s. Inlining changes no value. Forcing the larger projection helpers
 // too made the full method 8 % slower, so only the small ones carry it.
 #if defined(__has_attribute)
 #if __has_attribute(always_inline)

@@ -23,11 +23,11 @@
 //    DOMAIN_CHUNK triples into one contiguous run per work-item, and finds each (pixel, domain)
 //    minimum in two levels: every work-item reduces the pieces of the segments in its run, then
 //    after a barrier each pixel's work-item folds its segments' pieces from __local memory
-//    (OpenCL C 1.2 has no work-group collectives). Until session 16 the second level was a
+//    (OpenCL C 1.2 has no work-group collectives). The two levels pick the same winners as a
 //    log-step segmented tree over the whole round (10 barrier steps, each visiting every
-//    triple); the two-level form picks the same winners and took a full-method photometric
-//    pass of a full-size temple view from 16.5 to 9.8 s on PoCL (bench/README.md). Both
-//    variants return identical winners (tests/kernels/domains_test.cpp).
+//    triple) in 9.8 s instead of 16.5 s for a full-method photometric pass of a full-size
+//    temple view on PoCL. Both variants return identical winners
+//    (tests/kernels/domains_test.cpp).
 //
 // Skipped pixels (SKIP_UNMATCHED, see SearchesDomains): no search, every winner -1.
 //

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The performance benchmark on a machine with an NVIDIA OpenCL device (issue 7): builds
+# The performance benchmark on a machine with an NVIDIA OpenCL device: builds
 # bench_suite, bench_domains, bench_sampling and cross_device (Release, into build-gpu/), lists the
 # OpenCL devices, runs
 # bench/bench_suite (temple, walnut, 1-megapixel synthetic scene: per stage and per kernel wall

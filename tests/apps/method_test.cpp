@@ -27,7 +27,7 @@ TEST(Method, FlagsAreTheDeparturesFromTheDefaults) {
   EXPECT_EQ(set.count("--PatchMatch.cost_scales"), 0u);  // 1, the default
   EXPECT_EQ(set["--PatchMatch.deformed_where"], "crossing");
   EXPECT_EQ(set["--PatchMatch.multiscale_max_texture"], "4");
-  EXPECT_EQ(set.count("--PatchMatch.min_texture"), 0u);     // 0.5, the default since session 22
+  EXPECT_EQ(set.count("--PatchMatch.min_texture"), 0u);     // 0.5, the default of both methods
   EXPECT_EQ(set.count("--PatchMatch.skip_unmatched"), 0u);  // true, likewise
   EXPECT_EQ(set["--PatchMatch.propagation"], "deformed");
   EXPECT_EQ(set["--PatchMatch.prop_scales"], "3");

@@ -1,4 +1,4 @@
-// Scale-out (issue 8): the same bytes at any scale, and faults that end the job clearly.
+// Scale-out: the same bytes at any scale, and faults that end the job clearly.
 //  * A plain single-process `sdmvs run` on a small synthetic scene (6 views, 160x120) is the
 //    reference. `mpirun -np 1`, `-np 2`, `-np 4` and `--views` shards run in rounds must write
 //    byte-identical depth, normal, cost, intermediate maps and previews, and a byte-identical

@@ -141,22 +141,19 @@ PatchMatchOptions PatchMatchOptions::ForPass(bool geometric) const {
 PatchMatchOptions FullSdMvsOptions() {
   PatchMatchOptions o;
   o.cost_patch = "deformed";
-  // One cost level, not DESIGN's 3 (sessions 6-20: 2): C_ms = c_0. Propagation keeps its 3
-  // levels. Measured in session 21 (full size, walnut at 640 px, the method otherwise as
-  // below), 2 levels for windows flatter than 4 gray levels -> 1 level: walnut F1 at 0.5 / 1 /
-  // 2 mm .9549 / .9805 / .9915 -> .9608 / .9831 / .9931 (the baseline: .9581 / .9815 /
-  // .9918); temple points inside the box + 5 mm 169,412 of 184,344 (91.90 %) -> 168,602 of
-  // 177,156 (95.17 %); Art within 1 / 2 % 79.34 / 84.73 -> 81.07 / 86.03 %; Aloe 71.61 /
-  // 91.75 -> 71.68 / 91.75 %; weakly textured synthetic 90.12 -> 90.55 %; textured synthetic
-  // 90.67 -> 90.25 % (the one loss). With the geometric passes on the baseline's square
-  // level-0 window (geom_parts), the coarse level only blurred the photometric pass.
+  // One cost level, not DESIGN's 3: C_ms = c_0. Propagation keeps its 3 levels. Measured at
+  // full size (walnut at 640 px, the method otherwise as below), 1 level against 2 levels for
+  // windows flatter than 4 gray levels: walnut F1 at 1 mm .9831 against .9805, Art within 1 %
+  // 81.07 % against 79.34 %, the temple's share inside its box 95.17 % against 91.90 %, the
+  // weakly textured synthetic scene 90.55 % against 90.12 %; only the textured synthetic scene
+  // loses (90.25 % against 90.67 %). With the geometric passes on the baseline's square
+  // level-0 window (geom_parts), the coarse level only blurs the photometric pass.
   o.cost_scales = 1;
   // The paper deforms the windows that cross an instance boundary; mid-instance windows stay
-  // square (measured at 320 px, README "Where the patch deforms and where the coarse level
-  // counts": Middlebury Art within 1 % 51.2 -> 61.3 %, temple share inside the box 51.2 ->
-  // 53.7 %). multiscale_max_texture takes effect only with --PatchMatch.cost_scales 2|3: that
-  // flag alone restores the multi-scale C_ms of sessions 8-20 (coarse levels only for windows
-  // flatter than 4 gray levels at level 0).
+  // square (measured at 320 px against deforming every window: Middlebury Art within 1 %
+  // 61.3 % against 51.2 %, the temple's share inside its box 53.7 % against 51.2 %).
+  // multiscale_max_texture takes effect only with --PatchMatch.cost_scales 2|3 (coarse levels
+  // then only for windows flatter than 4 gray levels at level 0).
   o.deformed_where = "crossing";
   o.multiscale_max_texture = 4.0f;
   o.propagation = "deformed";

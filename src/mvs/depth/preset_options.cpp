@@ -24,10 +24,9 @@ PresetOptions PresetNamed(const std::string& name) {
     p.num_geom_iterations = 1;
     p.photometric_scale = "2";
     // Its fewer sweeps leave the normals less settled than default's, so fusion's normal test
-    // gets 12.5 degrees instead of 10. Measured from the same fast maps (session 18): temple
-    // points inside its box + 5 mm 133,885 -> 158,044 (share 91.7 -> 91.9 %; 12 degrees:
-    // 153,508), walnut F1 at 0.5 / 1 / 2 mm .9556 / .9806 / .9914 -> .9536 / .9792 / .9904;
-    // no extra time (fusion takes ~1 s).
+    // gets 12.5 degrees instead of 10. Measured from the same fast maps, 12.5 against 10
+    // degrees: temple points inside its box + 5 mm 158,044 against 133,885 (12 degrees:
+    // 153,508), walnut F1 at 1 mm .9792 against .9806; no extra time (fusion takes ~1 s).
     p.max_normal_error = 12.5;
     return p;
   }

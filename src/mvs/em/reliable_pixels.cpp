@@ -19,10 +19,10 @@ namespace {
 
 // SIFT's contrast threshold is absolute (0.04 of the full intensity range), so a dark image
 // yields almost no keypoints: the walnut's images (median gray 24, 99th percentile 80) gave 15
-// keypoints per view and 2 reliable pixels per reference view, and the M-step never ran. When
+// keypoints per view and 2 reliable pixels per reference view, too few for an M-step. When
 // the gray range between the 0.5th and 99.5th percentiles spans less than half of 0..255, it is
-// stretched to 0..255 first (measured on the walnut at 320 px: 15 -> 152 keypoints, 8 -> 25
-// ratio-test matches per pair). Images with a wider range are left alone: stretching those
+// stretched to 0..255 first (measured on the walnut at 320 px: 152 keypoints instead of 15,
+// 25 ratio-test matches per pair instead of 8). Images with a wider range are left alone: stretching those
 // only lifts weak, unstable extrema over the threshold.
 cv::Mat StretchedGray(const Image& image) {
   const size_t n = static_cast<size_t>(image.width) * image.height;

@@ -183,7 +183,7 @@ TEST(PatchMatchOptions, PhotometricScaleIsAPowerOfTwoAndNeedsAGeometricPass) {
 TEST(PatchMatchOptions, UnmatchedPixelsAreSkippedOnlyWhereTheyCannotBeOutput) {
   PatchMatchOptions o = FullSdMvsOptions();
   EXPECT_TRUE(o.SkipsUnmatchedPixels());
-  EXPECT_TRUE(PatchMatchOptions().SkipsUnmatchedPixels());  // both methods since session 22
+  EXPECT_TRUE(PatchMatchOptions().SkipsUnmatchedPixels());  // both methods
   PatchMatchOptions off = o;
   off.skip_unmatched = false;
   EXPECT_FALSE(off.SkipsUnmatchedPixels());

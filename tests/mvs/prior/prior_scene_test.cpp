@@ -90,7 +90,8 @@ TEST(PlanarPriorScene, MoreUntexturedPixelsWithinOnePercentAndResume) {
   std::printf("untextured GT pixels %zu: within 1 %% %.3f without the prior, %.3f with; textured %.3f / %.3f\n",
               plain.untextured_pixels, plain.untextured, prior.untextured, plain.textured, prior.textured);
   EXPECT_GT(plain.untextured_pixels, 1000u);  // the scene has untextured areas to test on
-  // Measured 2026-12-12 (PoCL): untextured 0.052 -> 0.291 (+0.24), textured 0.841 -> 0.841.
+  // Measured on PoCL: untextured 0.291 with the prior against 0.052 without (+0.24), textured
+  // 0.841 both.
   // +0.15 leaves a third of the gain for other devices and rounding-level changes of the
   // search; the textured share may not drop by more than 1 point.
   EXPECT_GE(prior.untextured, plain.untextured + 0.15);

@@ -15,7 +15,7 @@ namespace sdmvs {
 // levels, spherical refinement, EM, initial weights (1, 0.2, 0.2). The PatchMatchOptions
 // defaults are the ACMMP-class baseline; both leave windows flatter than half a gray level
 // unmatched (min_texture 0.5) and their pixels alone in propagation and refinement
-// (skip_unmatched), the full method since sessions 19-20, the baseline since session 22.
+// (skip_unmatched).
 PatchMatchOptions FullSdMvsOptions();
 
 // The options of a named method: "acmmp" (the PatchMatchOptions defaults) or "sdmvs"

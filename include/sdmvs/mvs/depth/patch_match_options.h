@@ -21,9 +21,10 @@ struct PatchMatchOptions {
   // pixels: shortest side of a deformed cost patch, 3..4L. DESIGN clips at 3; since
   // L_h + L_v = 2L before clipping, an elongated instance then gets a 3-pixel sliver whose
   // normal is unconstrained across it. Clipping at L (a patch never thinner than the square
-  // one, only longer and shifted into the instance), measured at 320 px, seed 0: walnut F1
-  // .878 -> .914 (1 mm), temple normals agreeing within 10 deg between neighbour views
-  // .341 -> .365, synthetic textured 91.5 -> 92.3 % within 1 %, textureless 89.1 -> 88.3 %.
+  // one, only longer and shifted into the instance) against clipping at 3, measured at 320 px,
+  // seed 0: walnut F1 at 1 mm .914 against .878, temple normals agreeing within 10 deg between
+  // neighbour views .365 against .341, synthetic textured 92.3 % against 91.5 % within 1 %,
+  // textureless 88.3 % against 89.1 %.
   float deformed_min_side = 11.0f;
   // Centre offset of a deformed cost patch: "paper" (DESIGN 3.3: ((d_r - d_l) / (d_l + d_r))
   // L_h / 2 towards the interior, however far the boundary is), "minimal" (the smallest shift
@@ -32,10 +33,11 @@ struct PatchMatchOptions {
   // come from files (--segmentation sam, or auto with every mask present) and "minimal" for a
   // built-in segmentation, whose boundaries are often not depth edges; a PatchMatch given
   // "auto" directly uses "minimal". Measured at 320 px, --method sdmvs, seed 0 (within 1 % /
-  // temple points in the box + 5 mm / walnut F1 at 1 mm), paper -> minimal: synthetic textured
-  // with its exact masks 92.29 -> 91.60 %, with graph segmentation 88.12 -> 89.45 %;
-  // textureless with graph segmentation 86.79 -> 83.12 %; temple (graph) 40,789 -> 44,231;
-  // walnut (graph) .914 -> .916. Mixed, so the default stays the paper's.
+  // temple points in the box + 5 mm / walnut F1 at 1 mm), minimal against paper: synthetic
+  // textured with its exact masks 91.60 % against 92.29 %, with graph segmentation 89.45 %
+  // against 88.12 %; textureless with graph segmentation 83.12 % against 86.79 %; temple
+  // (graph) 44,231 against 40,789; walnut (graph) .916 against .914. Mixed, so the default is
+  // the paper's.
   std::string deformed_offset = "paper";
   // Which pixels get a deformed cost patch: "crossing" (the paper, §3.2: the patch is deformed
   // where the square window W intersects another instance, min(d_l, d_r, d_u, d_d) < radius;
@@ -43,12 +45,11 @@ struct PatchMatchOptions {
   // extent, so mid-instance windows stretch along the instance).
   std::string deformed_where = "everywhere";
   // Windows flatter than half a gray level at every cost level (8-bit quantization noise alone
-  // has a standard deviation of 0.29) are not matched: on the temple about 9 % of the pixels
-  // beyond the exactly flat 37 % (unweighted 11 x 11 windows). The full method since session
-  // 19 (measured there, 0 -> 0.5: temple `sdmvs run` 208.9 -> 183.3 s, points inside the box +
-  // 5 mm 169,798 -> 169,999; walnut F1 at 0.5 / 1 / 2 mm .9545 / .9804 / .9914 -> .9551 /
-  // .9800 / .9913; 0.75 took 2.5 points off the weakly textured scene and 0.3 off Art), both
-  // methods since session 22 (with skip_unmatched; the baseline measured below).
+  // has a standard deviation of 0.29) are not matched: they carry no signal. On the temple
+  // that is about 9 % of the pixels beyond the exactly flat 37 % (unweighted 11 x 11 windows).
+  // Measured for the full method, 0.5 against 0: temple `sdmvs run` 183.3 s against 208.9 s,
+  // 169,999 against 169,798 points inside the box + 5 mm, walnut F1 within 0.0006; 0.75 takes
+  // 2.5 points off the weakly textured scene and 0.3 off Art.
   float min_texture = 0.5f;          // gray levels: weighted std of the reference window below
                                      // which a pixel is not matched (0 = only exactly flat)
   // A pixel not matched (its window flatter than min_texture at every cost level) has
@@ -58,14 +59,12 @@ struct PatchMatchOptions {
   // alone (SkipsUnmatchedPixels says when it applies: not with the planar prior, which gives
   // such pixels an output cost). Its plane still serves its neighbours as a candidate and the
   // other views as a source depth.
-  // Measured for the full method (session 20): temple `sdmvs run` 180.0 / 179.4 -> 144.2 s,
-  // points inside the box + 5 mm 169,999 -> 169,412, walnut, Art, Aloe and the synthetic scenes
-  // within 0.05 points. For the baseline (session 22, min_texture 0 -> 0.5 with this): temple
-  // `sdmvs run` 144.6 -> 99.8 s, inside 166,456 of 173,704 (95.83 %) -> 165,403 of 172,552
-  // (95.86 %); `--preset fast` 44.7 -> 34.5 s, 158,044 -> 156,681 inside; walnut at 640 px F1
-  // at 0.5 / 1 / 2 mm .9581 / .9815 / .9918 -> .9599 / .9827 / .9926; Art within 1 / 2 %
-  // 79.50 / 84.86 -> 79.44 / 84.79 %; Aloe 70.59 / 90.77 % both; synthetic textured 88.96 ->
-  // 88.93 %, weakly textured 87.81 -> 87.73 %.
+  // Measured for the full method, skipped against searched: temple `sdmvs run` 144.2 s
+  // against 180.0 s, 169,412 against 169,999 points inside the box + 5 mm, walnut, Art, Aloe
+  // and the synthetic scenes within 0.05 points. For the baseline, min_texture 0.5 with this
+  // against min_texture 0: temple 99.8 s against 144.6 s with 95.86 % against 95.83 % of the
+  // points inside the box; `--preset fast` 34.5 s against 44.7 s; walnut at 640 px F1 at 1 mm
+  // .9827 against .9815; Art, Aloe and the synthetic scenes within 0.1 points.
   bool skip_unmatched = true;        // true | false
   // Schedule (§3.8): random init, photometric pass, then geometric passes.
   int num_iterations = 3;            // red+black sweeps of the photometric pass
@@ -97,18 +96,10 @@ struct PatchMatchOptions {
   // "baseline" (the ACMMP baseline's: square cost patch at one cost scale, ACMMP propagation at
   // one scale, ACMMP's refinement; the instance masks, the coarse levels and the refinement
   // chosen above then shape the photometric pass only, while EM, the weights and the planar
-  // prior stay as set). The geometric passes
-  // start from the photometric pass's planes and judge them by how well the views agree;
-  // there the masks of a built-in segmentation (boundaries that are texture, not depth
-  // edges) and the coarse level's blur cost more than they bring. Measured at 320 px (README
-  // "What the geometric passes use"), --method sdmvs, same -> baseline: temple points inside
-  // the box + 5 mm 37,997 -> 44,203, Middlebury Art within 1 % 61.28 -> 62.36 %, Aloe
-  // 57.20 -> 58.03 %, walnut F1 at 1 mm .9728 -> .9765, textureless synthetic 92.00 -> 90.15 %.
-  // ACMMP's refinement joined the baseline's parts in session 18: from the same full-method
-  // photometric maps at full size, spherical -> acmmp in the geometric passes gave the temple
-  // 162,513 -> 169,798 points inside the box + 5 mm (share 92.5 -> 91.9 %) in 126 -> 107 s of
-  // geometric passes, Art within 1 % 79.25 -> 79.37 %, Aloe 71.55 -> 71.61 %, walnut (640 px)
-  // F1 at 1 mm .9811 -> .9804, synthetic textured 90.69 -> 90.67 %, textureless 90.17 -> 90.28 %.
+  // prior stay as set). The geometric passes start from the photometric pass's planes and
+  // judge them by how well the views agree; there the masks of a built-in segmentation
+  // (boundaries that are texture, not depth edges) and the coarse level's blur cost more than
+  // they bring (measured in docs/method.md, "What the geometric passes use").
   std::string geom_parts = "same";
   // View selection (§3.4).
   int num_view_samples = 15;         // Monte-Carlo draws of view weights per pixel
@@ -137,8 +128,9 @@ struct PatchMatchOptions {
   // A pixel above max_output_cost is written all the same when at least rescue_min_agreeing
   // sources agree: where the window is flat, the photometric cost says nothing, and a planar
   // prior's plane (or a propagated one) that two other views' maps confirm is kept (synthetic
-  // textured scene, session 24, --method sdmvs --PatchMatch.planar_prior true: 93.17 -> 95.32 %
-  // within 1 %; the defaults 88.93 -> 89.38 %; Art and Aloe within +-0.03 points).
+  // textured scene with --method sdmvs --PatchMatch.planar_prior true: 95.32 % within 1 %
+  // against 93.17 % without the rescue; the defaults 89.38 % against 88.93 %; Art and Aloe
+  // within 0.03 points).
   int rescue_min_agreeing = 2;       // sources; 0 = never rescue
   float agree_max_reproj_error = 1.0f;  // pixels, forward-backward
   float agree_max_depth_diff = 0.01f;   // relative depth

@@ -14,7 +14,7 @@
 //
 // Two deviations from the paper's M-step (min over w_ms + w_rp + w_pc = 1, all >= eta, with
 // every term min-max normalised over the reliable pixels), both measured on the temple
-// (16 views at 320 px, notes of session 4):
+// (16 views at 320 px):
 // - min-max normalisation rewards a term that is small everywhere: the Laplacian difference
 //   C_pc on the temple's black background is ~0 for any depth, so its normalised mean was the
 //   smallest and every M-step chose w_pc = 0.8 although C_pc is 2.2-2.9x *larger* on the

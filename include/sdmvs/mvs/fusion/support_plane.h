@@ -2,8 +2,8 @@
 // cameras around an object (the Middlebury temple and dino, a turntable rig) also sees the
 // platform under it; that platform is real, well-textured surface, so PatchMatch reconstructs
 // it and the region of interest (region_of_interest.h) can only cut it where it leaves the box.
-// On the temple the platform is 4 % of the cropped cloud (the rest of the box's outside points
-// are on it; session 24's note). A user scanning an object wants the object, so fusion removes
+// On the temple the platform is 4 % of the cropped cloud (and nearly every point outside the
+// object's box is on it). A user scanning an object wants the object, so fusion removes
 // the support when the capture is object-centric and the cloud has a plane that is one:
 //  * the capture: every camera looks at the region's centre (optical axis within
 //    max_axis_angle of the ray to it), and seen from that centre the cameras surround it
@@ -46,7 +46,7 @@ struct SupportPlaneOptions {
   // footprint_dilation cells. The temple's base starts right above its platform: of the
   // 2,511 points 1.2-2.3 mm above it, 2,388 lie inside the temple's tight box, while away
   // from the temple the platform's points rise to 3.5 mm (the full method's; 1.5 inlier
-  // distances). Chosen on the temple (session 24, its default maps / the full method's): the
+  // distances). Chosen on the temple (its default maps / the full method's): the
   // inner band everywhere leaves 617 / 838 points beyond the box + 5 mm, the full band
   // everywhere cuts 2,408 / 2,413 of the temple's; the footprint from 1 inlier distance up
   // leaves 8 / 61 and cuts none, from 1.5 up 8 / 22 and none.
