@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
           o.propagation = propagation;
           o.prop_scales = scales;
           o.domain_search = search;
-          cl::Program& program = ctx.Program({"domains.cl"}, DomainProgramOptions(o, ctx.info().type));
+          cl::Program& program = ctx.Program({"common.cl", "domains.cl"}, DomainProgramOptions(o, ctx.info().type));
           cl::Kernel k = ctx.Kernel(program, "DomainArgmin");
           SetDomainKernelArgs(k, d_costs, width, height, d_labels, d_bound, {widths[0], widths[1], widths[2]},
                               {heights[0], heights[1], heights[2]}, {offsets[0], offsets[1], offsets[2]}, d_winners,

@@ -405,3 +405,15 @@ inline float3 RandomPerpendicular(RandomStream* rng, float3 n) {
   const float2 sc = PortableSinCos(phi);
   return a * sc.y + b * sc.x;
 }
+
+// The sides (L_h, L_v) of a patch of side L deformed by the boundary distances
+// b = (d_l, d_r, d_u, d_d) (DESIGN §3.3; the cost window and the propagation patch follow the
+// same rule): L_h = 2L (d_l + d_r) / S and L_v = 2L (d_u + d_d) / S with S = d_l + d_r + d_u +
+// d_d > 0, each clipped to [min_side, 4L], so that a square instance keeps an L x L patch.
+// C++ twin: reference::DeformedSides.
+inline float2 DeformedSides(uchar4 b, float L, float min_side) {
+  const float dl = b.x, dr = b.y, du = b.z, dd = b.w;
+  const float sum = dl + dr + du + dd;
+  return (float2)(clamp(2.0f * L * (dl + dr) / sum, min_side, 4.0f * L),
+                  clamp(2.0f * L * (du + dd) / sum, min_side, 4.0f * L));
+}

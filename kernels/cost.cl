@@ -121,8 +121,9 @@ inline int WindowLayout(uchar4 b, float* ox, float* oy, float* dist) {
   const bool deform = sum > 0.0f;
 #endif
   if (deform) {
-    Lh = clamp(2.0f * L * (dl + dr) / sum, DEFORMED_MIN_SIDE, 4.0f * L);
-    Lv = clamp(2.0f * L * (du + dd) / sum, DEFORMED_MIN_SIDE, 4.0f * L);
+    const float2 sides = DeformedSides(b, L, DEFORMED_MIN_SIDE);
+    Lh = sides.x;
+    Lv = sides.y;
     const float half_h = 0.5f * Lh - 0.5f, half_v = 0.5f * Lv - 0.5f;
 #ifdef DEFORMED_OFFSET_PAPER
     if (dl + dr > 0.0f) cx = clamp((dr - dl) / (dl + dr) * 0.5f * Lh, -half_h, half_h);

@@ -130,8 +130,9 @@ inline void BranchEnds(uchar4 b, float2* ends) {
   const float L = (float)PROP_PATCH_SIDE;
   float Lh = L, Lv = L;
   if (sum > 0.0f) {
-    Lh = clamp(2.0f * L * (dl + dr) / sum, 3.0f, 4.0f * L);
-    Lv = clamp(2.0f * L * (du + dd) / sum, 3.0f, 4.0f * L);
+    const float2 sides = DeformedSides(b, L, 3.0f);
+    Lh = sides.x;
+    Lv = sides.y;
   }
   const float ll = dl + dr > 0.0f ? dl / (dl + dr) * Lh : 0.5f * Lh;
   const float lr = Lh - ll;

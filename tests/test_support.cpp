@@ -16,6 +16,18 @@ namespace fs = std::filesystem;
 
 namespace sdmvs::test {
 
+bool MissingPrerequisiteFails() {
+  auto set = [](const char* name, std::initializer_list<const char*> values) {
+    const char* value = std::getenv(name);
+    if (value == nullptr) return false;
+    for (const char* v : values) {
+      if (std::string(value) == v) return true;
+    }
+    return false;
+  };
+  return set("CI", {"true", "1"}) || set("SDMVS_REQUIRE_DEVICE", {"1", "true"});
+}
+
 std::string SharedDataDir() {
   if (const char* env = std::getenv("SDMVS_SHARED_DATA")) {
     return fs::is_directory(env) ? std::string(env) : std::string();
@@ -39,7 +51,8 @@ std::string TempDir() {
 std::vector<DeviceInfo> TestDevices() {
   try {
     return DevicesFromEnvironment();
-  } catch (const std::exception&) {
+  } catch (const std::exception& e) {
+    if (MissingPrerequisiteFails()) ADD_FAILURE() << "no OpenCL device: " << e.what();
     return {};
   }
 }

@@ -11,12 +11,18 @@
 
 namespace sdmvs::test {
 
+// Whether a missing prerequisite (an OpenCL device, ../shared/data, a built binary) fails a
+// test instead of skipping it: under CI (CI=true) and with SDMVS_REQUIRE_DEVICE=1, so that a
+// broken PoCL install or a missing data folder cannot turn a suite into skips.
+bool MissingPrerequisiteFails();
+
 // ../shared/data next to the source tree (or $SDMVS_SHARED_DATA); "" when absent.
 std::string SharedDataDir();
 // A fresh empty folder under the build tree, named after the running test.
 std::string TempDir();
 // Devices to run kernel tests on: all with SDMVS_DEVICES=all, else the auto choice; empty
-// (and tests skip) when there is no OpenCL platform.
+// (and tests skip) when there is no OpenCL platform. Where MissingPrerequisiteFails, the
+// reason no device was found is also reported as a test failure.
 std::vector<DeviceInfo> TestDevices();
 // tests/kernels/cl/*.cl (thin kernels exposing single building blocks), embedded at build
 // time; pass it to ClContext::Program beside the library's files.
@@ -36,3 +42,16 @@ std::string WriteTinySyntheticScene(const std::string& dir, const std::string& n
 DepthStageOptions QuietDepthStage(const std::string& device = "");
 
 }  // namespace sdmvs::test
+
+// In a test body or SetUp: when `missing`, skips the test, or fails it where
+// MissingPrerequisiteFails(); `what` (streamed) says what is missing.
+#define SDMVS_SKIP_IF_MISSING(missing, what)                                                    \
+  do {                                                                                          \
+    if (missing) {                                                                              \
+      if (::sdmvs::test::MissingPrerequisiteFails()) {                                          \
+        GTEST_FAIL() << what << " (required: CI=true or SDMVS_REQUIRE_DEVICE=1 is set)";        \
+      } else {                                                                                  \
+        GTEST_SKIP() << what;                                                                   \
+      }                                                                                         \
+    }                                                                                           \
+  } while (0)

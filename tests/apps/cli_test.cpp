@@ -50,7 +50,7 @@ void WriteText(const std::string& path, const std::string& text) {
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(test::BinaryPath("sdmvs"))) GTEST_SKIP() << "sdmvs is not built";
+    SDMVS_SKIP_IF_MISSING(!fs::exists(test::BinaryPath("sdmvs")), "sdmvs is not built");
     dir_ = test::TempDir();
   }
   std::string dir_;
@@ -204,7 +204,7 @@ TEST_F(Cli, Devices) {
 }
 
 TEST_F(Cli, RunFuseAndResumeOnATinyScene) {
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   SynthOptions synth;
   synth.num_views = 3;
   synth.width = 96;

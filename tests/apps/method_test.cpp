@@ -67,7 +67,7 @@ bool Has(const std::string& banner, const std::string& line) {
 }
 
 TEST(MethodCli, MethodSetsTheSwitchesAndExplicitFlagsWin) {
-  if (!fs::exists(test::BinaryPath("sdmvs"))) GTEST_SKIP() << "sdmvs is not built";
+  SDMVS_SKIP_IF_MISSING(!fs::exists(test::BinaryPath("sdmvs")), "sdmvs is not built");
   const std::string dir = test::TempDir();
   int code = 0;
   std::string b = Banner("run ws --method sdmvs --preset fast --PatchMatch.refine acmmp", dir, &code);

@@ -106,7 +106,7 @@ bool Has(const Output& r, const std::string& line) {
 }
 
 TEST(PresetCli, PresetSetsOptionsAndExplicitFlagsAndConfigWin) {
-  if (!fs::exists(test::BinaryPath("sdmvs"))) GTEST_SKIP() << "sdmvs is not built";
+  SDMVS_SKIP_IF_MISSING(!fs::exists(test::BinaryPath("sdmvs")), "sdmvs is not built");
   const std::string dir = test::TempDir();
   Output r = Banner("run ws --preset fast --max_src_images 7 --PatchMatch.num_geom_passes 3", dir);
   EXPECT_EQ(r.code, 1) << r.err;  // options fine, workspace missing

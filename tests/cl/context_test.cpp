@@ -131,7 +131,7 @@ TEST(Devices, ListedDevicesDescribeThemselves) {
 
 TEST(Devices, SelectBySpelling) {
   const std::vector<DeviceInfo> devices = ListDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   const DeviceInfo automatic = SelectDevice("auto");
   bool has_gpu = false, has_cpu = false;
   for (const DeviceInfo& d : devices) has_gpu |= d.type == "gpu", has_cpu |= d.type == "cpu";
@@ -158,7 +158,7 @@ TEST(Devices, SelectBySpelling) {
 
 TEST(Devices, EnvironmentChoosesTestDevices) {
   const std::vector<DeviceInfo> devices = ListDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   const char* old = std::getenv("SDMVS_DEVICES");
   const std::string saved = old ? old : "";
   setenv("SDMVS_DEVICES", "all", 1);

@@ -260,10 +260,8 @@ const Reference& SharedReference() {
 class Dist : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(test::BinaryPath("sdmvs")) || !fs::exists(test::BinaryPath("sdmvs-synth"))) {
-      GTEST_SKIP() << "sdmvs / sdmvs-synth not built";
-    }
-    if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+    SDMVS_SKIP_IF_MISSING(!fs::exists(test::BinaryPath("sdmvs")) || !fs::exists(test::BinaryPath("sdmvs-synth")), "sdmvs / sdmvs-synth not built");
+    SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
     dir_ = test::TempDir();
   }
   std::string Sdmvs() const { return Quote(test::BinaryPath("sdmvs")); }

@@ -100,7 +100,7 @@ void Edit(const std::string& path, const std::string& from, const std::string& t
 class ErrorCatalogue : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(test::BinaryPath("sdmvs"))) GTEST_SKIP() << "sdmvs is not built";
+    SDMVS_SKIP_IF_MISSING(!fs::exists(test::BinaryPath("sdmvs")), "sdmvs is not built");
     dir_ = test::TempDir();
   }
   // `sdmvs <subcommand_> <ws> --output_path out` with a fresh output folder. Every
@@ -303,7 +303,7 @@ std::vector<std::string> Args(std::vector<std::string> args, const std::vector<s
 }
 
 TEST_F(ErrorCatalogue, MaskOfTheWrongSize) {
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
   const std::string mask = ws + "/masks/view_01.png.png";
   ASSERT_TRUE(fs::exists(mask));
@@ -322,7 +322,7 @@ TEST_F(ErrorCatalogue, MaskOfTheWrongSize) {
 }
 
 TEST_F(ErrorCatalogue, UnwritableOutputFolder) {
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
   // A regular file where a folder should be: fails for root as well.
   test::WriteFileText(dir_ + "/a_file", "x");
@@ -372,7 +372,7 @@ TEST_F(ErrorCatalogue, DiskFullDuringFusion) {
 }
 
 TEST_F(ErrorCatalogue, DiskFullDuringTheDepthStage) {
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
   // Warm the kernel caches (PoCL writes compiled kernels to disk, over any file-size limit).
   test::ChildOptions plain;
@@ -406,7 +406,7 @@ TEST_F(ErrorCatalogue, NoOpenClPlatform) {
 }
 
 TEST_F(ErrorCatalogue, DeviceProblems) {
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
   ExpectCliError(dir_, Args({"run", ws, "--output_path", "out", "--quiet", "--device", "9:9"}),
                  {{"--device 9:9: no such OpenCL device", "found 0:0"}}, "out");

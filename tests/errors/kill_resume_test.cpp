@@ -89,8 +89,8 @@ int CountFiles(const std::string& folder, const std::string& suffix) {
 class KillAndResume : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(test::BinaryPath("sdmvs"))) GTEST_SKIP() << "sdmvs is not built";
-    if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+    SDMVS_SKIP_IF_MISSING(!fs::exists(test::BinaryPath("sdmvs")), "sdmvs is not built");
+    SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
     dir_ = test::TempDir();
     SynthOptions synth;
     synth.num_views = kViews;

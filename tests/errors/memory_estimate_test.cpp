@@ -60,7 +60,7 @@ TEST(MemoryEstimate, PyramidAndBufferSizesByHand) {
 // depth stage ran, for option sets that change which buffers exist and how big they are.
 TEST(MemoryEstimate, CoversWhatTheAllocatorHandsOut) {
   const std::vector<DeviceInfo> devices = test::TestDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   const std::string dir = test::TempDir();
   const std::string root = test::WriteTinySyntheticScene(dir, "scene", 3, 64, 48);
   struct Variant {
@@ -185,7 +185,7 @@ TEST(MemoryEstimate, FusionHostBytesBoundTheCloud) {
 // then really run under that limit.
 TEST(MemoryEstimate, SmallLimitFailsEarlyWithAdviceThatWorks) {
   const std::vector<DeviceInfo> devices = test::TestDevices();
-  if (devices.empty() || !fs::exists(test::BinaryPath("sdmvs"))) GTEST_SKIP() << "no device or binary";
+  SDMVS_SKIP_IF_MISSING(devices.empty() || !fs::exists(test::BinaryPath("sdmvs")), "no device or binary");
   const std::string dir = test::TempDir();
   const std::string root = test::WriteTinySyntheticScene(dir, "scene", 3, 96, 72);
   PatchMatchOptions options;
@@ -242,7 +242,7 @@ TEST(MemoryEstimate, SmallLimitFailsEarlyWithAdviceThatWorks) {
 // estimate, and write the maps of the unlimited run bit for bit.
 TEST(MemoryEstimate, EmPassWithoutRoomForSourceCostsScoresAgainWithTheSameMaps) {
   const std::vector<DeviceInfo> devices = test::TestDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   const std::string dir = test::TempDir();
   const std::string root = test::WriteTinySyntheticScene(dir, "scene", 3, 160, 120);
   PatchMatchOptions options;

@@ -93,7 +93,7 @@ TEST(DepthEval, WorkspacePoolsViews) {
 
 TEST(DepthEval, SharedMiddleburyGtReadsAsItsOwnPerfectEstimate) {
   const std::string data = test::SharedDataDir();
-  if (data.empty()) GTEST_SKIP() << "no shared data";
+  SDMVS_SKIP_IF_MISSING(data.empty(), "no shared data");
   const std::string scene = data + "/middlebury2005_Art_halfsize";
   const DenseMap gt = ReadDenseMap(scene + "/gt/view1.png.depth.bin");
   ASSERT_EQ(gt.width, 695);

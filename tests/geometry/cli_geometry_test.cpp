@@ -24,7 +24,7 @@ int Sdmvs(const std::string& args, std::string* output) {
 class GeometryCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(test::BinaryPath("sdmvs"))) GTEST_SKIP() << "sdmvs is not built";
+    SDMVS_SKIP_IF_MISSING(!fs::exists(test::BinaryPath("sdmvs")), "sdmvs is not built");
     ws_ = test::TempDir();
     PointCloud cloud;
     cloud.points = test::SampleSphere(6000, Eigen::Vector3f(0, 0, 1), 0.5f, 41, &cloud.normals);

@@ -181,7 +181,7 @@ TEST(ColmapModel, ToleratesEmptyPointLinesAndSharedCameras) {
 
 TEST(ColmapModel, ReadsSharedTemple) {
   const std::string data = test::SharedDataDir();
-  if (data.empty()) GTEST_SKIP() << "no shared data";
+  SDMVS_SKIP_IF_MISSING(data.empty(), "no shared data");
   const std::string root = data + "/middlebury_templeSparseRing";
   const Model m = ReadColmapModel(root + "/sparse", root + "/images");
   ASSERT_EQ(m.views.size(), 16u);

@@ -105,9 +105,9 @@ TEST(DenseMapIo, RejectsBadFiles) {
 
 TEST(DenseMapIo, ReadsSharedGtDepth) {
   const std::string data = test::SharedDataDir();
-  if (data.empty()) GTEST_SKIP() << "no shared data";
+  SDMVS_SKIP_IF_MISSING(data.empty(), "no shared data");
   const std::string path = data + "/middlebury2005_Art_halfsize/gt/view1.png.depth.bin";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no Art GT";
+  SDMVS_SKIP_IF_MISSING(!std::filesystem::exists(path), "no Art GT");
   const DenseMap map = ReadDenseMap(path);
   EXPECT_EQ(map.width, 695);
   EXPECT_EQ(map.height, 555);

@@ -214,9 +214,9 @@ TEST(Ply, RejectsBadFiles) {
 
 TEST(Ply, ReadsWalnutReference) {
   const std::string data = test::SharedDataDir();
-  if (data.empty()) GTEST_SKIP() << "no shared data";
+  SDMVS_SKIP_IF_MISSING(data.empty(), "no shared data");
   const std::string path = data + "/robovision_walnut_2016_10_24__17_43_17/reference/reference.ply";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no walnut reference";
+  SDMVS_SKIP_IF_MISSING(!std::filesystem::exists(path), "no walnut reference");
   const PointCloud cloud = ReadPly(path);
   ASSERT_EQ(cloud.points.size(), 42114u);
   EXPECT_EQ(cloud.normals.size(), 42114u);

@@ -140,7 +140,7 @@ TEST(SparseRoi, MiddleburyRingsKeepTheirPublishedBoxes) {
       {"middlebury_dinoSparseRing", {-0.061897, -0.018874, -0.057845}, {0.010897, 0.068227, 0.015495}}};
   for (const Ring& ring : rings) {
     const std::string root = Scene(ring.name);
-    if (root.empty()) GTEST_SKIP() << "no " << ring.name;
+    SDMVS_SKIP_IF_MISSING(root.empty(), "no " << ring.name);
     const Workspace ws = LoadWorkspace(root, WorkspaceOptions());
     ASSERT_TRUE(ws.has_roi) << ring.name;
     EXPECT_EQ(ws.roi_source, "sparse");
@@ -164,7 +164,7 @@ TEST(SparseRoi, MiddleburyRingsKeepTheirPublishedBoxes) {
 // keeps all but a handful of the 42,114 reference points.
 TEST(SparseRoi, WalnutKeepsItsReferenceCloud) {
   const std::string root = Scene("robovision_walnut_2016_10_24__17_43_17");
-  if (root.empty()) GTEST_SKIP() << "no walnut data";
+  SDMVS_SKIP_IF_MISSING(root.empty(), "no walnut data");
   const Workspace ws = LoadWorkspace(root, WorkspaceOptions());
   ASSERT_TRUE(ws.has_roi);
   SparseRoi roi;
@@ -195,7 +195,7 @@ TEST(SparseRoi, WalnutKeepsItsReferenceCloud) {
 // Sparse by default, none on request, --bbox wins over both.
 TEST(SparseRoi, WorkspaceChoosesTheRegion) {
   const std::string root = Scene("middlebury_templeSparseRing");
-  if (root.empty()) GTEST_SKIP() << "no temple data";
+  SDMVS_SKIP_IF_MISSING(root.empty(), "no temple data");
   WorkspaceOptions options;
   Workspace ws = LoadWorkspace(root, options);
   EXPECT_TRUE(ws.has_roi);

@@ -46,7 +46,7 @@ void ExpectSaneProblems(const Workspace& ws, size_t min_sources) {
 
 TEST(Workspace, TempleScene) {
   const std::string root = Scene("middlebury_templeSparseRing");
-  if (root.empty()) GTEST_SKIP() << "no temple data";
+  SDMVS_SKIP_IF_MISSING(root.empty(), "no temple data");
   const Workspace ws = LoadWorkspace(root, WorkspaceOptions());
   EXPECT_EQ(ws.format, "colmap");
   ASSERT_EQ(ws.model.views.size(), 16u);
@@ -71,7 +71,7 @@ TEST(Workspace, TempleScene) {
 
 TEST(Workspace, TempleParFileMatchesColmapModel) {
   const std::string root = Scene("middlebury_templeSparseRing");
-  if (root.empty()) GTEST_SKIP() << "no temple data";
+  SDMVS_SKIP_IF_MISSING(root.empty(), "no temple data");
   const Model colmap = ReadColmapModel(root + "/sparse", root + "/images");
   const Model par = ReadMiddleburyModel(root + "/templeSR_par.txt", root + "/images");
   ASSERT_EQ(par.views.size(), 16u);
@@ -106,7 +106,7 @@ TEST(Workspace, TempleParFileMatchesColmapModel) {
 
 TEST(Workspace, WalnutEveryViewHasTwoSources) {
   const std::string root = Scene("robovision_walnut_2016_10_24__17_43_17");
-  if (root.empty()) GTEST_SKIP() << "no walnut data";
+  SDMVS_SKIP_IF_MISSING(root.empty(), "no walnut data");
   const Workspace ws = LoadWorkspace(root, WorkspaceOptions());
   ASSERT_EQ(ws.model.views.size(), 12u);
   ExpectSaneProblems(ws, 2);
@@ -131,12 +131,12 @@ TEST(Workspace, DinoAndMiddleburyStereoScenes) {
     ExpectSaneProblems(ws, views == 7 ? 6 : 3);
     ++loaded;
   }
-  if (loaded == 0) GTEST_SKIP() << "no shared data";
+  SDMVS_SKIP_IF_MISSING(loaded == 0, "no shared data");
 }
 
 TEST(Workspace, MaxImageSizeScalesCameras) {
   const std::string root = Scene("middlebury2005_Art_halfsize");
-  if (root.empty()) GTEST_SKIP() << "no Art data";
+  SDMVS_SKIP_IF_MISSING(root.empty(), "no Art data");
   WorkspaceOptions options;
   options.max_image_size = 300;
   const Workspace ws = LoadWorkspace(root, options);

@@ -135,7 +135,7 @@ class BoundaryKernel : public ::testing::Test {
  protected:
   void SetUp() override {
     devices_ = test::TestDevices();
-    if (devices_.empty()) GTEST_SKIP() << "no OpenCL device";
+    SDMVS_SKIP_IF_MISSING(devices_.empty(), "no OpenCL device");
   }
   std::vector<DeviceInfo> devices_;
 };

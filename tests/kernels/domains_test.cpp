@@ -64,7 +64,7 @@ reference::DomainSettings Settings(bool deformed, int scales) {
 // `evaluations`: the counters a SKIP_UNMATCHED program reads (0 = not searched); all 1 without.
 std::vector<int> RunKernel(ocl::ClContext& ctx, const Field& f, const std::string& options, int color,
                            std::vector<uint32_t> evaluations = {}) {
-  cl::Program& program = ctx.Program({"domains.cl"}, options);
+  cl::Program& program = ctx.Program({"common.cl", "domains.cl"}, options);
   cl::Kernel k = ctx.Kernel(program, "DomainArgmin");
   std::vector<cl_uchar4> boundaries;
   cl_int offsets[4] = {0, 0, 0, 0};
@@ -138,7 +138,7 @@ TEST(Domains, CandidatesAreOfTheOtherColourAndSplitEvenly) {
 
 TEST(Domains, BalancedSerialAndTwinPickIdenticalWinners) {
   const auto devices = test::TestDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   for (const DeviceInfo& device : devices) {
     ocl::ClContext ctx(device);
     int seed = 0;
@@ -171,7 +171,7 @@ TEST(Domains, BalancedSerialAndTwinPickIdenticalWinners) {
 // balanced (whose walk must step over the skipped pixels' empty segments) and twin agree.
 TEST(Domains, PixelsWithoutEvaluationsAreNotSearched) {
   const auto devices = test::TestDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   for (const DeviceInfo& device : devices) {
     ocl::ClContext ctx(device);
     int seed = 0;

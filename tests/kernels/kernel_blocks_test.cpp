@@ -89,7 +89,7 @@ class KernelBlocks : public ::testing::TestWithParam<int> {
  protected:
   void SetUp() override {
     devices_ = test::TestDevices();
-    if (devices_.empty()) GTEST_SKIP() << "no OpenCL device";
+    SDMVS_SKIP_IF_MISSING(devices_.empty(), "no OpenCL device");
   }
   std::vector<DeviceInfo> devices_;
 };

@@ -124,7 +124,7 @@ PatchMatchOptions FastOptions() {
 
 TEST(PatchMatch, RecoversSlantedPlaneWithinOnePercent) {
   const auto devices = test::TestDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   const Scene scene;
   for (const DeviceInfo& device : devices) {
     PatchMatch pm(device, FastOptions());
@@ -167,7 +167,7 @@ TEST(PatchMatch, RecoversSlantedPlaneWithinOnePercent) {
 // Every method variant of the ablation switches must still recover the textured plane.
 TEST(PatchMatch, EveryVariantRecoversThePlane) {
   const auto devices = test::TestDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   const Scene scene;
   LabelMap labels;  // two instances split by a vertical line: exercises the deformation
   labels.width = kW;
@@ -208,7 +208,7 @@ TEST(PatchMatch, EveryVariantRecoversThePlane) {
 
 TEST(PatchMatch, SameSeedIsBitIdenticalOtherSeedIsNot) {
   const auto devices = test::TestDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   const Scene scene;
   PatchMatchOptions o = FastOptions();
   o.num_iterations = 1;
@@ -230,7 +230,7 @@ TEST(PatchMatch, SameSeedIsBitIdenticalOtherSeedIsNot) {
 
 TEST(PatchMatch, RejectsBadInputWithOneLineErrors) {
   const auto devices = test::TestDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   const Scene scene;
   PatchMatch pm(devices[0], FastOptions());
   PatchMatchInput in = scene.Input(0);

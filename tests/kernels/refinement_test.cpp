@@ -47,7 +47,7 @@ TEST(SphericalRefinement, RodriguesKeepsNormAndBoundsTheAngle) {
 
 TEST(SphericalRefinement, KernelRotationMatchesTwin) {
   const auto devices = test::TestDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   // The kernel under test is kernels/common.cl's RotateRodrigues itself.
   const std::string source = ocl::EmbeddedKernelSources().at("common.cl") + R"(
     __kernel void Rotate(__global const float4* v, __global const float4* k, __global float4* out) {

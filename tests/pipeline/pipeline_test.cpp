@@ -49,7 +49,7 @@ void WriteTexturedScene(const std::string& dir, int gt_surface_points) {
 }
 
 TEST(Pipeline, SyntheticTexturedSceneMeetsGroundTruth) {
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   const std::string dir = test::TempDir();
   WriteTexturedScene(dir, 60000);
 
@@ -92,7 +92,7 @@ TEST(Pipeline, SyntheticTexturedSceneMeetsGroundTruth) {
 // pass's intermediate maps are small; the maps against the GT are about as good as the
 // full-size schedule's; a resumed run computes nothing.
 TEST(Pipeline, CoarseToFineStartsTheGeometricPassFromTheCoarsePlanes) {
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   const std::string dir = test::TempDir();
   WriteTexturedScene(dir, 1000);
   const Workspace ws = LoadWorkspace(dir, WorkspaceOptions());
@@ -126,7 +126,7 @@ TEST(Pipeline, CoarseToFineStartsTheGeometricPassFromTheCoarsePlanes) {
 }
 
 TEST(Pipeline, SameSeedGivesByteIdenticalDepthMaps) {
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   const std::string dir = test::TempDir();
   SynthOptions synth;
   synth.num_views = 5;
@@ -153,8 +153,8 @@ TEST(Pipeline, SameSeedGivesByteIdenticalDepthMaps) {
 
 TEST(Pipeline, TempleSmokeAtReducedSize) {
   const std::string data = test::SharedDataDir();
-  if (data.empty()) GTEST_SKIP() << "../shared/data absent";
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(data.empty(), "../shared/data absent");
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   WorkspaceOptions wo;
   wo.output_path = test::TempDir();
   wo.max_image_size = 160;
@@ -185,8 +185,8 @@ TEST(Pipeline, TempleSmokeAtReducedSize) {
 
 TEST(Pipeline, MiddleburyArtAgainstStructuredLightGroundTruth) {
   const std::string data = test::SharedDataDir();
-  if (data.empty()) GTEST_SKIP() << "../shared/data absent";
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(data.empty(), "../shared/data absent");
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   const std::string root = data + "/middlebury2005_Art_halfsize";
   WorkspaceOptions wo;
   wo.output_path = test::TempDir();

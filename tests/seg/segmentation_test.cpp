@@ -146,14 +146,14 @@ struct RealImage {
 
 TEST(SegmentImage, PlausibleSegmentCountsOnRealImages) {
   const std::string data = test::SharedDataDir();
-  if (data.empty()) GTEST_SKIP() << "shared data absent";
+  SDMVS_SKIP_IF_MISSING(data.empty(), "shared data absent");
   const RealImage cases[] = {
       {"middlebury_templeSparseRing", "templeSR0001.png", 8, 80, 15, 150},
       {"middlebury2005_Art_halfsize", "view1.png", 24, 220, 25, 230},
   };
   for (const RealImage& c : cases) {
     const std::string path = data + "/" + c.scene + "/images/" + c.image;
-    if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " absent";
+    SDMVS_SKIP_IF_MISSING(!std::filesystem::exists(path), path << " absent");
     const Image image = LoadImage(path);
     SegmentationOptions options;
     options.method = "graph";

@@ -132,7 +132,7 @@ TEST(SynthWriter, UnwritableFolderIsOneLineError) {
 
 TEST(SynthCli, WritesAWorkspaceAndRejectsBadOptionsWithOneLine) {
   const std::string binary = test::BinaryPath("sdmvs-synth");
-  if (!fs::exists(binary)) GTEST_SKIP() << "sdmvs-synth not built: " << binary;
+  SDMVS_SKIP_IF_MISSING(!fs::exists(binary), "sdmvs-synth not built: " << binary);
   const std::string dir = test::TempDir();
   std::string output;
   ASSERT_EQ(test::RunCommand(binary + " " + dir + "/scene --num_views 5 --width 64 --height 48"

@@ -71,7 +71,7 @@ void ExpectConsistent(const DeviceInfo& device, const std::string& label, const 
 
 void CompareWithReference(const std::string& name, int width, int height, const PatchMatchOptions& options) {
   const auto devices = test::TestDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   const std::string dir = test::TempDir();
   test::SmallSyntheticWorkspace(dir, 4, width, height);
   const RunResult reference = RunPipeline(dir, name, "reference", options);

@@ -12,7 +12,7 @@ namespace sdmvs {
 
 namespace {
 
-const std::vector<std::string> kDomainFiles = {"domains.cl"};
+const std::vector<std::string> kDomainFiles = {"common.cl", "domains.cl"};
 // Kernel files of one PatchMatch program, in dependency order.
 const std::vector<std::string> kPatchMatchFiles = {
     "common.cl", "cost.cl",      "problem.cl", "view_selection.cl",

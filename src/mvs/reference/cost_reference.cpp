@@ -17,6 +17,13 @@ float MinimalPatchShift(float neg, float pos, float reach) {
   return std::clamp(shift, -reach, reach);
 }
 
+std::array<float, 2> DeformedSides(const std::array<uint8_t, 4>& b, float L, float min_side) {
+  const float dl = b[0], dr = b[1], du = b[2], dd = b[3];
+  const float sum = dl + dr + du + dd;
+  return {std::clamp(2.0f * L * (dl + dr) / sum, min_side, 4.0f * L),
+          std::clamp(2.0f * L * (du + dd) / sum, min_side, 4.0f * L)};
+}
+
 void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,
                   std::vector<float>* ox, std::vector<float>* oy, std::vector<float>* dist) {
   const int per_axis = window.SamplesPerAxis();
@@ -30,8 +37,9 @@ void WindowLayout(const std::array<uint8_t, 4>& b, const WindowParams& window,
     const float nearest = std::min(std::min(dl, dr), std::min(du, dd));
     const bool deform = sum > 0.0f && (!window.only_crossing || nearest < static_cast<float>(window.radius));
     if (deform) {
-      Lh = std::clamp(2.0f * L * (dl + dr) / sum, window.min_side, 4.0f * L);
-      Lv = std::clamp(2.0f * L * (du + dd) / sum, window.min_side, 4.0f * L);
+      const std::array<float, 2> sides = DeformedSides(b, L, window.min_side);
+      Lh = sides[0];
+      Lv = sides[1];
       const float half_h = 0.5f * Lh - 0.5f, half_v = 0.5f * Lv - 0.5f;
       if (window.paper_offset) {
         if (dl + dr > 0.0f) cx = std::clamp((dr - dl) / (dl + dr) * 0.5f * Lh, -half_h, half_h);

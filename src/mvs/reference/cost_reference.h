@@ -40,6 +40,11 @@ struct RefPatchLevel {
 };
 using RefPatch = std::vector<RefPatchLevel>;  // one entry per level used at the pixel
 
+// The sides (L_h, L_v) of a patch of side L deformed by the boundary distances b (d_l, d_r,
+// d_u, d_d; their sum > 0), each clipped to [min_side, 4L] (DeformedSides in common.cl: the
+// rule of the cost window and of the propagation patch).
+std::array<float, 2> DeformedSides(const std::array<uint8_t, 4>& b, float L, float min_side);
+
 // Centre offset along one axis (MinimalPatchShift in cost.cl): the smallest shift that keeps
 // a patch reaching `reach` pixels either side inside an instance extending `neg` pixels before
 // and `pos` after the pixel; the instance's midpoint when it is narrower; within +-reach.

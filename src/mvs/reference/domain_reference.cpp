@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "mvs/reference/cost_reference.h"
+
 namespace sdmvs::reference {
 
 namespace {
@@ -65,8 +67,9 @@ std::array<Float2, 8> BranchEnds(const std::array<uint8_t, 4>& b, int patch_side
   const float L = static_cast<float>(patch_side);
   float Lh = L, Lv = L;
   if (sum > 0.0f) {
-    Lh = std::clamp(2.0f * L * (dl + dr) / sum, 3.0f, 4.0f * L);
-    Lv = std::clamp(2.0f * L * (du + dd) / sum, 3.0f, 4.0f * L);
+    const std::array<float, 2> sides = DeformedSides(b, L, 3.0f);
+    Lh = sides[0];
+    Lv = sides[1];
   }
   const float ll = dl + dr > 0.0f ? dl / (dl + dr) * Lh : 0.5f * Lh;
   const float lr = Lh - ll;

@@ -145,7 +145,7 @@ SynthOptions SmallScene(int num_views, int sparse_points, int surface_points, in
 TEST(ReliablePixels, TempleSparseRingPairAgreesWithTheKnownCameras) {
   const std::string data = test::SharedDataDir();
   const std::string dir = data + "/middlebury_templeSparseRing";
-  if (data.empty() || !std::filesystem::exists(dir + "/sparse")) GTEST_SKIP() << "no temple data";
+  SDMVS_SKIP_IF_MISSING(data.empty() || !std::filesystem::exists(dir + "/sparse"), "no temple data");
   const Model model = ReadColmapModel(dir + "/sparse", dir + "/images");
   const int a = model.FindView("templeSR0001.png"), b = model.FindView("templeSR0002.png");
   ASSERT_GE(a, 0);

@@ -226,7 +226,7 @@ TEST(SupportPlane, BadModeNamesTheFlag) {
 // about none.
 TEST(SupportPlane, CaptureTestOnTheSharedScenes) {
   const std::string data = test::SharedDataDir();
-  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
+  SDMVS_SKIP_IF_MISSING(data.empty(), "../shared/data is absent");
   struct Case {
     const char* scene;
     bool ring;

@@ -81,7 +81,7 @@ TEST(PlanarPriorCost, KernelMatchesTwinAndFormula) {
   EXPECT_NEAR(reference::PlanarPriorCost(2.0f, true, 1.0f, K, 10.5f, 20.5f, {0, 0, -1, 5}, {0, 0, -1, 5}), 0.8f, 1e-6);
 
   const auto devices = test::TestDevices();
-  if (devices.empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(devices.empty(), "no OpenCL device");
   for (const DeviceInfo& device : devices) {
     ocl::ClContext ctx(device);
     cl::Program& program = ctx.Program(kFiles, Options(), test::TestKernelSources());

@@ -58,7 +58,7 @@ Shares Measure(const Workspace& ws, const std::string& root) {
 }
 
 TEST(PlanarPriorScene, MoreUntexturedPixelsWithinOnePercentAndResume) {
-  if (test::TestDevices().empty()) GTEST_SKIP() << "no OpenCL device";
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   const std::string dir = test::TempDir();
   SynthOptions synth;
   synth.scene = "textured";
