@@ -7,11 +7,14 @@
 //  * REFINE_SPHERICAL (SD-MVS): N_max = 3 rounds; round i rotates n about e1 by theta1 and the
 //    result about e2 by theta2 (Rodrigues), theta ~ U[0, 5 deg 2^(N_max - i)]; the first round
 //    (and any round after a rejected one) draws a random orthonormal pair perpendicular to n,
-//    after an accepted round e1 <- normalize(n'' - n), e2 <- e1 x n'' (descend along the last
-//    successful move). Depth: d' ~ U[min, max] of the current depths inside the patch scaled to
-//    level N_max - i (coarse to fine, so the interval narrows), read at pixels of the other
-//    colour only (they are not written by this launch). Candidates (d', n), (d, n''),
-//    (d', n''). Normals facing away from the camera are rejected.
+//    after an accepted round e1 <- normalize(n'' - n), e2 <- n'' x e1, so that the rotation
+//    about e2 carries the normal further along the last successful move (e2 x n'' = e1) and
+//    the one about e1 explores sideways; the paper prints e1 x n'', which would turn it back.
+//    Depth: d' ~ U[min, max] of the current depths at the samples of the deformed patch of
+//    level N_max - i (its level-i boundary distances, offsets scaled to level 0: coarse to
+//    fine, so the interval narrows), read at pixels of the other colour only (they are not
+//    written by this launch). Candidates (d', n), (d, n''), (d', n''). Normals facing away
+//    from the camera are rejected.
 //  * REFINE_NONE: no refinement.
 // Every candidate is scored with the current view weights and kept if it is cheaper and its
 // depth is inside the view's range.
@@ -81,8 +84,10 @@ inline void RefineGipuma(const Problem* pb, const RefPatch* patch, int x, int y,
   }
 }
 
-// [min, max] of the current depths at the patch samples scaled to `level`, read at pixels of
-// the other colour. Falls back to [d, d] when no sample is inside the image.
+// [min, max] of the current depths at the samples of the level-`level` patch (deformed by the
+// level's boundary distances, like the cost window of that level), its offsets scaled by
+// 2^level to level-0 pixels, read at pixels of the other colour. Falls back to [d, d] when no
+// sample is inside the image.
 // Eight samples at a time: positions and DepthFromPlane's operations per lane as in the scalar
 // form (correctly rounded divisions, no contraction), and fmin / fmax do not depend on the
 // order, so the interval is the scalar one bit for bit (C++ twin:
@@ -93,11 +98,27 @@ inline float2 PatchDepthInterval(const Problem* pb, const RefPatch* patch,
                                  float depth) {
   float8 lo = (float8)(depth), hi = (float8)(depth);
   const float scale = (float)(1 << level);
-  const int count = patch->count[0];
+  const float* ox = patch->ox[0];
+  const float* oy = patch->oy[0];
+  int count = patch->count[0];
+  float level_ox[NUM_SAMPLES_PADDED], level_oy[NUM_SAMPLES_PADDED];
+  if (level > 0) {
+    uchar4 b = (uchar4)(0, 0, 0, 0);
+#ifdef COST_PATCH_DEFORMED
+    const int lw = max(1, pb->width >> level), lh = max(1, pb->height >> level);
+    const int lx = min(x >> level, lw - 1), ly = min(y >> level, lh - 1);
+    b = pb->boundaries[pb->view_info[VIEW_INFO_EXTRA + level] + ly * lw + lx];
+#endif
+    float dist[NUM_SAMPLES];
+    count = WindowLayout(b, level_ox, level_oy, dist);
+    for (int k = count; k < NUM_SAMPLES_PADDED; ++k) level_ox[k] = level_oy[k] = 0.0f;
+    ox = level_ox;
+    oy = level_oy;
+  }
   const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
   for (int base = 0; base < count; base += 8) {
-    int8 xx = (int8)x + convert_int8(rint(vload8(0, patch->ox[0] + base) * scale));
-    const int8 yy = (int8)y + convert_int8(rint(vload8(0, patch->oy[0] + base) * scale));
+    int8 xx = (int8)x + convert_int8(rint(vload8(0, ox + base) * scale));
+    const int8 yy = (int8)y + convert_int8(rint(vload8(0, oy + base) * scale));
     const int8 own_colour = ((xx + yy) & 1) == ((x + y) & 1);
     xx += select((int8)0, select((int8)-1, (int8)1, xx + 1 < pb->width), own_colour);
     const int8 inside = lane + base < count & xx >= 0 & xx < pb->width & yy >= 0 & yy < pb->height;
@@ -126,6 +147,25 @@ inline float2 PatchDepthInterval(const Problem* pb, const RefPatch* patch,
   return (float2)(fmin(lo2.x, lo2.y), fmax(hi2.x, hi2.y));
 }
 
+// One spherical move (DESIGN §3.7): n rotated about e1 by theta1, the result about e2 by
+// theta2, renormalised. C++ twin: reference::SphericalMove.
+inline float3 SphericalMove(float3 n, float3 e1, float3 e2, float theta1, float theta2) {
+  return Normalize3(RotateRodrigues(RotateRodrigues(n, e1, theta1), e2, theta2));
+}
+
+// The next round's directions after the move n -> n2 was accepted: e1 along the move, e2 =
+// n2 x e1, so that rotating about e2 by a positive angle carries the normal further along e1.
+// Returns false (and leaves e1, e2) when the move is too short to give a direction. C++ twin:
+// reference::NextDirections.
+inline bool NextDirections(float3 n, float3 n2, float3* e1, float3* e2) {
+  const float3 move = n2 - n;
+  const float len = sqrt(Dot3(move, move));
+  if (!(len > 1e-6f)) return false;
+  *e1 = move / len;
+  *e2 = Normalize3(Cross3(n2, *e1));
+  return true;
+}
+
 inline void RefineSpherical(const Problem* pb, const RefPatch* patch,
                             __global const float4* planes, int x, int y, float4* plane,
                             float* cost, const float* weights, float weight_sum,
@@ -143,8 +183,7 @@ inline void RefineSpherical(const Problem* pb, const RefPatch* patch,
     const float max_angle = (5.0f * M_PI_F / 180.0f) * (float)(1 << (SPHERICAL_ROUNDS - round));
     const float theta1 = NextUniform(rng) * max_angle;
     const float theta2 = NextUniform(rng) * max_angle;
-    const float3 n1 = RotateRodrigues(n, e1, theta1);
-    const float3 n2 = Normalize3(RotateRodrigues(n1, e2, theta2));
+    const float3 n2 = SphericalMove(n, e1, e2, theta1, theta2);
     const float2 interval = PatchDepthInterval(pb, patch, planes, x, y, SPHERICAL_ROUNDS - round, depth);
     const float d = interval.x + NextUniform(rng) * (interval.y - interval.x);
     bool accepted = false, normal_moved = false;
@@ -155,15 +194,6 @@ inline void RefineSpherical(const Problem* pb, const RefPatch* patch,
     step = false;
     TryCandidate(pb, patch, x, y, ray, n2, d, plane, cost, weights, weight_sum, evals, &step);
     normal_moved |= step;
-    follow = false;
-    if (normal_moved) {
-      const float3 move = n2 - n;
-      const float len = sqrt(Dot3(move, move));
-      if (len > 1e-6f) {
-        e1 = move / len;
-        e2 = Normalize3(Cross3(e1, n2));
-        follow = true;
-      }
-    }
+    follow = normal_moved && NextDirections(n, n2, &e1, &e2);
   }
 }

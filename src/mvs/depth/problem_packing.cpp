@@ -18,6 +18,7 @@ int BoundaryLevels(const PatchMatchOptions& o) {
   int levels = 0;
   if (o.cost_patch == "deformed") levels = std::max(levels, o.cost_scales);
   if (o.propagation == "deformed") levels = std::max(levels, o.prop_scales);
+  if (o.cost_patch == "deformed" && o.refine == "spherical") levels = std::max(levels, kSphericalRounds);
   return levels;
 }
 

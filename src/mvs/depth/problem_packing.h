@@ -19,12 +19,17 @@ namespace sdmvs {
 constexpr int kViewInfoStride = 12;  // kernels/cost.cl VIEW_INFO_STRIDE
 constexpr int kViewInfoExtra = 9;    // kernels/cost.cl VIEW_INFO_EXTRA
 constexpr int kMaxLevels = 3;        // pyramid levels the kernels read at most
+// Rounds of the spherical refinement (kernels/refine.cl SPHERICAL_ROUNDS); round i reads the
+// deformed patch of level kSphericalRounds - i.
+constexpr int kSphericalRounds = 3;
 
 // Keys of the RNG streams: pass, iteration and colour never collide for < 512 iterations.
 // The init kernel of a pass uses RngIteration(pass, 0, 0) - 1.
 uint32_t RngIteration(int pass, int iteration, int color);
 
-// Pyramid levels whose boundary distances the kernels read (0 without instance masks).
+// Pyramid levels whose boundary distances the kernels read (0 without instance masks): the
+// deformed cost window's levels, the deformed propagation's, and with the spherical
+// refinement every level its depth interval's patch comes from.
 int BoundaryLevels(const PatchMatchOptions& options);
 
 struct PackedProblem {

@@ -97,15 +97,6 @@ Vec3 RotateRodrigues(const Vec3& v, const Vec3& k, float theta) {
   return {v.x * c + kv.x * s + k.x * kd, v.y * c + kv.y * s + k.y * kd, v.z * c + kv.z * s + k.z * kd};
 }
 
-Vec3 SphericalMove(const Vec3& n, const Vec3& e1, const Vec3& e2, float theta1, float theta2) {
-  return Normalize(RotateRodrigues(RotateRodrigues(n, e1, theta1), e2, theta2));
-}
-
-void NextDirections(const Vec3& n, const Vec3& n2, Vec3* e1, Vec3* e2) {
-  *e1 = Normalize({n2.x - n.x, n2.y - n.y, n2.z - n.z});
-  *e2 = Normalize(Cross(*e1, n2));
-}
-
 Vec3 PerturbNormal(RandomStream* rng, const Vec3& n, const Vec3& ray, float max_angle) {
   const float a1 = (rng->NextUniform() - 0.5f) * max_angle;
   const float a2 = (rng->NextUniform() - 0.5f) * max_angle;

@@ -33,10 +33,6 @@ float SampleBilinear(const float* image, int width, int height, float u, float v
 Vec3 RandomNormal(RandomStream* rng, const Vec3& ray);
 // Rodrigues' rotation of v about the unit axis k by theta (full formula, norm-preserving).
 Vec3 RotateRodrigues(const Vec3& v, const Vec3& k, float theta);
-// One round of the spherical refinement's normal move (kernels/refine.cl): n'' from n.
-Vec3 SphericalMove(const Vec3& n, const Vec3& e1, const Vec3& e2, float theta1, float theta2);
-// The next round's directions after an accepted move from n to n2.
-void NextDirections(const Vec3& n, const Vec3& n2, Vec3* e1, Vec3* e2);
 Vec3 Cross(const Vec3& a, const Vec3& b);
 
 Vec3 PerturbNormal(RandomStream* rng, const Vec3& n, const Vec3& ray, float max_angle);

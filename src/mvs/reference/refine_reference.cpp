@@ -1,7 +1,9 @@
 #include "mvs/reference/refine_reference.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <vector>
 
 #include "mvs/reference/math_reference.h"
 #include "sdmvs/core/error.h"
@@ -93,14 +95,40 @@ void RefineGipuma(const ProblemView& pb, const RefPatch& patch, int x, int y, Ve
   }
 }
 
+Vec3 SphericalMove(const Vec3& n, const Vec3& e1, const Vec3& e2, float theta1, float theta2) {
+  return Normalize(RotateRodrigues(RotateRodrigues(n, e1, theta1), e2, theta2));
+}
+
+bool NextDirections(const Vec3& n, const Vec3& n2, Vec3* e1, Vec3* e2) {
+  const Vec3 move{n2.x - n.x, n2.y - n.y, n2.z - n.z};
+  const float len = std::sqrt(Dot(move, move));
+  if (!(len > 1e-6f)) return false;
+  *e1 = {move.x / len, move.y / len, move.z / len};
+  *e2 = Normalize(Cross(n2, *e1));
+  return true;
+}
+
 void PatchDepthInterval(const ProblemView& pb, const RefPatch& patch, const float* planes, int x,
                         int y, int level, float depth, float* lo_out, float* hi_out) {
   float lo = depth, hi = depth;
   const float scale = static_cast<float>(1 << level);
-  const RefPatchLevel& p = patch[0];
-  for (size_t k = 0; k < p.ox.size(); ++k) {
-    int xx = x + static_cast<int>(std::rint(p.ox[k] * scale));
-    const int yy = y + static_cast<int>(std::rint(p.oy[k] * scale));
+  std::vector<float> level_ox, level_oy, dist;
+  const std::vector<float>* ox = &patch[0].ox;
+  const std::vector<float>* oy = &patch[0].oy;
+  if (level > 0) {
+    std::array<uint8_t, 4> b{0, 0, 0, 0};
+    if (pb.window.deformed) {
+      const int lw = std::max(1, pb.width >> level), lh = std::max(1, pb.height >> level);
+      const int lx = std::min(x >> level, lw - 1), ly = std::min(y >> level, lh - 1);
+      b = pb.boundaries.at(level)[static_cast<size_t>(ly) * lw + lx];
+    }
+    WindowLayout(b, pb.window, &level_ox, &level_oy, &dist);
+    ox = &level_ox;
+    oy = &level_oy;
+  }
+  for (size_t k = 0; k < ox->size(); ++k) {
+    int xx = x + static_cast<int>(std::rint((*ox)[k] * scale));
+    const int yy = y + static_cast<int>(std::rint((*oy)[k] * scale));
     if (((xx + yy) & 1) == ((x + y) & 1)) xx += xx + 1 < pb.width ? 1 : -1;
     if (xx < 0 || xx >= pb.width || yy < 0 || yy >= pb.height) continue;
     const float d = DepthFromPlane(pb.K, PlaneAt(planes, yy * pb.width + xx), static_cast<float>(xx) + 0.5f,
@@ -129,8 +157,7 @@ void RefineSpherical(const ProblemView& pb, const RefPatch& patch, const float* 
     const float max_angle = (5.0f * kPi / 180.0f) * static_cast<float>(1 << (kSphericalRounds - round));
     const float theta1 = rng->NextUniform() * max_angle;
     const float theta2 = rng->NextUniform() * max_angle;
-    const Vec3 n1 = RotateRodrigues(n, e1, theta1);
-    const Vec3 n2 = Normalize(RotateRodrigues(n1, e2, theta2));
+    const Vec3 n2 = SphericalMove(n, e1, e2, theta1, theta2);
     float lo, hi;
     PatchDepthInterval(pb, patch, planes, x, y, kSphericalRounds - round, depth, &lo, &hi);
     const float d = lo + rng->NextUniform() * (hi - lo);
@@ -142,16 +169,7 @@ void RefineSpherical(const ProblemView& pb, const RefPatch& patch, const float* 
     step = false;
     TryCandidate(pb, patch, x, y, n2, d, plane, cost, weights, weight_sum, evals, &step);
     normal_moved |= step;
-    follow = false;
-    if (normal_moved) {
-      const Vec3 move{n2.x - n.x, n2.y - n.y, n2.z - n.z};
-      const float len = std::sqrt(Dot(move, move));
-      if (len > 1e-6f) {
-        e1 = {move.x / len, move.y / len, move.z / len};
-        e2 = Normalize(Cross(e1, n2));
-        follow = true;
-      }
-    }
+    follow = normal_moved && NextDirections(n, n2, &e1, &e2);
   }
 }
 

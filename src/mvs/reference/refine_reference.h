@@ -11,7 +11,6 @@
 namespace sdmvs::reference {
 
 constexpr float kRefineDepthPerturbation = 0.02f;  // refine.cl REFINE_DEPTH_PERTURBATION
-constexpr int kSphericalRounds = 3;                // SPHERICAL_ROUNDS
 constexpr int kGipumaRounds = 6;                   // GIPUMA_ROUNDS
 
 enum class Refinement { kNone, kGipuma, kAcmmp, kSpherical };
@@ -30,8 +29,16 @@ void RefineAcmmp(const ProblemView& pb, const RefPatch& patch, int x, int y, Vec
                  const float* weights, float weight_sum, RandomStream* rng, uint32_t* evals);
 void RefineGipuma(const ProblemView& pb, const RefPatch& patch, int x, int y, Vec4* plane, float* cost,
                   const float* weights, float weight_sum, RandomStream* rng, uint32_t* evals);
-// [min, max] of the current depths at the level-0 patch samples scaled by 2^level, read at
-// pixels of the other colour; `planes` holds 4 floats per pixel.
+// refine.cl SphericalMove: n rotated about e1 by theta1, the result about e2 by theta2,
+// renormalised.
+Vec3 SphericalMove(const Vec3& n, const Vec3& e1, const Vec3& e2, float theta1, float theta2);
+// refine.cl NextDirections: after the accepted move n -> n2, e1 along the move and e2 = n2 x e1
+// (rotating about e2 by a positive angle carries the normal further along e1). False, with
+// e1 and e2 left, when the move is too short to give a direction.
+bool NextDirections(const Vec3& n, const Vec3& n2, Vec3* e1, Vec3* e2);
+// [min, max] of the current depths at the samples of the level-`level` patch (deformed by the
+// level's boundary distances), offsets scaled by 2^level, read at pixels of the other colour;
+// `planes` holds 4 floats per pixel.
 void PatchDepthInterval(const ProblemView& pb, const RefPatch& patch, const float* planes, int x,
                         int y, int level, float depth, float* lo, float* hi);
 void RefineSpherical(const ProblemView& pb, const RefPatch& patch, const float* planes, int x, int y,

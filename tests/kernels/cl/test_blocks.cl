@@ -100,3 +100,18 @@ __kernel void TestPlanarPriorCost(float4 K, float w_ms, __global const float* co
   const int i = get_global_id(0);
   out[i] = PlanarPriorCost(costs[i], flat[i], w_ms, K, uv[i].x, uv[i].y, planes[i], priors[i]);
 }
+
+// refine.cl's SphericalMove and NextDirections on item i: n = normals[i].xyz rotated about
+// e1 = axes1[i].xyz by normals[i].w, then about e2 = axes2[i].xyz by axes1[i].w; out[3i] =
+// (n'', NextDirections succeeded), out[3i + 1] = e1', out[3i + 2] = e2'.
+__kernel void TestSphericalMove(__global const float4* normals, __global const float4* axes1,
+                                __global const float4* axes2, __global float4* out) {
+  const int i = get_global_id(0);
+  const float3 n = normals[i].xyz;
+  const float3 n2 = SphericalMove(n, axes1[i].xyz, axes2[i].xyz, normals[i].w, axes1[i].w);
+  float3 e1 = (float3)(0.0f), e2 = (float3)(0.0f);
+  const bool ok = NextDirections(n, n2, &e1, &e2);
+  out[3 * i] = (float4)(n2, ok ? 1.0f : 0.0f);
+  out[3 * i + 1] = (float4)(e1, 0.0f);
+  out[3 * i + 2] = (float4)(e2, 0.0f);
+}
