@@ -111,5 +111,45 @@ TEST(DepthEval, SharedMiddleburyGtReadsAsItsOwnPerfectEstimate) {
   EXPECT_NEAR(results[0].median_rel_error, 0.004, 1e-5);
 }
 
+// GT on a disparity lattice, depth = K / D with integer D: the lattice is found, and the
+// one-step share counts estimates within one disparity step of the GT's.
+TEST(DepthEval, DisparityLatticeAndOneStepShare) {
+  const double K = 5560;
+  DenseMap gt(200, 10, 1), depth(200, 10, 1);
+  for (int y = 0; y < 10; ++y) {
+    for (int x = 0; x < 200; ++x) {
+      const int D = 50 + x;                        // 50 .. 249
+      gt.At(x, y) = static_cast<float>(K / D);
+      // Disparity errors by row: 0, +0.3, -0.9, +1.5 and -2 steps, then 0 again.
+      const double err[10] = {0, 0.3, -0.9, 1.5, -2, 0, 0, 0, 0, 0};
+      depth.At(x, y) = static_cast<float>(K / (D + err[y]));
+    }
+  }
+  EXPECT_NEAR(DisparityLatticeScale(gt), K, 1e-6 * K);
+  const DepthEvalResult r = EvaluateDepthMap(depth, gt);
+  EXPECT_NEAR(r.disparity_scale, K, 1e-6 * K);
+  EXPECT_DOUBLE_EQ(r.within_one_step, 0.8);  // rows 3 and 4 miss
+  EXPECT_NEAR(r.median_step_error, 0.0, 1e-3);
+  // Off the lattice (a smooth depth ramp): no scale, no step figures.
+  DenseMap smooth(100, 10, 1);
+  for (int i = 0; i < 1000; ++i) smooth.data[i] = 10.0f + 0.001f * i;
+  EXPECT_EQ(DisparityLatticeScale(smooth), 0.0);
+  EXPECT_EQ(EvaluateDepthMap(smooth, smooth).disparity_scale, 0.0);
+}
+
+// The shared Middlebury GT is K / D with the K of the data README: 5560 (Art), 5128 (Aloe).
+TEST(DepthEval, SharedMiddleburyGtIsOnItsDisparityLattice) {
+  const std::string data = test::SharedDataDir();
+  SDMVS_SKIP_IF_MISSING(data.empty(), "no shared data");
+  const std::pair<const char*, double> scenes[] = {{"middlebury2005_Art_halfsize", 5560},
+                                                   {"middlebury2006_Aloe_halfsize", 5128}};
+  for (const auto& [scene, K] : scenes) {
+    for (const char* view : {"view1", "view5"}) {
+      const DenseMap gt = ReadDenseMap(data + "/" + scene + "/gt/" + view + ".png.depth.bin");
+      EXPECT_NEAR(DisparityLatticeScale(gt), K, 1e-4 * K) << scene << " " << view;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace sdmvs
