@@ -8,6 +8,10 @@
 // Defines: NUM_SOURCES (sources of the problem, 1..32), NUM_VIEW_SAMPLES (draws, e.g. 15).
 
 #define NUM_CANDIDATES 8
+// A candidate costing more than this against a source is a bad match there; a source with
+// RULED_OUT_BAD_MATCHES bad candidates gets probability 0.
+#define BAD_MATCH_COST 1.2f
+#define RULED_OUT_BAD_MATCHES 3
 
 // tau(it) = 0.8 exp(-it^2 / 90): the "good match" threshold tightens with the iteration.
 inline float GoodCostThreshold(int iteration) {
@@ -29,12 +33,12 @@ inline float ViewWeights(const float* cost, const float* prior, int iteration, R
         acc += PortableExp(-v * v / 0.18f);
         ++good;
       }
-      if (v > 1.2f) ++bad;
+      if (v > BAD_MATCH_COST) ++bad;
     }
     float p = 0.0f;
-    if (good > 2 && bad < 3) {
+    if (good > 2 && bad < RULED_OUT_BAD_MATCHES) {
       p = acc / (float)good;
-    } else if (bad < 3) {
+    } else if (bad < RULED_OUT_BAD_MATCHES) {
       p = PortableExp(-tau * tau / 0.32f);
     }
     prob[j] = p * prior[j];

@@ -203,7 +203,8 @@ TEST_F(StepAgreementTest, RescoreIsInitUnderTheNewWeights) {
 // CheckerboardUpdate scores a plane once when several domain winners, or the pixel itself,
 // carry the same bits (propagation copies planes bit for bit), and copies that candidate's
 // per-source costs. It must give bit for bit what scoring every candidate gives: the kernel on
-// a state with many such copies against the twin with the reuse off, on CPU devices exactly
+// a state with many such copies against the twin with the reuse (and the skip of ruled-out
+// sources) off, on CPU devices exactly
 // (as ExpectAgreement), and it must skip evaluations. The copies: in every row, of each four
 // colour-1 pixels the third takes the plane of the fourth and the second only its normal
 // (which must not count as equal); every third colour-0 pixel takes the plane of its left
@@ -246,6 +247,7 @@ TEST_F(StepAgreementTest, EqualPlanesAreScoredOnce) {
       reference::HypothesisBuffers h{state.planes, state.costs, state.selected, state.evaluations, winners};
       reference::UpdateSettings settings = reference::MakeUpdateSettings(options, problem.view_id);
       settings.reuse_equal_planes = false;
+      settings.skip_ruled_out_sources = false;
       const reference::ProblemView pb = reference::MakeProblemView(problem, options);
       for (int y = 0; y < H; ++y) {
         for (int x = y & 1; x < W; x += 2) {
@@ -276,6 +278,75 @@ TEST_F(StepAgreementTest, EqualPlanesAreScoredOnce) {
       // with one plane; refinement's evaluations are the same either way. Measured on PoCL:
       // 2.9 % (FastOptions) and 7.5 % (SdMvsOptions) fewer evaluations.
       EXPECT_LT(static_cast<double>(evals_got), 0.99 * static_cast<double>(evals_all)) << label;
+    }
+  }
+}
+
+// A source is ruled out once three candidates cost more than BAD_MATCH_COST against it (its
+// sampling probability is then 0), and the remaining candidates are not scored against it;
+// when every source is ruled out, the weights fall back to the views used before and the
+// skipped pairs those need are scored after all. Both must give bit for bit what scoring every
+// pair gives. Sources 0 and 1 are made flat (every level one gray value, so every candidate
+// costs COST_MAX against them) over the whole image, and every source over the right third, so
+// that the left part exercises the skip and the right third the fallback: the kernel against
+// the twin with every pair scored, exactly on CPU devices, with fewer evaluations.
+TEST_F(StepAgreementTest, RuledOutSourcesAreScoredOnlyWhereTheWeightsNeedThem) {
+  const std::string dir = test::TempDir();
+  const Workspace ws = test::SmallSyntheticWorkspace(dir, 4, 64, 48);
+  for (const DeviceInfo& device : devices_) {
+    ocl::ClContext ctx(device);
+    for (const PatchMatchOptions& options : {test::FastOptions(), test::SdMvsOptions()}) {
+      PassInputs inputs(ws, options, SegmentationOptions{});
+      PackedProblem problem = PackProblem(inputs.Input(1, 0), options);
+      const int W = problem.width, H = problem.height;
+      for (int j = 0; j < problem.num_sources; ++j) {
+        const int* info = problem.info.data() + (1 + j) * kViewInfoStride;
+        for (int level = 0; level < 3 && info[3 * level] > 0; ++level) {
+          const int w = info[3 * level], h = info[3 * level + 1];
+          const int from = j < 2 ? 0 : (2 * w) / 3;
+          for (int y = 0; y < h; ++y) {
+            for (int x = from; x < w; ++x) problem.images[info[3 * level + 2] + y * w + x] = 90.0f;
+          }
+        }
+      }
+      KernelSteps kernel(ctx, options, problem);
+      kernel.Init();
+      kernel.DomainArgmin(0);
+      const HypothesisState state = kernel.ReadState();
+      const std::vector<int> winners = kernel.ReadWinners();
+      kernel.Update(0, 0);
+      const HypothesisState got = kernel.ReadState();
+
+      reference::HypothesisBuffers h{state.planes, state.costs, state.selected, state.evaluations, winners};
+      reference::UpdateSettings settings = reference::MakeUpdateSettings(options, problem.view_id);
+      settings.skip_ruled_out_sources = false;
+      const reference::ProblemView pb = reference::MakeProblemView(problem, options);
+      for (int y = 0; y < H; ++y) {
+        for (int x = y & 1; x < W; x += 2) {
+          reference::CheckerboardUpdatePixel(pb, settings, x, y, 0, RngIteration(problem.pass, 0, 0), &h);
+        }
+      }
+      const size_t N = static_cast<size_t>(W) * H;
+      size_t same = 0;
+      uint64_t evals_got = 0, evals_all = 0;
+      for (size_t i = 0; i < N; ++i) {
+        same += std::memcmp(&got.planes[4 * i], &h.planes[4 * i], 4 * sizeof(float)) == 0 &&
+                std::memcmp(&got.costs[i], &h.costs[i], sizeof(float)) == 0 && got.selected[i] == h.selected[i];
+        evals_got += got.evaluations[i] - state.evaluations[i];
+        evals_all += h.evaluations[i] - state.evaluations[i];
+      }
+      const std::string label = device.Id() + (options.refine == "spherical" ? " sd-mvs" : " defaults");
+      std::printf("%s: %zu of %zu pixels the same; evaluations %llu (every pair scored: %llu)\n",
+                  label.c_str(), same, N, static_cast<unsigned long long>(evals_got),
+                  static_cast<unsigned long long>(evals_all));
+      if (device.type == "cpu") {
+        EXPECT_EQ(same, N) << label;
+      } else {
+        EXPECT_GE(static_cast<double>(same) / N, 0.995) << label;
+      }
+      // Two of three sources flat everywhere: after three candidates each, 5 of the 8 are
+      // skipped against them; the fallback on the right third scores some of those again.
+      EXPECT_LT(static_cast<double>(evals_got), 0.9 * static_cast<double>(evals_all)) << label;
     }
   }
 }

@@ -6,7 +6,8 @@ namespace sdmvs {
 
 void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
                            const PatchMatchOptions& opt,
-                           const std::vector<Eigen::Vector2i>* em_pixels, PatchMatchOutput* out) {
+                           const std::vector<Eigen::Vector2i>* em_pixels, PatchMatchOutput* out,
+                           const SweepObserver& observer) {
   float w_ms = problem.weights[0], w_rp = problem.weights[1], w_pc = problem.weights[2];
   steps.SetWeights(w_ms, w_rp, w_pc);
   out->em_log.clear();
@@ -64,7 +65,9 @@ void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
   for (int it = 0; it < iterations; ++it) {
     for (int color = 0; color < 2; ++color) {
       steps.DomainArgmin(color);
+      if (observer) observer(it, color, false);
       steps.Update(color, it);
+      if (observer) observer(it, color, true);
     }
   }
   if (opt.filter) {

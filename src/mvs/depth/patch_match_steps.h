@@ -8,6 +8,7 @@
 // runs single steps of two implementations from one state and compares their outputs.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -69,9 +70,12 @@ class PatchMatchSteps {
 // problem.keep_source_costs, Init + CostTerms, then Init again: the same state); then
 // red/black sweeps (domain argmin, update; num_iterations in pass 0, num_geom_iterations in the
 // later ones), the median filter when enabled, and the export. Fills out->depth, normal, cost,
-// evaluations, weights and em_log.
+// evaluations, weights and em_log. `observer` (benchmarks: bench_sweeps) is called right
+// before (done = false) and right after (done = true) every Update, with its sweep and colour.
+using SweepObserver = std::function<void(int iteration, int color, bool done)>;
 void RunPatchMatchSchedule(PatchMatchSteps& steps, const PackedProblem& problem,
                            const PatchMatchOptions& options,
-                           const std::vector<Eigen::Vector2i>* em_pixels, PatchMatchOutput* out);
+                           const std::vector<Eigen::Vector2i>* em_pixels, PatchMatchOutput* out,
+                           const SweepObserver& observer = nullptr);
 
 }  // namespace sdmvs

@@ -44,6 +44,9 @@ void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settin
   for (int d = 0; d < kNumCandidates; ++d) winner[d] = h->winners[kNumCandidates * center + d];
 
   std::vector<float> photo(kNumCandidates * S), extra(kNumCandidates * S);
+  std::vector<int> bad(S, 0);                            // candidates so far costing > kBadMatchCost
+  std::vector<uint32_t> skipped(kNumCandidates, 0u);     // bit j: not scored against source j
+  const uint32_t matched = Matchable(patch, pb.window.min_ref_variance) ? 1u : 0u;
   // As in the kernel: a winner with the bits of an earlier winner's plane copies its row.
   for (int d = 0; d < kNumCandidates; ++d) {
     const Vec4 plane = winner[d] >= 0 ? PlaneAt(h->planes, winner[d]) : Vec4{0.0f, 0.0f, -1.0f, 1.0f};
@@ -55,21 +58,26 @@ void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settin
       }
     }
     if (same_as >= 0) {
+      skipped[d] = skipped[same_as];
       for (int j = 0; j < S; ++j) {
         photo[d * S + j] = photo[same_as * S + j];
         extra[d * S + j] = extra[same_as * S + j];
+        bad[j] += photo[d * S + j] > kBadMatchCost;
       }
       continue;
     }
     for (int j = 0; j < S; ++j) {
       float c = kCostMax, g = 0.0f;
-      if (winner[d] >= 0) {
+      if (winner[d] >= 0 && settings.skip_ruled_out_sources && bad[j] >= kRuledOutBadMatches) {
+        skipped[d] |= 1u << j;  // kCostMax stands in: bad, like the cost it replaces
+      } else if (winner[d] >= 0) {
         c = SourceCost(pb, patch, x, y, plane, j);
         g = ExtraCost(pb, x, y, plane, j);
-        evals += Matchable(patch, pb.window.min_ref_variance) ? 1u : 0u;
+        evals += matched;
       }
       photo[d * S + j] = c;
       extra[d * S + j] = g;
+      bad[j] += c > kBadMatchCost;
     }
   }
 
@@ -82,9 +90,22 @@ void CheckerboardUpdatePixel(const ProblemView& pb, const UpdateSettings& settin
     // Every source looks occluded or mismatched: keep the views used before (all if none).
     const uint32_t bits = h->selected[center];
     weight_sum = 0.0f;
+    uint32_t needed = 0u;
     for (int j = 0; j < S; ++j) {
       weights[j] = bits == 0u ? 1.0f : static_cast<float>((bits >> j) & 1u);
       weight_sum += weights[j];
+      if (weights[j] > 0.0f) needed |= 1u << j;
+    }
+    // These weights read ruled-out sources: score the skipped pairs now.
+    for (int d = 0; d < kNumCandidates; ++d) {
+      if ((skipped[d] & needed) == 0u) continue;
+      const Vec4 plane = PlaneAt(h->planes, winner[d]);
+      for (int j = 0; j < S; ++j) {
+        if (((skipped[d] & needed) >> j & 1u) == 0u) continue;
+        photo[d * S + j] = SourceCost(pb, patch, x, y, plane, j);
+        extra[d * S + j] = ExtraCost(pb, x, y, plane, j);
+        evals += matched;
+      }
     }
   }
 

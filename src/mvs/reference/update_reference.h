@@ -27,6 +27,10 @@ struct UpdateSettings {
   // Score a plane once when several winners (or the pixel itself) carry its bits, as the kernel
   // does; false scores every candidate, which tests use to prove the reuse changes no bit.
   bool reuse_equal_planes = true;
+  // Leave a source unscored by the remaining candidates once kRuledOutBadMatches of them cost
+  // more than kBadMatchCost against it (its weight is then 0), as the kernel does; false
+  // scores every pair, which tests use to prove the skip changes no bit.
+  bool skip_ruled_out_sources = true;
   // SKIP_UNMATCHED (PatchMatchOptions::SkipsUnmatchedPixels): a pixel whose window is flat at
   // every level is left as it is. It is known by its evaluation counter, still 0 after the
   // init (which counts NUM_SOURCES at every matched pixel), as in the kernel.

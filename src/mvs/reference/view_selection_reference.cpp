@@ -27,12 +27,12 @@ float ViewWeights(const std::vector<float>& cost, const std::vector<float>& prio
         acc += PortableExp(-v * v / 0.18f);
         ++good;
       }
-      if (v > 1.2f) ++bad;
+      if (v > kBadMatchCost) ++bad;
     }
     float p = 0.0f;
-    if (good > 2 && bad < 3) {
+    if (good > 2 && bad < kRuledOutBadMatches) {
       p = acc / static_cast<float>(good);
-    } else if (bad < 3) {
+    } else if (bad < kRuledOutBadMatches) {
       p = PortableExp(-tau * tau / 0.32f);
     }
     prob[j] = p * prior[j];

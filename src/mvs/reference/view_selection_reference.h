@@ -9,6 +9,8 @@
 namespace sdmvs::reference {
 
 constexpr int kNumCandidates = 8;
+constexpr float kBadMatchCost = 1.2f;     // view_selection.cl BAD_MATCH_COST
+constexpr int kRuledOutBadMatches = 3;    // RULED_OUT_BAD_MATCHES: probability 0 from this many
 
 float GoodCostThreshold(int iteration);
 // cost: kNumCandidates x num_sources (row = candidate). Returns the weight sum.
