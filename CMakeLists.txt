@@ -137,6 +137,7 @@ if(SDMVS_BUILD_BENCH)
     # Benchmarks may time single kernels, so they see the internal headers too.
     target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src)
     target_link_libraries(${name} PRIVATE sdmvs_bench_sampling CLI11::CLI11)
+    target_compile_definitions(${name} PRIVATE SDMVS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   endforeach()
 endif()
 

@@ -1,325 +1,374 @@
-// bench_suite: the performance benchmark in one command. Runs the full pipeline's
-// timed stages (depth maps, fusion) on up to three scenes — the Middlebury temple, the
-// Robovision walnut (reduced with --walnut_size) and a synthetic scene of about one megapixel
-// per view (rendered here with a fixed seed) — and prints, per scene and stage and per kernel
-// (OpenCL profiling events): wall time, hypothesis x source (x sample) evaluations per second,
-// achieved GFLOP/s of the cost kernels against the device peak measured in the same process,
-// peak host RSS and device bytes allocated. One JSON line per record on stdout, a short table
-// on stderr.
+// bench_suite: what a user's `sdmvs run` costs and gives, on the shared scenes with a reference.
+// Every run is the sdmvs binary as a child process (`sdmvs run <scene> [flags]`, from scratch),
+// timed by wall clock, its peak resident memory taken from wait4's rusage, its stage times from
+// sdmvs-report.json, and its output scored against the scene's reference:
+//   temple  points inside the published box + 5 mm (and their share of the cloud)
+//   walnut  F1 of fused.ply against reference.ply at 0.5 / 1 / 2 mm (640 px)
+//   art, aloe  share of GT pixels (view1, view5) within 1 % / 2 % / one disparity step
+//   textured, textureless  share of GT pixels within 1 % (synthetic scenes, rendered here)
+// With --compare_to, every run is repeated with that (older) binary right after, and the
+// ratio of the two wall times is reported: a speed-up measured back to back on one machine,
+// which the machine's load affects alike. --markdown writes the tables as docs/results.md.
 //
-//   bench_suite --data /work/shared/data [--scratch DIR] [--scenes temple,walnut,synth]
-//               [--preset fast|default|high] [--method baseline|sdmvs] [--device auto]
-//               [--temple_size N] [--walnut_size 640] [--synth_width 1152 --synth_height 864]
-//               [--synth_views 8] [--warmup] [--no_peak]
+//   bench_suite --data ../shared/data [--scenes temple,walnut] [--runs default,acmmp,fast]
+//               [--compare_to /path/to/older/sdmvs] [--markdown docs/results.md]
+//               [--sdmvs build/sdmvs] [--scratch DIR] [--keep]
 //
-// Fixed settings: seed 0 for PatchMatch, seed 1 for the synthetic scene; every view is
-// recomputed (overwrite); fusion at its defaults. --warmup first runs each scene at 96 pixels
-// so that the programs come from the kernel cache when the timed run starts.
+// One JSON line per run on stdout; a table per scene on stderr.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
-#include <numeric>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include "sdmvs/cl/devices.h"
 #include "sdmvs/core/error.h"
+#include "sdmvs/eval/cloud_eval.h"
+#include "sdmvs/eval/depth_eval.h"
 #include "sdmvs/io/ply.h"
-#include "sdmvs/io/workspace.h"
-#include "sdmvs/mvs/depth/depth_stage.h"
-#include "sdmvs/mvs/depth/full_method.h"
-#include "sdmvs/mvs/fusion/fusion.h"
-#include "sdmvs/mvs/depth/patch_match.h"
-#include "sdmvs/mvs/depth/patch_match_options.h"
-#include "sdmvs/util/process_memory.h"
-#include "sdmvs/mvs/depth/preset_options.h"
-#include "sdmvs/synth/synthetic_scene.h"
+#include "sdmvs/util/atomic_file.h"
+#include "util/text_parse.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using sdmvs::Error;
+using sdmvs::Require;
 
+extern "C" char** environ;
+
+// What one child process took.
+struct ChildRun {
+  int status = -1;
+  double wall_seconds = 0;
+  uint64_t peak_rss_bytes = 0;  // ru_maxrss of the child
+  double cpu_seconds = 0;       // user + system
+};
+
+// Runs `argv` with stdout and stderr into `log`, waits for it.
+ChildRun RunChild(const std::vector<std::string>& argv, const std::string& log) {
+  std::vector<char*> args;
+  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  ChildRun run;
+  pid_t pid = 0;
+  const auto start = std::chrono::steady_clock::now();
+  const int spawned = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  Require(spawned == 0, "cannot start " + argv[0] + ": " + std::strerror(spawned));
+  int status = 0;
+  struct rusage usage {};
+  Require(wait4(pid, &status, 0, &usage) == pid, "waiting for " + argv[0] + " failed");
+  run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  run.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  run.peak_rss_bytes = static_cast<uint64_t>(usage.ru_maxrss) * 1024;
+  run.cpu_seconds = usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6 + usage.ru_stime.tv_sec +
+                    usage.ru_stime.tv_usec * 1e-6;
+  return run;
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// The first line of a command's output ("" when it fails).
+std::string CommandLine(const std::string& command) {
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return "";
+  char buffer[512] = {0};
+  const char* got = fgets(buffer, sizeof(buffer), pipe);
+  pclose(pipe);
+  std::string line = got ? buffer : "";
+  while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+  return line;
+}
+
+// One scene: where it is, the flags every run on it gets, and how its output is scored.
 struct Scene {
   std::string name;
   std::string path;
-  int max_image_size = 0;  // pixels; 0 = full
-  bool has_box = false;    // published bounding box: report the fused points inside it
-  Eigen::Vector3f box_min, box_max;
+  std::vector<std::string> flags;
+  // Scores the output folder into `quality` (JSON) and a short text for the tables.
+  std::function<void(const std::string& output, nlohmann::json* quality, std::string* text)> score;
 };
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+std::string Format(const char* format, double a, double b = 0, double c = 0) {
+  char text[128];
+  std::snprintf(text, sizeof(text), format, a, b, c);
+  return text;
+}
+
+// Points of fused.ply inside [min, max].
+void ScoreBox(const std::string& output, const Eigen::Vector3f& min, const Eigen::Vector3f& max,
+              nlohmann::json* quality, std::string* text) {
+  const sdmvs::PointCloud cloud = sdmvs::ReadPly(output + "/fused.ply");
+  size_t inside = 0;
+  for (const Eigen::Vector3f& p : cloud.points) {
+    inside += (p.array() >= min.array()).all() && (p.array() <= max.array()).all();
+  }
+  const double share = cloud.points.empty() ? 0 : static_cast<double>(inside) / cloud.points.size();
+  (*quality)["points"] = cloud.points.size();
+  (*quality)["inside_box_5mm"] = inside;
+  (*quality)["share_inside"] = share;
+  *text = std::to_string(inside) + " inside (" + Format("%.2f", 100 * share) + " %)";
+}
+
+void ScoreCloud(const std::string& output, const std::string& reference, nlohmann::json* quality,
+                std::string* text) {
+  const sdmvs::PointCloud cloud = sdmvs::ReadPly(output + "/fused.ply");
+  const sdmvs::PointCloud gt = sdmvs::ReadPly(reference);
+  sdmvs::CloudEvalOptions options;
+  options.tolerances = {0.0005, 0.001, 0.002};
+  const sdmvs::CloudEvalResult r = sdmvs::EvaluateCloud(cloud.points, gt.points, options);
+  (*quality)["points"] = cloud.points.size();
+  nlohmann::json f1 = nlohmann::json::array();
+  for (const sdmvs::ToleranceResult& t : r.per_tolerance) f1.push_back(t.f1);
+  (*quality)["f1_0.5_1_2mm"] = f1;
+  *text = "F1 " + Format("%.4f / %.4f / %.4f", r.per_tolerance[0].f1, r.per_tolerance[1].f1,
+                         r.per_tolerance[2].f1);
+}
+
+void ScoreDepth(const std::string& workspace, const std::string& output, nlohmann::json* quality,
+                std::string* text) {
+  const std::vector<sdmvs::DepthEvalResult> all = sdmvs::EvaluateDepthMaps(workspace, "geometric", output);
+  const sdmvs::DepthEvalResult& r = all.back();
+  (*quality)["within_1pct"] = r.within_1pct;
+  (*quality)["within_2pct"] = r.within_2pct;
+  (*quality)["valid_share"] = r.valid_share;
+  *text = Format("%.2f / %.2f %%", 100 * r.within_1pct, 100 * r.within_2pct);
+  if (r.disparity_scale > 0) {
+    (*quality)["within_one_step"] = r.within_one_step;
+    (*quality)["median_step_error"] = r.median_step_error;
+    *text += Format(", one step %.2f %%", 100 * r.within_one_step);
+  }
+}
+
+struct Settings {
+  std::string data, sdmvs, synth, compare_to, scratch, markdown;
+  std::string scenes = "temple,walnut";
+  std::string runs = "default,acmmp,fast";
+  bool keep = false;
+};
+
+std::vector<Scene> MakeScenes(const Settings& s) {
+  std::vector<Scene> scenes;
+  for (const std::string& name : sdmvs::text::SplitList(s.scenes)) {
+    Scene scene;
+    scene.name = name;
+    if (name == "temple") {
+      scene.path = s.data + "/middlebury_templeSparseRing";
+      // The published tight box (data README) grown by 5 mm on every side.
+      const Eigen::Vector3f margin = Eigen::Vector3f::Constant(0.005f);
+      const Eigen::Vector3f min = Eigen::Vector3f(-0.073568f, 0.021728f, -0.012445f) - margin;
+      const Eigen::Vector3f max = Eigen::Vector3f(0.028855f, 0.181892f, 0.062736f) + margin;
+      scene.score = [min, max](const std::string& out, nlohmann::json* q, std::string* t) {
+        ScoreBox(out, min, max, q, t);
+      };
+    } else if (name == "walnut") {
+      scene.path = s.data + "/robovision_walnut_2016_10_24__17_43_17";
+      scene.flags = {"--max_image_size", "640"};
+      const std::string reference = scene.path + "/reference/reference.ply";
+      scene.score = [reference](const std::string& out, nlohmann::json* q, std::string* t) {
+        ScoreCloud(out, reference, q, t);
+      };
+    } else if (name == "art" || name == "aloe") {
+      scene.path = s.data + (name == "art" ? "/middlebury2005_Art_halfsize" : "/middlebury2006_Aloe_halfsize");
+      // Scored on the depth maps: the cloud's cleanup and mesh add nothing to the score.
+      scene.flags = {"--clean", "false", "--mesh", "false"};
+      const std::string ws = scene.path;
+      scene.score = [ws](const std::string& out, nlohmann::json* q, std::string* t) { ScoreDepth(ws, out, q, t); };
+    } else if (name == "textured" || name == "textureless") {
+      scene.path = s.scratch + "/scene_" + name;
+      std::vector<std::string> synth = {s.synth, scene.path, "--quiet", "--gt_surface_points", "1000"};
+      if (name == "textureless") {
+        for (const char* a : {"--scene", "textureless", "--weak_texture", "0.04", "--width", "240", "--height", "180"}) {
+          synth.push_back(a);
+        }
+      }
+      fs::remove_all(scene.path);
+      const ChildRun made = RunChild(synth, s.scratch + "/scene_" + name + ".log");
+      Require(made.status == 0, "sdmvs-synth failed for " + name + " (see " + s.scratch + "/scene_" + name + ".log)");
+      scene.flags = {"--clean", "false", "--mesh", "false"};
+      const std::string ws = scene.path;
+      scene.score = [ws](const std::string& out, nlohmann::json* q, std::string* t) { ScoreDepth(ws, out, q, t); };
+    } else {
+      throw Error("--scenes: unknown scene '" + name + "' (temple, walnut, art, aloe, textured, textureless)");
+    }
+    Require(fs::is_directory(scene.path), "--data: no " + scene.path);
+    scenes.push_back(scene);
+  }
+  return scenes;
+}
+
+// The flags of a named run.
+std::vector<std::string> RunFlags(const std::string& run) {
+  if (run == "default") return {};
+  if (run == "acmmp") return {"--method", "acmmp"};
+  if (run == "sdmvs") return {"--method", "sdmvs"};
+  if (run == "fast") return {"--preset", "fast"};
+  if (run == "high") return {"--preset", "high"};
+  throw Error("--runs: unknown run '" + run + "' (default, acmmp, sdmvs, fast, high)");
+}
+
+std::string Command(const std::vector<std::string>& flags) {
+  std::string text = "sdmvs run <scene>";
+  for (const std::string& f : flags) text += " " + f;
+  return text;
+}
+
+struct Record {
+  std::string scene, run, command;
+  ChildRun child, older;
+  bool compared = false;
+  nlohmann::json stages, quality;
+  std::string quality_text;
+};
+
+double Stage(const nlohmann::json& report, const char* name) {
+  return report.contains("seconds") && report["seconds"].contains(name) ? report["seconds"][name].get<double>() : 0;
+}
+
+void WriteMarkdown(const std::string& path, const std::vector<Record>& records, const Settings& s) {
+  std::ostringstream md;
+  md << "# Measured results\n\n"
+     << "Generated by `build/bench_suite --data <shared data> --scenes " << s.scenes << " --runs " << s.runs
+     << (s.compare_to.empty() ? "" : " --compare_to <older sdmvs>") << " --markdown docs/results.md`; "
+     << "do not edit by hand.\n\n";
+  const std::string cpu = CommandLine("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//'");
+  const std::string commit = CommandLine(std::string("git -C ") + SDMVS_SOURCE_DIR + " rev-parse --short HEAD 2>/dev/null");
+  std::string device;
+  if (!records.empty() && records.front().stages.contains("device")) device = records.front().stages["device"];
+  char date[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(date, sizeof(date), "%Y-%m-%d", std::gmtime(&now));
+  md << "Machine: " << cpu << ", " << sysconf(_SC_NPROCESSORS_ONLN) << " cores; device " << device
+     << "; commit " << commit << "; " << date << ".\n\n"
+     << "Each row is one `sdmvs run` from scratch as a child process: wall time, the stages from its "
+        "`sdmvs-report.json` (seconds), peak resident memory (rusage), and its output scored against "
+        "the scene's reference.";
+  if (!s.compare_to.empty()) {
+    md << " \"Speed-up\" is the wall time of an older binary (" << s.compare_to
+       << ") on the same run, right after, divided by this one's.";
+  }
+  md << "\n";
+  std::string scene;
+  for (const Record& r : records) {
+    if (r.scene != scene) {
+      scene = r.scene;
+      md << "\n## " << scene << "\n\n| run | wall s | depth | fusion | clean | mesh | peak MiB | quality |"
+         << (s.compare_to.empty() ? "" : " speed-up |") << "\n|---|---|---|---|---|---|---|---|"
+         << (s.compare_to.empty() ? "" : "---|") << "\n";
+    }
+    md << "| `" << r.command << "` | " << Format("%.1f", r.child.wall_seconds) << " | "
+       << Format("%.1f", Stage(r.stages, "depth")) << " | " << Format("%.1f", Stage(r.stages, "fusion")) << " | "
+       << Format("%.1f", Stage(r.stages, "clean")) << " | " << Format("%.1f", Stage(r.stages, "mesh")) << " | "
+       << Format("%.0f", r.child.peak_rss_bytes / 1048576.0) << " | " << r.quality_text << " |";
+    if (!s.compare_to.empty()) {
+      md << " " << (r.compared ? Format("%.2fx", r.older.wall_seconds / r.child.wall_seconds) : "-") << " |";
+    }
+    md << "\n";
+  }
+  const std::string text = md.str();
+  sdmvs::WriteFileAtomically(path, [&](std::ostream& out) { out << text; });
 }
 
 int Run(int argc, char** argv) {
-  CLI::App app("bench_suite: depth + fusion on the temple, the walnut and a 1-megapixel "
-               "synthetic scene; JSON lines on stdout, a table on stderr",
-               "bench_suite");
-  std::string data, scratch, scenes_text = "temple,walnut,synth", preset_name = "default",
-                            method = "baseline", device = "auto";
-  int temple_size = -1, walnut_size = 640, synth_width = 1152, synth_height = 864, synth_views = 8;
-  bool warmup = false, no_peak = false;
-  app.add_option("--data", data, "folder with middlebury_templeSparseRing/ and robovision_walnut_*/");
-  app.add_option("--scratch", scratch, "scratch folder (default: a fresh temp folder, removed)");
-  app.add_option("--scenes", scenes_text, "comma-separated: temple, walnut, synth")->capture_default_str();
-  app.add_option("--preset", preset_name, "fast | default | high (sources, scales, iterations, size)")
-      ->capture_default_str();
-  app.add_option("--method", method, "baseline (ACMMP-class defaults) | sdmvs (every SD-MVS part)")
-      ->capture_default_str();
-  app.add_option("--device", device, "auto | cpu | gpu | <platform>:<device>")->capture_default_str();
-  app.add_option("--temple_size", temple_size, "temple max_image_size; -1 = the preset's")
-      ->capture_default_str();
-  app.add_option("--walnut_size", walnut_size, "walnut max_image_size (1280x1024 at 0)")
-      ->capture_default_str();
-  app.add_option("--synth_width", synth_width, "synthetic scene width, pixels")->capture_default_str();
-  app.add_option("--synth_height", synth_height, "synthetic scene height, pixels")->capture_default_str();
-  app.add_option("--synth_views", synth_views, "synthetic scene views")->capture_default_str();
-  app.add_flag("--warmup", warmup, "run every scene at 96 px first (programs into the kernel cache)");
-  app.add_flag("--no_peak", no_peak, "skip the device peak measurement");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
-  const sdmvs::PresetOptions preset = sdmvs::PresetNamed(preset_name);
-  sdmvs::PatchMatchOptions options;
-  if (method == "sdmvs") {
-    options = sdmvs::FullSdMvsOptions();
-  } else if (method != "baseline") {
-    throw sdmvs::Error("--method '" + method + "': expected baseline or sdmvs");
-  }
-  sdmvs::WorkspaceOptions base_workspace;
-  sdmvs::FusionOptions preset_fusion;
-  preset.Apply(&base_workspace, &options, &preset_fusion);
-  options.seed = 0;
-  options.Check();
+  CLI::App app("bench_suite: `sdmvs run` on the shared scenes: time, memory, quality", "bench_suite");
+  Settings s;
+  const fs::path here = fs::path(argv[0]).parent_path();
+  s.sdmvs = (here / "sdmvs").string();
+  s.synth = (here / "sdmvs-synth").string();
+  app.add_option("--data", s.data, "the shared data folder (middlebury_templeSparseRing, ...)")->required();
+  app.add_option("--scenes", s.scenes, "temple, walnut, art, aloe, textured, textureless")->capture_default_str();
+  app.add_option("--runs", s.runs, "default, acmmp, sdmvs, fast, high")->capture_default_str();
+  app.add_option("--compare_to", s.compare_to, "an older sdmvs binary, run right after each run");
+  app.add_option("--markdown", s.markdown, "write the tables to this file (docs/results.md)");
+  app.add_option("--sdmvs", s.sdmvs, "the sdmvs binary measured")->capture_default_str();
+  app.add_option("--sdmvs_synth", s.synth, "renders the synthetic scenes")->capture_default_str();
+  app.add_option("--scratch", s.scratch, "outputs (default a fresh temporary folder, removed)");
+  app.add_flag("--keep", s.keep, "keep the scratch folder");
+  CLI11_PARSE(app, argc, argv);
+  const bool own_scratch = s.scratch.empty();
+  if (own_scratch) s.scratch = (fs::temp_directory_path() / ("sdmvs-suite-" + std::to_string(getpid()))).string();
+  fs::create_directories(s.scratch);
 
-  const bool own_scratch = scratch.empty();
-  if (own_scratch) {
-    scratch = (fs::temp_directory_path() / ("sdmvs-suite-" + std::to_string(getpid()))).string();
-  }
-  fs::create_directories(scratch);
-
-  std::vector<Scene> scenes;
-  std::stringstream list(scenes_text);
-  for (std::string name; std::getline(list, name, ',');) {
-    Scene s;
-    s.name = name;
-    if (name == "temple") {
-      s.path = data + "/middlebury_templeSparseRing";
-      s.max_image_size = temple_size >= 0 ? temple_size : preset.max_image_size;
-      // Published tight bounding box (data README) grown by 5 mm on every side.
-      s.has_box = true;
-      s.box_min = Eigen::Vector3f(-0.073568f, 0.021728f, -0.012445f) - Eigen::Vector3f::Constant(0.005f);
-      s.box_max = Eigen::Vector3f(0.028855f, 0.181892f, 0.062736f) + Eigen::Vector3f::Constant(0.005f);
-    } else if (name == "walnut") {
-      s.path = data + "/robovision_walnut_2016_10_24__17_43_17";
-      s.max_image_size = walnut_size;
-    } else if (name == "synth") {
-      s.path = scratch + "/synth_scene";
-      sdmvs::SynthOptions synth;
-      synth.num_views = synth_views;
-      synth.width = synth_width;
-      synth.height = synth_height;
-      synth.seed = 1;
-      synth.supersample = 1;  // rendering time, not the benchmark's subject
-      synth.gt_surface_points = 1000;
-      const auto render_start = std::chrono::steady_clock::now();
-      sdmvs::SynthWriteOptions write;
-      write.gt_views = "none";
-      sdmvs::WriteSyntheticScene(sdmvs::RenderSyntheticScene(synth), s.path, write);
-      std::fprintf(stderr, "synth: rendered %d views %dx%d in %.1f s\n", synth_views, synth_width,
-                   synth_height, Seconds(render_start));
-      s.max_image_size = 0;
-    } else {
-      throw sdmvs::Error("--scenes: unknown scene '" + name + "': expected temple, walnut or synth");
-    }
-    if ((name == "temple" || name == "walnut") && (data.empty() || !fs::is_directory(s.path))) {
-      std::fprintf(stderr, "%s: no %s (--data), skipped\n", name.c_str(), s.path.c_str());
-      continue;
-    }
-    scenes.push_back(s);
-  }
-
-  double peak_gflops = 0;
-  const sdmvs::DeviceInfo device_info = sdmvs::SelectDevice(device);
-  if (!no_peak) peak_gflops = sdmvs::MeasurePeakGflops(device_info).gflops;
-  const double flops_per_sample = sdmvs::CostFlopsPerSample(options);
-
-  struct Row {
-    std::string scene, stage;
-    double seconds = 0, evals_per_second = 0, gflops = 0, share = 0;
-    uint64_t rss = 0, device_bytes = 0;
-    std::string note;
-  };
-  std::vector<Row> rows;
-  std::vector<std::pair<std::string, nlohmann::json>> kernel_rows;
-
-  for (const Scene& scene : scenes) {
-    sdmvs::WorkspaceOptions wo = base_workspace;
-    wo.max_image_size = scene.max_image_size;
-    wo.output_path = scratch + "/" + scene.name;
-    sdmvs::DepthStageOptions stage;
-    stage.device = device;
-    stage.overwrite = true;
-    stage.quiet = true;
-    stage.write_previews = false;
-    if (warmup) {
-      sdmvs::WorkspaceOptions small = wo;
-      small.max_image_size = 96;
-      small.output_path = scratch + "/" + scene.name + "_warmup";
-      sdmvs::PatchMatchOptions quick = options;
-      quick.num_iterations = 1;
-      quick.num_geom_passes = std::min(1, options.num_geom_passes);
-      quick.num_geom_iterations = 1;
-      sdmvs::RunDepthStage(sdmvs::LoadWorkspace(scene.path, small), quick, stage);
-    }
-    const bool rss_reset = sdmvs::ResetPeakResidentBytes();
-    const auto load_start = std::chrono::steady_clock::now();
-    const sdmvs::Workspace workspace = sdmvs::LoadWorkspace(scene.path, wo);
-    const double load_seconds = Seconds(load_start);
-    const sdmvs::DepthStageReport depth = sdmvs::RunDepthStage(workspace, options, stage);
-    const uint64_t depth_rss = sdmvs::PeakResidentBytes();
-    double pixels = 0, sources = 0, pixel_sources = 0;
-    for (size_t v = 0; v < workspace.model.views.size(); ++v) {
-      const double p = static_cast<double>(workspace.model.views[v].camera.width) *
-                       workspace.model.views[v].camera.height;
-      pixels += p;
-      sources += workspace.problems[v].srcs.size();
-      pixel_sources += p * workspace.problems[v].srcs.size();
-    }
-    const size_t num_views = workspace.model.views.size();
-    const double compute_seconds =
-        std::accumulate(depth.view_seconds.begin(), depth.view_seconds.end(), 0.0);
-    double cost_kernel_seconds = 0, device_seconds = 0;
-    for (const auto& [name, k] : depth.kernels) {
-      device_seconds += k.seconds;
-      if (name == "CheckerboardUpdate" || name == "InitHypotheses") cost_kernel_seconds += k.seconds;
-    }
-    const double cost_gflops =
-        cost_kernel_seconds > 0 ? depth.samples * flops_per_sample / cost_kernel_seconds * 1e-9 : 0.0;
-    // Measured: the sample lanes of every evaluation (levels a pixel samples, its window's lanes).
-    const double samples_per_eval = depth.evaluations > 0 ? depth.samples / depth.evaluations : 0.0;
-
-    nlohmann::json common = {{"bench", "suite"}, {"version", SDMVS_VERSION}, {"scene", scene.name},
-                             {"device", depth.device}, {"preset", preset.name}, {"method", method}};
-    nlohmann::json d = common;
-    d["stage"] = "depth";
-    d["views"] = num_views;
-    d["megapixels_per_view"] = num_views ? pixels / num_views / 1e6 : 0.0;
-    d["sources_per_view"] = num_views ? sources / num_views : 0.0;
-    d["max_image_size"] = scene.max_image_size;
-    d["load_seconds"] = load_seconds;
-    d["wall_seconds"] = depth.seconds;
-    d["view_pass_seconds_sum"] = compute_seconds;
-    d["device_seconds"] = device_seconds;
-    d["evaluations"] = depth.evaluations;
-    d["evaluations_per_second"] = depth.seconds > 0 ? depth.evaluations / depth.seconds : 0.0;
-    d["samples"] = depth.samples;
-    d["sample_evaluations_per_second"] = depth.seconds > 0 ? depth.samples / depth.seconds : 0.0;
-    d["samples_per_evaluation"] = samples_per_eval;
-    d["cost_flops_per_sample"] = flops_per_sample;
-    d["cost_kernel_gflops"] = cost_gflops;
-    d["device_peak_gflops"] = peak_gflops;
-    d["cost_kernel_share_of_peak"] = peak_gflops > 0 ? cost_gflops / peak_gflops : 0.0;
-    d["peak_host_rss_bytes"] = depth_rss;
-    d["peak_host_rss_per_scene"] = rss_reset;
-    d["peak_device_bytes"] = depth.peak_device_bytes;
-    d["estimated_device_bytes"] = depth.memory.device_bytes;  // the up-front estimate (largest pass)
-    std::cout << d.dump() << std::endl;
-    rows.push_back({scene.name, "depth", depth.seconds, d["evaluations_per_second"].get<double>(),
-                    cost_gflops, peak_gflops > 0 ? cost_gflops / peak_gflops : 0.0, depth_rss,
-                    depth.peak_device_bytes, ""});
-
-    // The evaluations are counted per pixel, not per kernel. InitHypotheses scores every source
-    // once per pixel and launch (kernels/init.cl; one launch per view pass), CheckerboardUpdate
-    // the rest; each kernel's samples at the stage's mean lanes per evaluation.
-    double init_evaluations = 0;
-    if (depth.kernels.count("InitHypotheses") && num_views > 0) {
-      init_evaluations = std::min(depth.evaluations, pixel_sources *
-                                  depth.kernels.at("InitHypotheses").launches / num_views);
-    }
-    for (const auto& [name, k] : depth.kernels) {
-      nlohmann::json kj = common;
-      kj["stage"] = "kernel";
-      kj["kernel"] = name;
-      kj["launches"] = k.launches;
-      kj["device_seconds"] = k.seconds;
-      kj["share_of_device_time"] = device_seconds > 0 ? k.seconds / device_seconds : 0.0;
-      if (name == "CheckerboardUpdate" || name == "InitHypotheses") {
-        const double evals = name == "InitHypotheses" ? init_evaluations : depth.evaluations - init_evaluations;
-        const double gflops =
-            k.seconds > 0 ? evals * samples_per_eval * flops_per_sample / k.seconds * 1e-9 : 0.0;
-        kj["evaluations"] = evals;
-        kj["evaluations_per_second"] = k.seconds > 0 ? evals / k.seconds : 0.0;
-        kj["gflops"] = gflops;
-        kj["share_of_peak"] = peak_gflops > 0 ? gflops / peak_gflops : 0.0;
+  std::vector<Record> records;
+  for (const Scene& scene : MakeScenes(s)) {
+    for (const std::string& run : sdmvs::text::SplitList(s.runs)) {
+      Record r;
+      r.scene = scene.name;
+      r.run = run;
+      std::vector<std::string> flags = scene.flags;
+      for (const std::string& f : RunFlags(run)) flags.push_back(f);
+      r.command = Command(flags);
+      auto launch = [&](const std::string& binary, const std::string& tag, ChildRun* out) {
+        const std::string output = s.scratch + "/" + scene.name + "-" + run + "-" + tag;
+        fs::remove_all(output);
+        std::vector<std::string> argv = {binary, "run", scene.path, "--output_path", output, "--quiet"};
+        argv.insert(argv.end(), flags.begin(), flags.end());
+        *out = RunChild(argv, output + ".log");
+        Require(out->status == 0, binary + " " + r.command + " failed with status " + std::to_string(out->status) +
+                                      ": " + Slurp(output + ".log"));
+        return output;
+      };
+      const std::string output = launch(s.sdmvs, "new", &r.child);
+      r.stages = nlohmann::json::parse(Slurp(output + "/sdmvs-report.json"));
+      scene.score(output, &r.quality, &r.quality_text);
+      if (!s.compare_to.empty()) {
+        launch(s.compare_to, "older", &r.older);
+        r.compared = true;
       }
-      std::cout << kj.dump() << std::endl;
-      kernel_rows.emplace_back(scene.name, kj);
-    }
-
-    sdmvs::FusionOptions fusion = preset_fusion;
-    if (options.num_geom_passes == 0) fusion.input_type = "photometric";
-    fusion.max_image_size = scene.max_image_size;
-    const sdmvs::FusionReport fused = sdmvs::RunFusion(workspace, fusion, true);
-    nlohmann::json f = common;
-    f["stage"] = "fusion";
-    f["wall_seconds"] = fused.seconds;
-    f["points"] = fused.num_points;
-    f["peak_host_rss_bytes"] = sdmvs::PeakResidentBytes();
-    std::string note = std::to_string(fused.num_points) + " points";
-    if (scene.has_box) {
-      const sdmvs::PointCloud cloud = sdmvs::ReadPly(fused.path);
-      size_t inside = 0;
-      for (const Eigen::Vector3f& p : cloud.points) {
-        if ((p.array() >= scene.box_min.array()).all() && (p.array() <= scene.box_max.array()).all()) ++inside;
+      nlohmann::json line = {{"bench", "suite"},
+                             {"scene", r.scene},
+                             {"run", r.run},
+                             {"command", r.command},
+                             {"wall_seconds", r.child.wall_seconds},
+                             {"cpu_seconds", r.child.cpu_seconds},
+                             {"peak_rss_bytes", r.child.peak_rss_bytes},
+                             {"seconds", r.stages.value("seconds", nlohmann::json::object())},
+                             {"quality", r.quality}};
+      if (r.compared) {
+        line["older_wall_seconds"] = r.older.wall_seconds;
+        line["older_peak_rss_bytes"] = r.older.peak_rss_bytes;
+        line["speedup"] = r.older.wall_seconds / r.child.wall_seconds;
       }
-      const double share = cloud.points.empty() ? 0.0 : static_cast<double>(inside) / cloud.points.size();
-      f["points_in_bbox_5mm"] = inside;
-      f["share_in_bbox_5mm"] = share;
-      char text[64];
-      std::snprintf(text, sizeof(text), ", %.2f %% in bbox+5mm", 100.0 * share);
-      note += text;
+      std::cout << line.dump() << std::endl;
+      std::fprintf(stderr, "%-12s %-8s wall %7.1f s  rss %6.0f MiB  %s", r.scene.c_str(), r.run.c_str(),
+                   r.child.wall_seconds, r.child.peak_rss_bytes / 1048576.0, r.quality_text.c_str());
+      if (r.compared) {
+        std::fprintf(stderr, "  (older: %.1f s, %.0f MiB, speed-up %.2fx)", r.older.wall_seconds,
+                     r.older.peak_rss_bytes / 1048576.0, r.older.wall_seconds / r.child.wall_seconds);
+      }
+      std::fprintf(stderr, "\n");
+      records.push_back(r);
     }
-    std::cout << f.dump() << std::endl;
-    rows.push_back({scene.name, "fusion", fused.seconds, 0, 0, 0, f["peak_host_rss_bytes"].get<uint64_t>(), 0, note});
-    rows.push_back({scene.name, "total", depth.seconds + fused.seconds, 0, 0, 0, 0, 0, ""});
   }
-
-  std::fprintf(stderr, "\npreset %s, method %s, device peak %.1f GFLOP/s\n", preset.name.c_str(),
-               method.c_str(), peak_gflops);
-  std::fprintf(stderr, "%-7s %-7s %9s %12s %8s %7s %9s %9s  %s\n", "scene", "stage", "wall_s",
-               "evals/s", "GFLOP/s", "%peak", "RSS_MiB", "dev_MiB", "");
-  for (const Row& r : rows) {
-    std::fprintf(stderr, "%-7s %-7s %9.2f %12.3g %8.2f %7.1f %9.1f %9.1f  %s\n", r.scene.c_str(),
-                 r.stage.c_str(), r.seconds, r.evals_per_second, r.gflops, 100.0 * r.share,
-                 r.rss / 1048576.0, r.device_bytes / 1048576.0, r.note.c_str());
-  }
-  std::fprintf(stderr, "%-7s %-26s %8s %10s %6s %10s %8s %6s\n", "scene", "kernel", "launches",
-               "device_s", "%dev", "evals/s", "GFLOP/s", "%peak");
-  for (const auto& [scene, k] : kernel_rows) {
-    std::fprintf(stderr, "%-7s %-26s %8lld %10.3f %6.1f", scene.c_str(),
-                 k["kernel"].get<std::string>().c_str(), k["launches"].get<long long>(),
-                 k["device_seconds"].get<double>(), 100.0 * k["share_of_device_time"].get<double>());
-    if (k.contains("gflops")) {
-      std::fprintf(stderr, " %10.3g %8.2f %6.1f", k["evaluations_per_second"].get<double>(),
-                   k["gflops"].get<double>(), 100.0 * k["share_of_peak"].get<double>());
-    }
-    std::fprintf(stderr, "\n");
-  }
-  if (own_scratch) {
+  if (!s.markdown.empty()) WriteMarkdown(s.markdown, records, s);
+  if (own_scratch && !s.keep) {
     std::error_code ignored;
-    fs::remove_all(scratch, ignored);
+    fs::remove_all(s.scratch, ignored);
   }
   return 0;
 }
