@@ -130,13 +130,17 @@ if(SDMVS_BUILD_BENCH)
   target_link_libraries(sdmvs_bench_sampling PUBLIC sdmvs OpenCL::OpenCL)
   set_source_files_properties(bench/sampling/sampling_ceiling_reference.cpp PROPERTIES
                               COMPILE_OPTIONS -ffp-contract=off)
+  # Child runs of the sdmvs binary on the shared scenes, scored (bench_suite, ablation).
+  add_library(sdmvs_bench_support STATIC bench/support/scene_runs.cpp)
+  target_include_directories(sdmvs_bench_support PUBLIC ${CMAKE_SOURCE_DIR}/bench ${CMAKE_SOURCE_DIR}/src)
+  target_link_libraries(sdmvs_bench_support PUBLIC sdmvs)
   file(GLOB SDMVS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
   foreach(src ${SDMVS_BENCH_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     # Benchmarks may time single kernels, so they see the internal headers too.
     target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src)
-    target_link_libraries(${name} PRIVATE sdmvs_bench_sampling CLI11::CLI11)
+    target_link_libraries(${name} PRIVATE sdmvs_bench_sampling sdmvs_bench_support CLI11::CLI11)
     target_compile_definitions(${name} PRIVATE SDMVS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   endforeach()
 endif()

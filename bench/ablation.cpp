@@ -1,142 +1,205 @@
-// ablation: the paper's Table 3 rows on one scene. Each row is the full method with one part
-// swapped for its baseline; every row runs depth + fusion from scratch (same seed) and is scored
-// against a GT cloud or mesh (accuracy / completeness / F1 at two tolerances) and, where the
-// workspace has gt/<image>.depth.bin maps, by the share of pixels within 1 % depth.
+// ablation: the paper's Table 3 on every shared scene with a reference. Each row is the full
+// method (`sdmvs run --method sdmvs`) with one part swapped for its baseline; every row runs on
+// every scene from scratch (the sdmvs binary as a child process, seed 0) and is scored as
+// bench_suite scores it (temple: points inside its box; walnut: F1 at 0.5 / 1 / 2 mm; Art,
+// Aloe: GT pixels within 1 % / 2 % / one disparity step; synthetic scenes: within 1 %), with
+// its wall time.
 //
-//   ablation <workspace> --gt <gt.ply> --tolerances 0.02,0.05 [--max_image_size N]
-//            [--rows full,acm_cost,...] [--scratch DIR] [--device auto]
-//            [--bbox xmin,ymin,zmin,xmax,ymax,zmax]   (region of interest, as `sdmvs run --bbox`)
+//   ablation --data ../shared/data [--scenes art,aloe,textured,textureless,walnut,temple]
+//            [--rows full,no_adp_cost,...] [--max_image_size N] [--markdown docs/ablation.md]
+//            [--sdmvs build/sdmvs] [--scratch DIR] [--keep]
 //
-// Prints one JSON line per row and a table at the end.
+// One JSON line per (row, scene) on stdout, the table on stderr and in --markdown.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include <chrono>
+#include <unistd.h>
+
+#include <cstdio>
+#include <ctime>
 #include <filesystem>
-#include <functional>
 #include <iostream>
+#include <map>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "sdmvs/core/error.h"
-#include "sdmvs/eval/cloud_eval.h"
-#include "sdmvs/eval/depth_eval.h"
-#include "sdmvs/io/ply.h"
-#include "sdmvs/io/workspace.h"
-#include "sdmvs/mvs/depth/depth_stage.h"
-#include "sdmvs/mvs/depth/full_method.h"
-#include "sdmvs/mvs/fusion/fusion.h"
+#include "sdmvs/util/atomic_file.h"
+#include "support/scene_runs.h"
 #include "util/text_parse.h"
-
-namespace fs = std::filesystem;
-using namespace sdmvs;
 
 namespace {
 
+namespace fs = std::filesystem;
+using sdmvs::Require;
+
 struct Row {
   std::string key, label;
-  std::function<void(PatchMatchOptions*)> change;
+  std::vector<std::string> flags;  // after --method sdmvs
+  std::string note;
 };
 
 const std::vector<Row>& Rows() {
   static const std::vector<Row> rows = {
-      {"acm_cost", "w/ ACM. Cost", [](PatchMatchOptions* o) { o->cost_patch = "square"; o->cost_scales = 1; o->weight_pc = 0; }},
-      {"no_adp_cost", "w/o Adp. Cost", [](PatchMatchOptions* o) { o->cost_patch = "square"; }},
-      {"no_mul_cost", "w/o Mul. Cost", [](PatchMatchOptions* o) { o->cost_scales = 1; }},
-      {"acm_pro", "w/ ACM. Pro.", [](PatchMatchOptions* o) { o->propagation = "acmmp"; o->prop_scales = 1; }},
-      {"no_adp_pro", "w/o Adp. Pro.", [](PatchMatchOptions* o) { o->propagation = "acmmp"; }},
-      {"no_mul_pro", "w/o Mul. Pro.", [](PatchMatchOptions* o) { o->prop_scales = 1; }},
-      {"no_ref", "w/o Ref.", [](PatchMatchOptions* o) { o->refine = "none"; }},
-      {"gip_ref", "w/ Gip. Ref.", [](PatchMatchOptions* o) { o->refine = "gipuma"; }},
-      {"acm_ref", "w/ ACM. Ref.", [](PatchMatchOptions* o) { o->refine = "acmmp"; }},
-      {"no_em_055", "w/o EM (1,0.5,0.5)", [](PatchMatchOptions* o) { o->em = "off"; o->weight_rp = 0.5f; o->weight_pc = 0.5f; }},
-      {"no_em_022", "w/o EM (1,0.2,0.2)", [](PatchMatchOptions* o) { o->em = "off"; }},
-      {"full", "full", [](PatchMatchOptions*) {}},
-      // Not a Table 3 row: the masks and the coarse levels in the geometric passes too.
-      {"geom_same", "all parts in every pass", [](PatchMatchOptions* o) { o->geom_parts = "same"; }},
-      // Not a Table 3 row: every switch at its ACMMP setting, the reference the issues compare to.
-      {"baseline", "ACMMP baseline", [](PatchMatchOptions* o) { *o = PatchMatchOptions(); }},
+      {"full", "SD-MVS (full)", {}, ""},
+      {"no_adp_cost", "w/o Adp. Cost", {"--PatchMatch.cost_patch", "square"}, "square matching window"},
+      {"no_mul_cost", "w/o Mul. Cost", {"--PatchMatch.cost_scales", "1"},
+       "the full method's cost is at one level already: this row is the full method"},
+      {"mul_cost", "w/ Mul. Cost (3 levels)", {"--PatchMatch.cost_scales", "3"},
+       "the paper's multi-scale cost, which the full method leaves out"},
+      {"acm_cost", "w/ ACM. Cost",
+       {"--PatchMatch.cost_patch", "square", "--PatchMatch.cost_scales", "1", "--PatchMatch.weight_pc", "0"},
+       "square window, one level, no C_pc"},
+      {"no_adp_pro", "w/o Adp. Pro.", {"--PatchMatch.propagation", "acmmp"}, "ACMMP's domains, over 3 levels"},
+      {"no_mul_pro", "w/o Mul. Pro.", {"--PatchMatch.prop_scales", "1"}, "deformed domains at level 0 only"},
+      {"acm_pro", "w/ ACM. Pro.", {"--PatchMatch.propagation", "acmmp", "--PatchMatch.prop_scales", "1"},
+       "ACMMP's propagation"},
+      {"no_sph_ref", "w/o Sph. Ref.", {"--PatchMatch.refine", "acmmp"}, "ACMMP's refinement"},
+      {"no_em_a", "w/o EM (1, .5, .5)",
+       {"--PatchMatch.em", "off", "--PatchMatch.weight_rp", "0.5", "--PatchMatch.weight_pc", "0.5"},
+       "fixed weights (1, 0.5, 0.5)"},
+      {"no_em_b", "w/o EM (1, .2, .2)", {"--PatchMatch.em", "off"}, "fixed weights (1, 0.2, 0.2)"},
+      {"baseline", "ACMMP baseline (`--method acmmp`)", {"--method", "acmmp"}, "every switch at the baseline's value"},
   };
   return rows;
 }
 
-std::vector<double> ParseList(const std::string& text) {
-  std::vector<double> v;
-  for (const std::string& item : text::SplitList(text, /*keep_empty=*/true)) v.push_back(std::stod(item));
-  return v;
+// The one figure per scene the table shows.
+std::string Headline(const std::string& scene, const nlohmann::json& q) {
+  char text[96];
+  if (scene == "temple") {
+    std::snprintf(text, sizeof(text), "%lld (%.2f %%)", q["inside_box_5mm"].get<long long>(),
+                  100 * q["share_inside"].get<double>());
+  } else if (scene == "walnut") {
+    const auto& f1 = q["f1_0.5_1_2mm"];
+    std::snprintf(text, sizeof(text), "%.4f / %.4f / %.4f", f1[0].get<double>(), f1[1].get<double>(),
+                  f1[2].get<double>());
+  } else if (q.contains("within_one_step")) {
+    std::snprintf(text, sizeof(text), "%.2f / %.2f %%", 100 * q["within_1pct"].get<double>(),
+                  100 * q["within_one_step"].get<double>());
+  } else {
+    std::snprintf(text, sizeof(text), "%.2f %%", 100 * q["within_1pct"].get<double>());
+  }
+  return text;
+}
+
+std::string SceneHeading(const std::string& scene) {
+  if (scene == "temple") return "temple: inside box + 5 mm";
+  if (scene == "walnut") return "walnut: F1 .5 / 1 / 2 mm";
+  if (scene == "art" || scene == "aloe") return scene + ": within 1 % / one step";
+  return scene + ": within 1 %";
+}
+
+int Run(int argc, char** argv) {
+  CLI::App app("ablation: the paper's Table 3 rows on every shared scene with a reference", "ablation");
+  const fs::path here = fs::path(argv[0]).parent_path();
+  std::string data, scenes_text = "art,aloe,textured,textureless,walnut,temple", rows_text, markdown, scratch;
+  std::string sdmvs = (here / "sdmvs").string(), synth = (here / "sdmvs-synth").string();
+  int max_image_size = 0;
+  bool keep = false;
+  app.add_option("--data", data, "the shared data folder")->required();
+  app.add_option("--scenes", scenes_text, "art, aloe, textured, textureless, walnut, temple")->capture_default_str();
+  app.add_option("--rows", rows_text, "comma-separated row keys (default all)");
+  app.add_option("--max_image_size", max_image_size, "pixels: cap on every scene's images (0 = each scene's size)")
+      ->capture_default_str();
+  app.add_option("--markdown", markdown, "write the table to this file (docs/ablation.md)");
+  app.add_option("--sdmvs", sdmvs, "the sdmvs binary")->capture_default_str();
+  app.add_option("--sdmvs_synth", synth, "renders the synthetic scenes")->capture_default_str();
+  app.add_option("--scratch", scratch, "outputs (default a fresh temporary folder, removed)");
+  app.add_flag("--keep", keep, "keep the scratch folder");
+  CLI11_PARSE(app, argc, argv);
+  const bool own_scratch = scratch.empty();
+  if (own_scratch) scratch = (fs::temp_directory_path() / ("sdmvs-ablation-" + std::to_string(getpid()))).string();
+  fs::create_directories(scratch);
+  const std::vector<sdmvs::bench::Scene> scenes =
+      sdmvs::bench::MakeScenes(scenes_text, data, scratch, synth, max_image_size);
+  std::vector<Row> rows;
+  for (const Row& row : Rows()) {
+    if (rows_text.empty() || ("," + rows_text + ",").find("," + row.key + ",") != std::string::npos) rows.push_back(row);
+  }
+  Require(!rows.empty(), "--rows '" + rows_text + "': no such row");
+
+  // results[row][scene] = (headline, seconds)
+  std::map<std::string, std::map<std::string, std::pair<std::string, double>>> results;
+  for (const Row& row : rows) {
+    // Every score is of fused.ply or of the depth maps: cleanup and meshing are not run.
+    std::vector<std::string> flags = {"--clean", "false", "--mesh", "false", "--method", "sdmvs"};
+    flags.insert(flags.end(), row.flags.begin(), row.flags.end());
+    for (const sdmvs::bench::Scene& scene : scenes) {
+      const std::string output = scratch + "/" + row.key + "-" + scene.name;
+      const sdmvs::bench::ChildRun run = sdmvs::bench::RunScene(sdmvs, scene, flags, output);
+      nlohmann::json quality;
+      std::string text;
+      scene.score(output, &quality, &text);
+      results[row.key][scene.name] = {Headline(scene.name, quality), run.wall_seconds};
+      nlohmann::json line = {{"bench", "ablation"}, {"row", row.key}, {"label", row.label},
+                             {"scene", scene.name}, {"flags", flags}, {"wall_seconds", run.wall_seconds},
+                             {"quality", quality}};
+      std::cout << line.dump() << std::endl;
+      std::fprintf(stderr, "%-12s %-12s %8.1f s  %s\n", row.key.c_str(), scene.name.c_str(), run.wall_seconds,
+                   text.c_str());
+    }
+  }
+
+  std::ostringstream md;
+  md << "# Ablation (the paper's Table 3 on the shared scenes)\n\n"
+     << "Generated by `build/ablation --data <shared data> --scenes " << scenes_text
+     << (max_image_size > 0 ? " --max_image_size " + std::to_string(max_image_size) : std::string())
+     << " --markdown docs/ablation.md`; do not edit by hand.\n\n";
+  char date[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(date, sizeof(date), "%Y-%m-%d", std::gmtime(&now));
+  md << "Machine: "
+     << sdmvs::bench::CommandLine("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//'") << ", "
+     << sysconf(_SC_NPROCESSORS_ONLN) << " cores; commit "
+     << sdmvs::bench::CommandLine(std::string("git -C ") + SDMVS_SOURCE_DIR + " rev-parse --short HEAD 2>/dev/null")
+     << "; " << date << ".\n\n"
+     << "Each row is `sdmvs run --method sdmvs --clean false --mesh false` with the row's flags, from "
+        "scratch, seed 0"
+     << (max_image_size > 0 ? ", images capped at " + std::to_string(max_image_size) + " pixels" : std::string())
+     << "; each cell the scene's score and the run's wall time in seconds.\n\n| row | flags |";
+  for (const auto& scene : scenes) md << " " << SceneHeading(scene.name) << " |";
+  md << " total s |\n|---|---|";
+  for (size_t i = 0; i < scenes.size(); ++i) md << "---|";
+  md << "---|\n";
+  for (const Row& row : rows) {
+    std::string flags;
+    for (const std::string& f : row.flags) flags += (flags.empty() ? "" : " ") + f;
+    md << "| " << row.label << " | " << (flags.empty() ? "" : "`" + flags + "`") << " |";
+    double total = 0;
+    for (const auto& scene : scenes) {
+      const auto& [headline, seconds] = results[row.key][scene.name];
+      char cell[160];
+      std::snprintf(cell, sizeof(cell), " %s, %.0f s |", headline.c_str(), seconds);
+      md << cell;
+      total += seconds;
+    }
+    char cell[32];
+    std::snprintf(cell, sizeof(cell), " %.0f |", total);
+    md << cell << "\n";
+  }
+  md << "\nRows:\n\n";
+  for (const Row& row : rows) {
+    if (!row.note.empty()) md << "- " << row.label << ": " << row.note << ".\n";
+  }
+  const std::string table = md.str();
+  std::cerr << "\n" << table;
+  if (!markdown.empty()) sdmvs::WriteFileAtomically(markdown, [&](std::ostream& out) { out << table; });
+  if (own_scratch && !keep) {
+    std::error_code ignored;
+    fs::remove_all(scratch, ignored);
+  }
+  return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"ablation: the paper's Table 3 rows on one scene"};
-  std::string workspace, gt_path, tolerances = "0.02,0.05", rows_text, scratch, device = "auto", bbox;
-  int max_image_size = 0;
-  app.add_option("workspace", workspace, "workspace folder")->required();
-  app.add_option("--gt", gt_path, "GT point cloud or mesh (PLY)")->required();
-  app.add_option("--tolerances", tolerances, "two tolerances, scene units");
-  app.add_option("--max_image_size", max_image_size, "pixels; 0 = full resolution");
-  app.add_option("--rows", rows_text, "comma-separated row keys (default: all)");
-  app.add_option("--scratch", scratch, "folder for the rows' outputs (default: temp)");
-  app.add_option("--device", device, "auto | cpu | gpu | <platform>:<device>");
-  app.add_option("--bbox", bbox, "region of interest xmin,ymin,zmin,xmax,ymax,zmax (depth range + fusion crop)");
-  CLI11_PARSE(app, argc, argv);
   try {
-    if (scratch.empty()) scratch = (fs::temp_directory_path() / "sdmvs-ablation").string();
-    const std::vector<double> tol = ParseList(tolerances);
-    Require(tol.size() == 2, "--tolerances: give two values");
-    const PointCloud gt = ReadPly(gt_path);
-    const bool has_gt_depth = fs::exists(fs::path(workspace) / "gt");
-    struct Result {
-      std::string label;
-      double t1[3], t2[3], within1 = -1, seconds;
-    };
-    std::vector<Result> results;
-    for (const Row& row : Rows()) {
-      if (!rows_text.empty() && ("," + rows_text + ",").find("," + row.key + ",") == std::string::npos) continue;
-      PatchMatchOptions o = FullSdMvsOptions();
-      row.change(&o);
-      WorkspaceOptions wo;
-      wo.max_image_size = max_image_size;
-      wo.bbox = bbox;
-      wo.output_path = (fs::path(scratch) / row.key).string();
-      fs::remove_all(wo.output_path);
-      const Workspace ws = LoadWorkspace(workspace, wo);
-      DepthStageOptions stage;
-      stage.device = device;
-      stage.quiet = true;
-      stage.write_previews = false;
-      const auto start = std::chrono::steady_clock::now();
-      RunDepthStage(ws, o, stage);
-      FusionOptions fo;
-      RunFusion(ws, fo, true);
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      CloudEvalOptions eo;
-      eo.tolerances = tol;
-      const CloudEvalResult eval = EvaluateCloud(ReadPly(ws.FusedPath()).points, gt.points, eo);
-      Result r;
-      r.label = row.label;
-      r.seconds = seconds;
-      const ToleranceResult& a = eval.per_tolerance[0];
-      const ToleranceResult& b = eval.per_tolerance[1];
-      r.t1[0] = a.accuracy; r.t1[1] = a.completeness; r.t1[2] = a.f1;
-      r.t2[0] = b.accuracy; r.t2[1] = b.completeness; r.t2[2] = b.f1;
-      if (has_gt_depth) r.within1 = EvaluateDepthMaps(workspace, "geometric", wo.output_path).back().within_1pct;
-      results.push_back(r);
-      nlohmann::json line = {{"row", row.key}, {"label", row.label}, {"seconds", seconds},
-                             {"tolerances", tol}, {"accuracy", {r.t1[0], r.t2[0]}},
-                             {"completeness", {r.t1[1], r.t2[1]}}, {"f1", {r.t1[2], r.t2[2]}},
-                             {"depth_within_1pct", r.within1}};
-      std::cout << line.dump() << std::endl;
-    }
-    std::printf("\n%-20s | %-24s | %-24s | %-8s | %s\n", "row", ("acc/comp/F1 @" + std::to_string(tol[0])).c_str(),
-                ("acc/comp/F1 @" + std::to_string(tol[1])).c_str(), "depth<1%", "seconds");
-    for (const Result& r : results) {
-      std::printf("%-20s | %.3f / %.3f / %.3f    | %.3f / %.3f / %.3f    | %8.3f | %.0f\n", r.label.c_str(),
-                  r.t1[0], r.t1[1], r.t1[2], r.t2[0], r.t2[1], r.t2[2], r.within1, r.seconds);
-    }
+    return Run(argc, argv);
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 1;
   }
-  return 0;
 }
