@@ -60,6 +60,8 @@ const std::vector<Row>& Rows() {
        {"--PatchMatch.em", "off", "--PatchMatch.weight_rp", "0.5", "--PatchMatch.weight_pc", "0.5"},
        "fixed weights (1, 0.5, 0.5)"},
       {"no_em_b", "w/o EM (1, .2, .2)", {"--PatchMatch.em", "off"}, "fixed weights (1, 0.2, 0.2)"},
+      {"geom_same", "all parts in every pass", {"--PatchMatch.geom_parts", "same"},
+       "the masks, the coarse levels and the spherical refinement in the geometric passes too (the paper)"},
       {"baseline", "ACMMP baseline (`--method acmmp`)", {"--method", "acmmp"}, "every switch at the baseline's value"},
   };
   return rows;
