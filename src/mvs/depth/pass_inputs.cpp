@@ -116,8 +116,17 @@ void PassInputs::StartPass(int pass) {
   const Workspace& ws = ws_;
   pass_ = pass;
   const PatchMatchOptions& options = options_;
-  previous_ = std::make_unique<RecentViews<DenseMap>>(CacheCapacity(ws), [&ws, &options, pass](int view) {
+  // The reference reads all five channels of its own previous maps, once per pass; a source
+  // only the depth, from many references: the sources' cache keeps depths alone (a fifth of
+  // the memory: on the temple 20 MB instead of 98 MB).
+  previous_ = std::make_unique<RecentViews<DenseMap>>(2, [&ws, &options, pass](int view) {
     return LoadPassMaps(ws, view, pass - 1, options, PassCamera(ws, view, pass, options));
+  });
+  previous_depths_ = std::make_unique<RecentViews<DenseMap>>(CacheCapacity(ws), [&ws, &options, pass](int view) {
+    const DenseMap maps = LoadPassMaps(ws, view, pass - 1, options, PassCamera(ws, view, pass, options));
+    DenseMap depth(maps.width, maps.height, 1);
+    std::copy(maps.Plane(0), maps.Plane(0) + static_cast<size_t>(maps.width) * maps.height, depth.data.begin());
+    return depth;
   });
 }
 
@@ -179,7 +188,7 @@ PatchMatchInput PassInputs::Input(int view, int pass) {
     PatchMatchView src;
     src.camera = PassCamera(ws_, s, pass, options_);
     src.gray = pass_gray(s, src.camera);
-    if (in.geometric) src.depth = &previous_->Get(s);
+    if (in.geometric) src.depth = &previous_depths_->Get(s);
     in.sources.push_back(src);
   }
   return in;

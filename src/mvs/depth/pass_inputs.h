@@ -112,7 +112,8 @@ class PassInputs {
   RecentViews<SiftFeatures> sift_;                         // SIFT of the working images (EM)
   std::map<int, std::vector<Eigen::Vector2i>> em_pixels_;  // reliable pixels per view (EM)
   int pass_ = -1;                                          // the pass `previous_` serves
-  std::unique_ptr<RecentViews<DenseMap>> previous_;        // the previous pass's maps
+  std::unique_ptr<RecentViews<DenseMap>> previous_;         // the previous pass's maps (references)
+  std::unique_ptr<RecentViews<DenseMap>> previous_depths_;  // their depth channel (sources)
   DenseMap prior_;  // the planar prior of the latest Input's view (geometric passes)
   LabelMap coarse_labels_;  // the latest Input's instance masks at the coarse pass's size
 };
