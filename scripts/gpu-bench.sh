@@ -2,9 +2,10 @@
 # The performance benchmark on a machine with an NVIDIA OpenCL device: builds
 # bench_suite, bench_domains, bench_sampling and cross_device (Release, into build-gpu/), lists the
 # OpenCL devices, runs
-# bench/bench_suite (temple, walnut, 1-megapixel synthetic scene: per stage and per kernel wall
-# and device time, evaluations/s, GFLOP/s against the measured peak, host RSS, device bytes) on
-# the GPU, bench/bench_domains (the load-balanced and the serial domain search), then
+# bench/bench_suite (`sdmvs run` on the temple and the walnut: wall, stages, peak memory,
+# quality) and bench/bench_depth (per-kernel device time, GFLOP/s against the measured peak, on
+# one temple view) on the GPU, bench/bench_domains (the load-balanced and the serial domain
+# search), then
 # bench/cross_device (--configs defaults) on every pair of devices present, like
 # scripts/gpu-check.sh (which also runs the sd-mvs configuration and the kernel tests).
 # bench/bench_sampling prints the ceiling the cost kernels' inner loop has on the device (the
@@ -12,10 +13,9 @@
 # Meant to finish in under 8 minutes on a 16-core H100 machine; not yet run on one (no GPU was
 # lent when it was written): check the stamps of the first run.
 #
-#   scripts/gpu-bench.sh [--small] [--device SPEC] [--preset fast|default|high]
-#                        [--method baseline|sdmvs] [--no-cross]
+#   scripts/gpu-bench.sh [--small] [--device SPEC] [--runs default,acmmp,fast] [--no-cross]
 #
-# --small shrinks every scene (temple and walnut at 160 px, synthetic 192x144 x 5 views,
+# --small shrinks every scene (temple and walnut at 160 px,
 #   cross_device at 64 px on the CPU device and the reference only): the dry run for a machine
 #   without a GPU.
 # --device: the bench_suite device, default gpu (the first GPU; `sdmvs devices` lists the ids,
@@ -32,15 +32,13 @@ data="${SDMVS_SHARED_DATA:-$root/../shared/data}"
 small=0
 cross=1
 device=""
-preset="default"
-method="baseline"
+runs="default,acmmp,fast"
 while [ $# -gt 0 ]; do
   case "$1" in
     --small) small=1 ;;
     --no-cross) cross=0 ;;
     --device) device="$2"; shift ;;
-    --preset) preset="$2"; shift ;;
-    --method) method="$2"; shift ;;
+    --runs) runs="$2"; shift ;;
     *) echo "gpu-bench.sh: unknown argument '$1' (see the comment at the top)" >&2; exit 2 ;;
   esac
   shift
@@ -61,7 +59,7 @@ jobs="$(sdmvs_build_jobs)"
 stamp "configure + build ($jobs jobs) into $build"
 if ! cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DSDMVS_BUILD_TESTS=ON \
       -DSDMVS_BUILD_BENCH=ON "${launcher[@]}" > "$log/configure.log" 2>&1 ||
-   ! cmake --build "$build" --target bench_suite bench_domains bench_sampling cross_device -j"$jobs" > "$log/build.log" 2>&1; then
+   ! cmake --build "$build" --target sdmvs_cli sdmvs-synth bench_suite bench_depth bench_domains bench_sampling cross_device -j"$jobs" > "$log/build.log" 2>&1; then
   tail -30 "$log/configure.log" "$log/build.log" 2>/dev/null
   stamp "build FAILED (logs in $log)"
   exit 1
@@ -72,19 +70,24 @@ export POCL_CACHE_DIR="$build/pocl-cache" SDMVS_CACHE_DIR="$build/kernel-cache"
 if command -v clinfo >/dev/null 2>&1; then clinfo -l 2>&1 | tee "$log/clinfo.txt"; fi
 
 status=0
-suite_args=(--device "$device" --preset "$preset" --method "$method" --warmup --scratch "$log/scratch")
-if [ -d "$data" ]; then suite_args+=(--data "$data"); else stamp "no $data: temple and walnut skipped"; fi
-if [ "$small" -eq 1 ]; then
-  suite_args+=(--temple_size 160 --walnut_size 160 --synth_width 192 --synth_height 144 --synth_views 5)
+suite_args=(--device "$device" --runs "$runs" --scratch "$log/scratch")
+if [ "$small" -eq 1 ]; then suite_args+=(--max_image_size 160); fi
+if [ -d "$data" ]; then
+  stamp "bench_suite ${suite_args[*]}"
+  "$build/bench_suite" --data "$data" "${suite_args[@]}" > "$log/suite.jsonl" 2> "$log/suite_table.txt"
+  rc=$?
+  cat "$log/suite_table.txt"
+  if [ "$rc" -ne 0 ]; then status=$rc; stamp "bench_suite exit $rc"; fi
+  depth_args=(--views 6:7 --device "$device" --peak)
+  if [ "$small" -eq 1 ]; then depth_args+=(--max_image_size 160); fi
+  stamp "bench_depth ${depth_args[*]}"
+  "$build/bench_depth" "$data/middlebury_templeSparseRing" "${depth_args[@]}" > "$log/depth.jsonl" 2> "$log/depth_table.txt"
+  rc=$?
+  cat "$log/depth_table.txt"
+  if [ "$rc" -ne 0 ]; then status=$rc; stamp "bench_depth exit $rc"; fi
 else
-  # Walnut at its full 1280x1024; the synthetic scene 1152x864 (~1 megapixel) x 8 views.
-  suite_args+=(--walnut_size 0 --synth_width 1152 --synth_height 864 --synth_views 8)
+  stamp "no $data: bench_suite and bench_depth skipped"
 fi
-stamp "bench_suite ${suite_args[*]}"
-"$build/bench_suite" "${suite_args[@]}" > "$log/suite.jsonl" 2> "$log/suite_table.txt"
-rc=$?
-cat "$log/suite_table.txt"
-if [ "$rc" -ne 0 ]; then status=$rc; stamp "bench_suite exit $rc"; fi
 rm -rf "$log/scratch"
 
 # The domain search both ways (load-balanced work-group argmin, serial per-pixel scan): `auto`
