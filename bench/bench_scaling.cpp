@@ -41,6 +41,7 @@
 #include "sdmvs/mvs/depth/patch_match.h"
 #include "sdmvs/mvs/depth/patch_match_options.h"
 #include "util/text_parse.h"
+#include "support/scene_runs.h"
 
 namespace fs = std::filesystem;
 
@@ -367,11 +368,4 @@ int Run(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return sdmvs::bench::RunMain(Run, argc, argv); }

@@ -36,6 +36,7 @@
 #include "sdmvs/mvs/depth/full_method.h"
 #include "sdmvs/pipeline/commands.h"
 #include "util/text_parse.h"
+#include "support/scene_runs.h"
 
 namespace {
 
@@ -157,11 +158,4 @@ int Run(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return sdmvs::bench::RunMain(Run, argc, argv); }

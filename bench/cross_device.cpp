@@ -57,6 +57,7 @@
 #include "sdmvs/mvs/fusion/fusion.h"
 #include "sdmvs/synth/synthetic_scene.h"
 #include "util/text_parse.h"
+#include "support/scene_runs.h"
 
 namespace fs = std::filesystem;
 using sdmvs::PatchMatchOptions;
@@ -379,11 +380,4 @@ int Run(int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return sdmvs::bench::RunMain(Run, argc, argv); }

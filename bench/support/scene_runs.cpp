@@ -105,6 +105,15 @@ ChildRun RunChild(const std::vector<std::string>& argv, const std::string& log) 
   return run;
 }
 
+int RunMain(int (*run)(int, char**), int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}
+
 std::string ReadText(const std::string& path) {
   std::ifstream in(path);
   std::stringstream text;

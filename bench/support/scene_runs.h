@@ -23,6 +23,9 @@ struct ChildRun {
 ChildRun RunChild(const std::vector<std::string>& argv, const std::string& log);
 
 std::string ReadText(const std::string& path);
+
+// A benchmark's main: runs `run`, prints an exception as one "error: ..." line and returns 1.
+int RunMain(int (*run)(int, char**), int argc, char** argv);
 // The first line a shell command prints ("" when it fails).
 std::string CommandLine(const std::string& command);
 

@@ -200,6 +200,39 @@ TEST_F(StepAgreementTest, RescoreIsInitUnderTheNewWeights) {
   }
 }
 
+// One colour-0 update of the kernel (`got`, from `state` with `winners`) against the twin
+// scoring every pair (no reuse of equal planes, no skip of ruled-out sources): the pixels with
+// the same plane, cost and views, and both evaluation counts.
+struct UpdateAgainstFullScoring {
+  size_t pixels = 0, same = 0;
+  uint64_t evaluations = 0, full_evaluations = 0;
+};
+
+UpdateAgainstFullScoring CompareWithFullScoring(const HypothesisState& state, const std::vector<int>& winners,
+                                                const HypothesisState& got, const PackedProblem& problem,
+                                                const PatchMatchOptions& options) {
+  const int W = problem.width, H = problem.height;
+  reference::HypothesisBuffers h{state.planes, state.costs, state.selected, state.evaluations, winners};
+  reference::UpdateSettings settings = reference::MakeUpdateSettings(options, problem.view_id);
+  settings.reuse_equal_planes = false;
+  settings.skip_ruled_out_sources = false;
+  const reference::ProblemView pb = reference::MakeProblemView(problem, options);
+  for (int y = 0; y < H; ++y) {
+    for (int x = y & 1; x < W; x += 2) {
+      reference::CheckerboardUpdatePixel(pb, settings, x, y, 0, RngIteration(problem.pass, 0, 0), &h);
+    }
+  }
+  UpdateAgainstFullScoring r;
+  r.pixels = static_cast<size_t>(W) * H;
+  for (size_t i = 0; i < r.pixels; ++i) {
+    r.same += std::memcmp(&got.planes[4 * i], &h.planes[4 * i], 4 * sizeof(float)) == 0 &&
+              std::memcmp(&got.costs[i], &h.costs[i], sizeof(float)) == 0 && got.selected[i] == h.selected[i];
+    r.evaluations += got.evaluations[i] - state.evaluations[i];
+    r.full_evaluations += h.evaluations[i] - state.evaluations[i];
+  }
+  return r;
+}
+
 // CheckerboardUpdate scores a plane once when several domain winners, or the pixel itself,
 // carry the same bits (propagation copies planes bit for bit), and copies that candidate's
 // per-source costs. It must give bit for bit what scoring every candidate gives: the kernel on
@@ -244,25 +277,9 @@ TEST_F(StepAgreementTest, EqualPlanesAreScoredOnce) {
       kernel.Update(0, 0);
       const HypothesisState got = kernel.ReadState();
 
-      reference::HypothesisBuffers h{state.planes, state.costs, state.selected, state.evaluations, winners};
-      reference::UpdateSettings settings = reference::MakeUpdateSettings(options, problem.view_id);
-      settings.reuse_equal_planes = false;
-      settings.skip_ruled_out_sources = false;
-      const reference::ProblemView pb = reference::MakeProblemView(problem, options);
-      for (int y = 0; y < H; ++y) {
-        for (int x = y & 1; x < W; x += 2) {
-          reference::CheckerboardUpdatePixel(pb, settings, x, y, 0, RngIteration(problem.pass, 0, 0), &h);
-        }
-      }
-      const size_t N = static_cast<size_t>(W) * H;
-      size_t same = 0;
-      uint64_t evals_got = 0, evals_all = 0;
-      for (size_t i = 0; i < N; ++i) {
-        same += std::memcmp(&got.planes[4 * i], &h.planes[4 * i], 4 * sizeof(float)) == 0 &&
-                std::memcmp(&got.costs[i], &h.costs[i], sizeof(float)) == 0 && got.selected[i] == h.selected[i];
-        evals_got += got.evaluations[i] - state.evaluations[i];
-        evals_all += h.evaluations[i] - state.evaluations[i];
-      }
+      const UpdateAgainstFullScoring r = CompareWithFullScoring(state, winners, got, problem, options);
+      const size_t N = r.pixels, same = r.same;
+      const uint64_t evals_got = r.evaluations, evals_all = r.full_evaluations;
       const std::string label = device.Id() + " cost_scales " + std::to_string(options.cost_scales) +
                                 (options.SkipsUnmatchedPixels() ? "" : " unskipped");
       std::printf("%s: %zu of %zu pixels the same; evaluations %llu (every candidate scored: %llu)\n",
@@ -317,24 +334,9 @@ TEST_F(StepAgreementTest, RuledOutSourcesAreScoredOnlyWhereTheWeightsNeedThem) {
       kernel.Update(0, 0);
       const HypothesisState got = kernel.ReadState();
 
-      reference::HypothesisBuffers h{state.planes, state.costs, state.selected, state.evaluations, winners};
-      reference::UpdateSettings settings = reference::MakeUpdateSettings(options, problem.view_id);
-      settings.skip_ruled_out_sources = false;
-      const reference::ProblemView pb = reference::MakeProblemView(problem, options);
-      for (int y = 0; y < H; ++y) {
-        for (int x = y & 1; x < W; x += 2) {
-          reference::CheckerboardUpdatePixel(pb, settings, x, y, 0, RngIteration(problem.pass, 0, 0), &h);
-        }
-      }
-      const size_t N = static_cast<size_t>(W) * H;
-      size_t same = 0;
-      uint64_t evals_got = 0, evals_all = 0;
-      for (size_t i = 0; i < N; ++i) {
-        same += std::memcmp(&got.planes[4 * i], &h.planes[4 * i], 4 * sizeof(float)) == 0 &&
-                std::memcmp(&got.costs[i], &h.costs[i], sizeof(float)) == 0 && got.selected[i] == h.selected[i];
-        evals_got += got.evaluations[i] - state.evaluations[i];
-        evals_all += h.evaluations[i] - state.evaluations[i];
-      }
+      const UpdateAgainstFullScoring r = CompareWithFullScoring(state, winners, got, problem, options);
+      const size_t N = r.pixels, same = r.same;
+      const uint64_t evals_got = r.evaluations, evals_all = r.full_evaluations;
       const std::string label = device.Id() + (options.refine == "spherical" ? " sd-mvs" : " defaults");
       std::printf("%s: %zu of %zu pixels the same; evaluations %llu (every pair scored: %llu)\n",
                   label.c_str(), same, N, static_cast<unsigned long long>(evals_got),
