@@ -1,6 +1,7 @@
 #include "sdmvs/io/workspace.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -99,6 +100,51 @@ Model LoadMiddlebury(const std::string& root, const WorkspaceOptions& options) {
   return ReadMiddleburyModel(par, images);
 }
 
+bool IsImageFile(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".tif" || ext == ".tiff" ||
+         ext == ".bmp" || ext == ".pgm" || ext == ".ppm";
+}
+
+bool HoldsImages(const std::string& dir) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (entry.is_regular_file(ec) && IsImageFile(entry.path())) return true;
+  }
+  return false;
+}
+
+// The nearest folder above `dir` (at most three levels) that holds images/ and a COLMAP model,
+// or "": the workspace a user most likely meant when pointing inside it.
+std::string EnclosingWorkspace(const std::string& dir) {
+  std::error_code ec;
+  fs::path p = fs::absolute(dir, ec).lexically_normal();
+  if (!p.empty() && p.filename().empty()) p = p.parent_path();  // a trailing slash
+  for (int up = 0; up < 3 && p.has_parent_path() && p != p.parent_path(); ++up) {
+    p = p.parent_path();
+    if (IsDir((p / "images").string()) && !FindColmapSparse(p.string()).empty()) return p.string();
+  }
+  return "";
+}
+
+// The error for a folder that is part of a workspace rather than one: a sparse model folder
+// (sparse/, sparse/0) or the images folder. "" when `root` is neither.
+std::string InsideWorkspaceError(const std::string& root) {
+  std::string what;
+  if (HasColmapCameras(root) || HasColmapCameras(root + "/0")) {
+    what = "'" + root + "' is a COLMAP sparse model folder, not a workspace";
+  } else if (HoldsImages(root)) {
+    what = "'" + root + "' holds images but no model (no sparse/, cams/ or *_par.txt)";
+  } else {
+    return "";
+  }
+  const std::string workspace = EnclosingWorkspace(root);
+  return what + ": give the workspace folder that contains images/ and sparse/" +
+         (workspace.empty() ? std::string(" (colmap image_undistorter writes one)")
+                            : " ('" + workspace + "')");
+}
+
 std::string DetectFormat(const std::string& root, const WorkspaceOptions& options) {
   if (options.input_format != "auto") return options.input_format;
   if (!options.sparse_path.empty()) {
@@ -108,9 +154,47 @@ std::string DetectFormat(const std::string& root, const WorkspaceOptions& option
   if (!FindColmapSparse(root).empty()) return "colmap";
   if (IsMvsnet(root)) return "mvsnet";
   if (!FindParFiles(root).empty()) return "middlebury";
+  const std::string inside = InsideWorkspaceError(root);
+  if (!inside.empty()) throw Error(inside);
   throw Error("cannot tell the input format of '" + root +
               "': expected sparse/cameras.{bin,txt} (COLMAP), cams/ and pair.txt (MVSNet) or a "
               "*_par.txt file (Middlebury); set --input_format");
+}
+
+// The folder the model's image names are relative to: view.path without "/<name>".
+std::string ImagesFolder(const View& view) {
+  const std::string& path = view.path;
+  const std::string& name = view.name;
+  if (path.size() > name.size() + 1 && path.compare(path.size() - name.size(), name.size(), name) == 0 &&
+      path[path.size() - name.size() - 1] == '/') {
+    return path.substr(0, path.size() - name.size() - 1);
+  }
+  return fs::path(path).parent_path().string();
+}
+
+// One message when no image of the model is there at all (a missing or empty images folder,
+// or the wrong one), instead of naming the first image that is missing.
+void CheckImagesFolder(const Model& model) {
+  if (model.views.empty()) return;
+  for (const View& view : model.views) {
+    std::error_code ec;
+    if (fs::exists(view.path, ec)) return;
+  }
+  const std::string folder = ImagesFolder(model.views[0]);
+  const std::string listed = std::to_string(model.views.size()) + " images the model lists (e.g. '" +
+                             model.views[0].name + "')";
+  if (!IsDir(folder)) {
+    throw Error("images folder '" + folder + "' does not exist: give the workspace folder that "
+                "contains images/ and sparse/, or the folder of the " + listed +
+                " with --image_path");
+  }
+  std::error_code ec;
+  if (fs::directory_iterator(folder, ec) == fs::directory_iterator()) {
+    throw Error("images folder '" + folder + "' is empty: copy the " + listed +
+                " there, or give their folder with --image_path");
+  }
+  throw Error("images folder '" + folder + "' holds none of the " + listed +
+              ": give the folder they are in with --image_path");
 }
 
 std::string MapPath(const Workspace& ws, int view, const std::string& folder,
@@ -211,8 +295,10 @@ Workspace LoadWorkspace(const std::string& root_in, const WorkspaceOptions& opti
                                        std::to_string(model.views.size()) +
                                        " views; multi-view stereo needs at least 2");
 
+  CheckImagesFolder(model);
   for (View& view : model.views) {
     view.camera.Check("camera of image '" + view.name + "'");
+    ws.input_cameras.push_back(view.camera);
     int width = 0, height = 0;
     ReadImageSize(view.path, &width, &height);
     if (width != view.camera.width || height != view.camera.height) {

@@ -153,10 +153,37 @@ TEST_F(ErrorCatalogue, MissingUnreadableAndTruncatedImages) {
     fs::permissions(ws + "/images/v0.png", fs::perms::owner_all);
   }
 
-  // --image_path pointing at the wrong folder.
+  // --image_path pointing at a folder that is not there: one message for all images.
   ws = MakeColmap(dir_, "image_path", false);
-  ExpectRunError(ws, {{"cannot read image '" + dir_ + "/nowhere/v0.png'"}},
+  ExpectRunError(ws, {{"images folder '" + dir_ + "/nowhere' does not exist", "--image_path"}},
                  {"--image_path", dir_ + "/nowhere"});
+}
+
+TEST_F(ErrorCatalogue, FolderInsideTheWorkspaceOrWithoutImages) {
+  const std::string hint = "give the workspace folder that contains images/ and sparse/";
+  // The sparse model folder instead of the workspace: sparse/, and a mapper's sparse/0.
+  std::string ws = MakeColmap(dir_, "inside", false);
+  ExpectRunError(ws + "/sparse", {{"'" + ws + "/sparse' is a COLMAP sparse model folder, not a workspace: " +
+                                   hint + " ('" + ws + "')"}});
+  fs::create_directories(ws + "/model/0");
+  for (const char* file : {"cameras.txt", "images.txt", "points3D.txt"}) {
+    fs::copy_file(ws + "/sparse/" + file, ws + "/model/0/" + file);
+  }
+  ExpectRunError(ws + "/model/0", {{"'" + ws + "/model/0' is a COLMAP sparse model folder", hint}});
+  ExpectRunError(ws + "/model", {{"'" + ws + "/model' is a COLMAP sparse model folder", hint}});
+  // The images folder instead of the workspace.
+  ExpectRunError(ws + "/images", {{"'" + ws + "/images' holds images but no model", hint + " ('" + ws + "')"}});
+
+  // images/ absent, empty, or holding other files: said once, not per image.
+  ws = MakeColmap(dir_, "no_images", false);
+  fs::remove_all(ws + "/images");
+  ExpectRunError(ws, {{"images folder '" + ws + "/images' does not exist: " + hint,
+                       "the 3 images the model lists (e.g. 'v0.png')"}});
+  fs::create_directories(ws + "/images");
+  ExpectRunError(ws, {{"images folder '" + ws + "/images' is empty: copy the 3 images the model "
+                       "lists (e.g. 'v0.png') there"}});
+  test::WriteFileText(ws + "/images/other.png", "x");
+  ExpectRunError(ws, {{"images folder '" + ws + "/images' holds none of the 3 images the model lists"}});
 }
 
 TEST_F(ErrorCatalogue, ImageSizeDiffersFromItsCamera) {

@@ -70,6 +70,7 @@ struct Workspace {
   std::string output_root;        // where stereo/ and fused.ply go
   std::string format;             // the detected or forced input format
   Model model;                    // cameras at the working resolution (max_image_size)
+  std::vector<Camera> input_cameras;  // per view, the camera at its image file's resolution
   std::vector<Problem> problems;  // one per view, same order as model.views
   bool has_roi = false;           // fusion crops to [roi_min, roi_max]
   std::string roi_source;         // "bbox" (--bbox), "sparse" (--roi sparse) or "" (none)
