@@ -33,6 +33,7 @@ std::set<std::string> AllKnownFlags() {
   AddFileFlags(&scratch, s, "", "");
   AddValue(&scratch, "--clean", s.reconstruction.run_clean, "", "General");
   AddValue(&scratch, "--mesh", s.reconstruction.run_mesh, "", "General");
+  AddValue(&scratch, "--report", s.reconstruction.html_report, "", "General");
   std::set<std::string> names;
   for (const CLI::Option* option : scratch.get_options()) {
     for (const std::string& name : option->get_lnames()) names.insert("--" + name);
@@ -67,6 +68,9 @@ void AddWorkspaceFlags(CLI::App* app, Settings& s, Flags flags) {
   app->add_flag("--overwrite", r.stage.overwrite, "recompute outputs that already exist")
       ->group(general);
   app->add_flag("--quiet", r.quiet, "no banner, no per-view lines")->group(general);
+  app->add_flag("--verbose", r.verbose,
+                "the banner also prints every option in force (INI sections, as in run.info)")
+      ->group(general);
   app->add_option("--config", s.config_path,
                   "INI file with [general], [PatchMatch], [Fusion] sections; flags given on "
                   "the command line win")

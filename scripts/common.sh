@@ -12,6 +12,10 @@ SDMVS_PACKAGES=(
 )
 # Only scripts/fuzz.sh needs these (clang with libFuzzer and its sanitizer runtimes).
 SDMVS_FUZZ_PACKAGES=(clang libclang-rt-14-dev)
+# Only scripts/test.sh needs these: COLMAP (its stereo_fusion and poisson_mesher read an sdmvs
+# output folder in tests/pipeline/colmap_workspace_test.cpp) and Chromium (loads report.html
+# headless in tests/pipeline/html_report_test.cpp). Those tests skip where the tool is absent.
+SDMVS_TEST_PACKAGES=(colmap chromium)
 
 # Installs the packages that are not installed yet (dpkg -s), so a rerun costs nothing.
 sdmvs_install_packages() {

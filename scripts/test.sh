@@ -6,6 +6,7 @@
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
+SDMVS_PACKAGES+=("${SDMVS_TEST_PACKAGES[@]}")
 sdmvs_install_packages
 sdmvs_build -DSDMVS_BUILD_TESTS=ON -DSDMVS_BUILD_BENCH=ON
 (cd "$SDMVS_BUILD" && ctest --output-on-failure)

@@ -73,6 +73,7 @@ struct RawImage {
   uint32_t camera_id = 0;
   std::string name;
   std::string where;
+  int file_order = 0;  // position in the images file
 };
 
 struct RawPoint {
@@ -141,6 +142,7 @@ Eigen::Matrix3d QuaternionToRotation(const double q[4], const std::string& where
 }
 
 Model Assemble(RawModel raw, const std::string& image_dir) {
+  for (size_t i = 0; i < raw.images.size(); ++i) raw.images[i].file_order = static_cast<int>(i);
   std::sort(raw.images.begin(), raw.images.end(),
             [](const RawImage& a, const RawImage& b) { return a.id < b.id; });
   Model model;
@@ -168,6 +170,7 @@ Model Assemble(RawModel raw, const std::string& image_dir) {
     view.camera = MakeCamera(cam->second);
     view.camera.R = QuaternionToRotation(image.q, image.where);
     view.camera.t = image.t;
+    view.file_order = image.file_order;
     view_of_image.emplace(image.id, static_cast<int>(model.views.size()));
     image_of_name.emplace(image.name, &image);
     model.views.push_back(std::move(view));

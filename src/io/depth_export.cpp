@@ -19,18 +19,23 @@ namespace fs = std::filesystem;
 namespace sdmvs {
 namespace {
 
-void WriteBytes(const std::string& path, const std::string& bytes) {
+template <typename Bytes>
+void WriteBytes(const std::string& path, const Bytes& bytes) {
   WriteFileAtomically(path, [&](std::ostream& out) {
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   });
+}
+
+std::vector<uint8_t> EncodePng(const cv::Mat& image) {
+  std::vector<uchar> buffer;
+  Require(cv::imencode(".png", image, buffer), "PNG encoding failed");
+  return buffer;
 }
 
 void WritePng(const std::string& path, const cv::Mat& image) {
   std::vector<uchar> buffer;
   Require(cv::imencode(".png", image, buffer), "cannot write '" + path + "': PNG encoding failed");
-  WriteFileAtomically(path, [&](std::ostream& out) {
-    out.write(reinterpret_cast<const char*>(buffer.data()), static_cast<std::streamsize>(buffer.size()));
-  });
+  WriteBytes(path, buffer);
 }
 
 void RequireMap(const std::string& path, const DenseMap& map, int channels) {
@@ -196,9 +201,9 @@ void PreviewOptions::Print() const {
             << "  cost_max = " << cost_max << "\n";
 }
 
-void WriteDepthPreview(const std::string& path, const DenseMap& depth, const PreviewOptions& options) {
+std::vector<uint8_t> EncodeDepthPreview(const DenseMap& depth, const PreviewOptions& options) {
   options.Check();
-  RequireMap(path, depth, 1);
+  RequireMap("a depth preview", depth, 1);
   std::vector<float> valid;
   for (float d : depth.data) {
     if (IsValidDepth(d)) valid.push_back(d);
@@ -210,11 +215,11 @@ void WriteDepthPreview(const std::string& path, const DenseMap& depth, const Pre
   for (size_t i = 0; i < depth.data.size(); ++i) {
     if (IsValidDepth(depth.data[i])) t[i] = static_cast<float>((depth.data[i] - low) / range);
   }
-  WritePng(path, Colorize(t, depth.width, depth.height, options.colormap));
+  return EncodePng(Colorize(t, depth.width, depth.height, options.colormap));
 }
 
-void WriteNormalPreview(const std::string& path, const DenseMap& normal) {
-  RequireMap(path, normal, 3);
+std::vector<uint8_t> EncodeNormalPreview(const DenseMap& normal) {
+  RequireMap("a normal preview", normal, 3);
   cv::Mat image(normal.height, normal.width, CV_8UC3, cv::Scalar(0, 0, 0));
   for (int y = 0; y < normal.height; ++y) {
     for (int x = 0; x < normal.width; ++x) {
@@ -230,7 +235,17 @@ void WriteNormalPreview(const std::string& path, const DenseMap& normal) {
       }
     }
   }
-  WritePng(path, image);
+  return EncodePng(image);
+}
+
+void WriteDepthPreview(const std::string& path, const DenseMap& depth, const PreviewOptions& options) {
+  RequireMap(path, depth, 1);
+  WriteBytes(path, EncodeDepthPreview(depth, options));
+}
+
+void WriteNormalPreview(const std::string& path, const DenseMap& normal) {
+  RequireMap(path, normal, 3);
+  WriteBytes(path, EncodeNormalPreview(normal));
 }
 
 void WriteCostPreview(const std::string& path, const DenseMap& cost, const PreviewOptions& options) {

@@ -3,7 +3,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
@@ -13,9 +15,13 @@
 #include <thread>
 #include <vector>
 
+#include "pipeline/html_report.h"
+#include "pipeline/run_info.h"
 #include "pipeline/run_report.h"
+#include "sdmvs/io/colmap_dense_workspace.h"
 #include "sdmvs/core/error.h"
 #include "sdmvs/eval/depth_eval.h"
+#include "sdmvs/io/ply.h"
 #include "sdmvs/util/atomic_file.h"
 #include "sdmvs/util/byte_size.h"
 #include "util/text_parse.h"
@@ -50,33 +56,6 @@ void CheckViewRange(const DepthStageOptions& stage, size_t num_views) {
   }
 }
 
-// The start banner; picks the depth device (`*device` is what the report names).
-void PrintBanner(const ReconstructionOptions& s, bool depth, bool fusion, const Cluster& cluster,
-                 DeviceInfo* device, std::string* device_line) {
-  if (depth) {
-    const std::string spec = DeviceSpecForRank(s.stage.device, cluster.local_rank());
-    *device = SelectDepthDevice(spec);
-    *device_line = IsReferenceDevice(spec) ? DescribeDepthDevice(spec) : device->Describe();
-  }
-  if (s.quiet) return;
-  std::cout << "sdmvs " << SDMVS_VERSION << "\n";
-  if (depth) std::cout << "device: " << *device_line << "\n";
-  if (cluster.size() > 1) {
-    std::cout << "MPI: " << cluster.size() << " ranks (rank 0 on " << cluster.host()
-              << "; the report lists every rank's device)\n";
-  }
-  // The options as INI sections, so that the banner can be pasted into a --config file.
-  std::cout << "[general]\n";
-  if (depth) std::cout << "  method = " << s.method << "\n  preset = " << s.preset << "\n";
-  if (depth) s.stage.Print();
-  VisitWorkspaceOptions(s.workspace_options, [](const char* name, const auto& value, const char*) {
-    std::cout << "  " << name << " = " << value << "\n";
-  });
-  if (depth) s.patch_match.Print();
-  if (fusion) s.fusion.Print();
-  std::cout << std::flush;
-}
-
 // The output root without loading the model: --output_path or the workspace.
 std::string OutputRoot(const ReconstructionOptions& s) {
   return s.workspace_options.output_path.empty() ? s.workspace : s.workspace_options.output_path;
@@ -84,6 +63,51 @@ std::string OutputRoot(const ReconstructionOptions& s) {
 
 std::string InRoot(const std::string& root, const char* name) {
   return (std::filesystem::path(root) / name).string();
+}
+
+// The start banner, a few lines (the options in force go to run.info, or here with
+// --verbose); picks the depth device (`*device` is what the report names).
+void PrintBanner(const ReconstructionOptions& s, const OptionGroups& groups, const Cluster& cluster,
+                 DeviceInfo* device, std::string* device_line) {
+  if (groups.depth) {
+    const std::string spec = DeviceSpecForRank(s.stage.device, cluster.local_rank());
+    *device = SelectDepthDevice(spec);
+    *device_line = IsReferenceDevice(spec) ? DescribeDepthDevice(spec) : device->Describe();
+  }
+  if (s.quiet) return;
+  std::cout << "sdmvs " << SDMVS_VERSION << "\n";
+  if (groups.depth) std::cout << "device: " << *device_line << "\n";
+  if (cluster.size() > 1) {
+    std::cout << "MPI: " << cluster.size() << " ranks (rank 0 on " << cluster.host()
+              << "; the report lists every rank's device)\n";
+  }
+  const std::string where = s.verbose ? std::string("below")
+                                      : InRoot(OutputRoot(s), "run.info") + "; --verbose prints them";
+  if (groups.depth) {
+    std::cout << "method: " << s.method << ", preset " << s.preset << " (every option in force: "
+              << where << ")\n";
+  } else {
+    std::cout << "options: every option in force: " << where << "\n";
+  }
+  // As INI sections, so that the text can be pasted into a --config file.
+  if (s.verbose) std::cout << OptionsIni(s, groups);
+  std::cout << std::flush;
+}
+
+// run.info in the output folder: the options of this command (rank 0, after the workspace
+// and the output folder have been checked).
+void WriteRunInfo(const Workspace& workspace, const ReconstructionOptions& s,
+                  const OptionGroups& groups) {
+  const std::string text = OptionsIni(s, groups);
+  WriteFileAtomically(InRoot(workspace.output_root, "run.info"),
+                      [&](std::ostream& out) { out << text; });
+}
+
+// The output folder as a COLMAP dense workspace (stereo/*.cfg, sparse/, images/), once the
+// maps are there.
+void WriteColmapFiles(const Workspace& workspace, const ReconstructionOptions& s) {
+  const ColmapWorkspaceReport colmap = WriteColmapDenseWorkspace(workspace);
+  if (!s.quiet) std::cout << colmap.Describe() << "\n";
 }
 
 // Resume: true when `output` exists and is not older than `input`.
@@ -195,12 +219,13 @@ void PrintFusionReport(const FusionReport& report) {
 
 // The banner, the workspace and the --views check, on every rank: they fail alike everywhere
 // (a missing file, a bad option), and then the job ends with one message.
-Workspace Prepare(const ReconstructionOptions& s, Cluster& cluster, bool depth, bool fusion,
+Workspace Prepare(const ReconstructionOptions& s, Cluster& cluster, const OptionGroups& groups,
                   DeviceInfo* device) {
+  const bool depth = groups.depth, fusion = groups.fusion;
   Workspace workspace;
   RunOnEveryRank(cluster, [&] {
     std::string device_line;
-    PrintBanner(s, depth, fusion, cluster, device, &device_line);
+    PrintBanner(s, groups, cluster, device, &device_line);
     workspace = LoadAndDescribe(s);
     if (depth) CheckViewRange(s.stage, workspace.model.views.size());
     const size_t n = workspace.model.views.size();
@@ -280,8 +305,16 @@ int FinishRun(const ReconstructionOptions& s, const std::vector<std::string>& co
   const std::string report_path =
       (std::filesystem::path(workspace.output_root) / "sdmvs-report.json").string();
   WriteFileAtomically(report_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; });
-  std::cout << "report: " << report_path << "\n"
-            << "total: " << Seconds(total) << "\n";
+  std::cout << "report: " << report_path << "\n";
+  if (s.html_report) {
+    const auto html_start = Clock::now();
+    const std::string html_path = InRoot(workspace.output_root, "report.html");
+    WriteHtmlReport(html_path, workspace, report, OptionsIni(s, {true, true, true}),
+                    s.fusion.input_type);
+    std::cout << "report.html: " << html_path << " (in " << Seconds(SecondsSince(html_start))
+              << ")\n";
+  }
+  std::cout << "total: " << Seconds(SecondsSince(start)) << "\n";
   return 0;
 }
 
@@ -340,17 +373,26 @@ void ParseViewRange(const std::string& text, DepthStageOptions* stage) {
 
 int RunDepthCommand(ReconstructionOptions& s, Cluster& cluster) {
   DeviceInfo device;
-  const Workspace workspace = Prepare(s, cluster, true, false, &device);
+  const OptionGroups groups{true, false, false};
+  const Workspace workspace = Prepare(s, cluster, groups, &device);
   const DepthStageReport report = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
-  if (cluster.IsRoot()) PrintDepthReport(report);
+  if (cluster.IsRoot()) {
+    PrintDepthReport(report);
+    WriteRunInfo(workspace, s, groups);
+    WriteColmapFiles(workspace, s);
+  }
   return 0;
 }
 
 int RunFuseCommand(ReconstructionOptions& s, Cluster& cluster) {
   DeviceInfo device;
-  const Workspace workspace = Prepare(s, cluster, false, true, &device);
+  const OptionGroups groups{false, true, false};
+  const Workspace workspace = Prepare(s, cluster, groups, &device);
   const FusionReport report = Fuse(workspace, s, cluster);
-  if (cluster.IsRoot()) PrintFusionReport(report);
+  if (cluster.IsRoot()) {
+    PrintFusionReport(report);
+    WriteRunInfo(workspace, s, groups);
+  }
   return 0;
 }
 
@@ -358,12 +400,17 @@ int RunPipeline(ReconstructionOptions& s, const std::vector<std::string>& comman
                 Cluster& cluster) {
   const auto start = Clock::now();
   DeviceInfo device;
-  const Workspace workspace = Prepare(s, cluster, true, true, &device);
+  const OptionGroups groups{true, true, true};
+  const Workspace workspace = Prepare(s, cluster, groups, &device);
   const double load_seconds = SecondsSince(start);
 
   const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
   // Printed (and flushed) before fusion starts, so a log watcher knows which stage is running.
-  if (cluster.IsRoot()) PrintDepthReport(depth);
+  if (cluster.IsRoot()) {
+    PrintDepthReport(depth);
+    WriteRunInfo(workspace, s, groups);
+    WriteColmapFiles(workspace, s);
+  }
   if (CoversAllViews(s.stage, workspace.model.views.size())) {
     const FusionReport fusion = Fuse(workspace, s, cluster);
     // Cleanup, meshing and the report are rank 0's; the other ranks are done.
@@ -424,6 +471,61 @@ int RunExportCommand(ExportCommandOptions& e) {
   e.options.formats = text::SplitList(e.formats);
   e.options.maps = text::SplitList(e.maps);
   RunExportDepth(e.workspace, e.options, e.output_root);
+  return 0;
+}
+
+int RunRenderCommand(RenderCommandOptions& r) {
+  Require(!r.cloud.empty(), "sdmvs render: expected a point cloud (.ply)");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(r.cloud, ec)) {
+    throw Error("sdmvs render: cannot read '" + r.cloud + "': no such file");
+  }
+  const std::string workspace_path =
+      r.workspace.empty() ? std::filesystem::path(r.cloud).parent_path().string() : r.workspace;
+  Require(r.width >= 16 && r.width <= 16384, "--width " + std::to_string(r.width) + ": must be in 16..16384 pixels");
+  Require(r.height == 0 || (r.height >= 16 && r.height <= 16384),
+          "--height " + std::to_string(r.height) + ": must be 0 (from the camera) or in 16..16384 pixels");
+  r.splat.Check();
+  WorkspaceOptions workspace_options = r.workspace_options;
+  workspace_options.roi = "none";
+  const Workspace workspace = LoadWorkspace(workspace_path.empty() ? "." : workspace_path, workspace_options);
+  int view = workspace.model.FindView(r.view);
+  if (view < 0) {
+    size_t used = 0;
+    try {
+      view = std::stoi(r.view, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    const int n = static_cast<int>(workspace.model.views.size());
+    if (used != r.view.size() || view < 0 || view >= n) {
+      throw UsageError("--view '" + r.view + "': expected a view index 0.." + std::to_string(n - 1) +
+                       " or an image name of the workspace (e.g. '" + workspace.model.views[0].name + "')");
+    }
+  }
+  const PointCloud cloud = ReadPly(r.cloud);
+  Require(!cloud.points.empty(), "sdmvs render: '" + r.cloud + "' has no points");
+  const Camera& camera = workspace.model.views[view].camera;
+  const int height = r.height > 0 ? r.height
+                                  : std::max(16, static_cast<int>(std::lround(
+                                                     static_cast<double>(camera.height) * r.width / camera.width)));
+  const Camera render_camera = r.fit ? FitCameraToCloud(camera, cloud, r.width, height, r.margin)
+                                     : camera.Resized(r.width, height);
+  const SplatImage image = SplatPoints(cloud, render_camera, r.splat);
+  std::string output = r.output;
+  if (output.empty()) {
+    output = std::filesystem::path(r.cloud).replace_extension("").string() + "." +
+             std::to_string(view) + ".png";
+  }
+  const std::vector<uint8_t> png = EncodeRgbPng(image.width, image.height, image.rgb);
+  WriteFileAtomically(output, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+  });
+  std::cout << "render: " << output << " (" << image.width << "x" << image.height << ", "
+            << image.points_drawn << " of " << cloud.points.size() << " points from view "
+            << view << " '" << workspace.model.views[view].name << "', "
+            << std::fixed << std::setprecision(1) << 100 * image.Coverage(r.splat.background)
+            << " % of pixels covered, " << png.size() / 1024 << " KiB)\n";
   return 0;
 }
 

@@ -4,6 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -78,12 +80,20 @@ TEST_F(Cli, HelpListsSubcommandsAndOptions) {
                            "list the OpenCL devices"}) {
     EXPECT_NE(r.out.find(line), std::string::npos) << line << "\n" << r.out;
   }
+  // An example from photos, through COLMAP's undistorter.
+  EXPECT_NE(r.out.find("colmap image_undistorter"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("sdmvs run scene --output_path out"), std::string::npos) << r.out;
   r = Sdmvs("help run", dir_);
   EXPECT_EQ(r.code, 0);
   for (const char* flag : {"--PatchMatch.window_radius", "--Fusion.min_consistent", "--views",
-                           "--config", "--device", "--max_image_size"}) {
+                           "--config", "--device", "--max_image_size", "--verbose"}) {
     EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
   }
+  EXPECT_NE(r.out.find("Usage: sdmvs run [OPTIONS] workspace"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("colmap image_undistorter"), std::string::npos) << r.out;
+  const Result run_help = Sdmvs("run --help", dir_);
+  EXPECT_EQ(run_help.code, 0);
+  EXPECT_EQ(run_help.out, r.out);  // `help run` and `run --help` say the same
   r = Sdmvs("fuse --help", dir_);
   EXPECT_EQ(r.code, 0);
   EXPECT_EQ(r.out.find("--PatchMatch."), std::string::npos);  // fuse has no PatchMatch flags
@@ -118,6 +128,21 @@ TEST_F(Cli, UsageErrorsExitTwo) {
   EXPECT_EQ(r.code, 2);
   ExpectOneLineError(r, "workspace");
   EXPECT_EQ(r.out, "");
+}
+
+TEST_F(Cli, MistypedFlagGetsTheClosestOne) {
+  Result r = Sdmvs("run ws --max_imagesize 1000", dir_);
+  EXPECT_EQ(r.code, 2);
+  ExpectOneLineError(r, "unknown option '--max_imagesize': did you mean '--max_image_size'? "
+                        "(see 'sdmvs run --help')");
+  r = Sdmvs("fuse ws --Fusion.min_consistant=3", dir_);
+  EXPECT_EQ(r.code, 2);
+  ExpectOneLineError(r, "did you mean '--Fusion.min_consistent'?");
+  // Nothing close: CLI11's own message.
+  r = Sdmvs("run ws --frobnicate", dir_);
+  EXPECT_EQ(r.code, 2);
+  ExpectOneLineError(r, "--frobnicate");
+  EXPECT_EQ(r.err.find("did you mean"), std::string::npos) << r.err;
 }
 
 TEST_F(Cli, RuntimeErrorsExitOne) {
@@ -164,7 +189,7 @@ TEST_F(Cli, CommandLineWinsOverConfig) {
             "[general]\nmax_src_images = 7\n"
             "[PatchMatch]\nwindow_radius = 7   # ignored by fuse, which has no PatchMatch flags\n"
             "[Fusion]\nmin_consistent = 4\nmax_depth_diff = 0.02\n");
-  const Result r = Sdmvs("fuse ws --config c.ini --Fusion.min_consistent 3", dir_);
+  const Result r = Sdmvs("fuse ws --config c.ini --Fusion.min_consistent 3 --verbose", dir_);
   EXPECT_EQ(r.code, 1);  // no workspace
   EXPECT_NE(r.out.find("min_consistent = 3"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("max_depth_diff = 0.02"), std::string::npos) << r.out;
@@ -172,10 +197,10 @@ TEST_F(Cli, CommandLineWinsOverConfig) {
   EXPECT_EQ(r.out.find("window_radius"), std::string::npos) << r.out;
 }
 
-TEST_F(Cli, BannerIsAValidConfig) {
+TEST_F(Cli, VerboseBannerIsAValidConfig) {
   // Options changed from their defaults on the command line come back through the banner.
   Result r = Sdmvs("run ws --max_image_size 640 --PatchMatch.refine none --PatchMatch.filter false"
-                   " --Fusion.max_normal_error 12.5 --device cpu",
+                   " --Fusion.max_normal_error 12.5 --device cpu --verbose",
                    dir_);
   const size_t begin = r.out.find("[general]");
   const size_t end = r.out.find("workspace: ");
@@ -183,7 +208,7 @@ TEST_F(Cli, BannerIsAValidConfig) {
   const std::string banner_options =
       r.out.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
   WriteText(dir_ + "/banner.ini", banner_options);
-  r = Sdmvs("run ws --config banner.ini", dir_);
+  r = Sdmvs("run ws --config banner.ini --verbose", dir_);
   EXPECT_EQ(r.code, 1) << r.err;  // the options are fine; the workspace is missing
   EXPECT_NE(r.out.find("  max_image_size = 640\n"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("  refine = none\n"), std::string::npos) << r.out;
@@ -222,6 +247,25 @@ TEST_F(Cli, RunFuseAndResumeOnATinyScene) {
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_EQ(r.out.rfind(std::string("sdmvs ") + SDMVS_VERSION + "\n", 0), 0u) << r.out;
   EXPECT_NE(r.out.find("device: "), std::string::npos);
+  // A short banner: at most 12 lines before the first view; the options go to run.info.
+  const size_t first_view = r.out.find("[1/6] depth ");
+  ASSERT_NE(first_view, std::string::npos) << r.out;
+  const std::string banner = r.out.substr(0, first_view);
+  EXPECT_LE(std::count(banner.begin(), banner.end(), '\n'), 12) << banner;
+  EXPECT_NE(banner.find("method: acmmp, preset default (every option in force: out/run.info"),
+            std::string::npos)
+      << banner;
+  EXPECT_EQ(banner.find("[PatchMatch]"), std::string::npos) << banner;
+  const std::string run_info = ReadText(dir_ + "/out/run.info");
+  EXPECT_NE(run_info.find("[PatchMatch]\n"), std::string::npos) << run_info;
+  EXPECT_NE(run_info.find("  num_iterations = 1\n"), std::string::npos) << run_info;
+  EXPECT_NE(run_info.find("  min_consistent = 1\n"), std::string::npos) << run_info;
+  EXPECT_NE(run_info.find("[Mesh]\n"), std::string::npos) << run_info;
+  // The output folder is a COLMAP workspace, and report.html is there.
+  EXPECT_TRUE(fs::exists(dir_ + "/out/stereo/fusion.cfg"));
+  EXPECT_TRUE(fs::exists(dir_ + "/out/sparse/images.bin"));
+  EXPECT_NE(r.out.find("report.html: out/report.html"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(dir_ + "/out/report.html"));
   EXPECT_NE(r.out.find("[6/6] depth "), std::string::npos) << r.out;  // 3 views x 2 passes
   const PointCloud cloud = ReadPly(dir_ + "/out/fused.ply");
   EXPECT_GT(cloud.points.size(), 1000u);
@@ -254,8 +298,8 @@ TEST_F(Cli, RunFuseAndResumeOnATinyScene) {
   EXPECT_EQ(report["roi"]["support_plane"]["object_centric"], false);
   EXPECT_NE(r.out.find("support plane: none removed ("), std::string::npos) << r.out;
 
-  // Resume: nothing is recomputed.
-  r = Sdmvs("run ws --output_path out --quiet" + fast, dir_);
+  // Resume: nothing is recomputed; run.info is a valid --config for the same run.
+  r = Sdmvs("run ws --output_path out --quiet --config out/run.info", dir_);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("0 view passes computed, 6 skipped"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("fused.ply exists, skipped"), std::string::npos) << r.out;
@@ -294,6 +338,48 @@ TEST_F(Cli, RunFuseAndResumeOnATinyScene) {
   EXPECT_NE(r.out.find("1 view passes computed, 1 skipped"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(dir_ + "/out2/stereo/depth_maps/view_00.png.geometric.bin"));
   EXPECT_FALSE(fs::exists(dir_ + "/out2/stereo/depth_maps/view_01.png.geometric.bin"));
+}
+
+// Output into a pipe is line-buffered: each line reaches the reader when it is printed. The
+// test reads the run's stdout through a pipe and notes when each line arrives; cleanup,
+// meshing and report.html take measurable time after fusion, so the fusion line must arrive
+// that much earlier than the last line (with a block-buffered stdout, all of a short run's
+// output arrives at once, when the run ends).
+TEST_F(Cli, OutputReachesAPipeLineByLine) {
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
+  SynthOptions synth;
+  synth.num_views = 3;
+  synth.width = 96;
+  synth.height = 72;
+  synth.supersample = 1;
+  synth.gt_surface_points = 100;
+  synth.num_sparse_points = 300;
+  WriteSyntheticScene(RenderSyntheticScene(synth), dir_ + "/ws");
+  const std::string command = "cd '" + dir_ + "' && '" + test::BinaryPath("sdmvs") +
+                              "' run ws --output_path out --PatchMatch.num_iterations 1"
+                              " --PatchMatch.num_geom_passes 1 --PatchMatch.num_geom_iterations 1"
+                              " --Fusion.min_consistent 1";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  using Clock = std::chrono::steady_clock;
+  std::vector<std::pair<std::string, Clock::time_point>> lines;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof(buffer), pipe) != nullptr) lines.emplace_back(buffer, Clock::now());
+  ASSERT_EQ(pclose(pipe), 0);
+  auto arrival = [&](const std::string& prefix) {
+    for (const auto& [line, time] : lines) {
+      if (line.rfind(prefix, 0) == 0) return time;
+    }
+    ADD_FAILURE() << "no line starting with '" << prefix << "'";
+    return Clock::time_point();
+  };
+  const double gap = std::chrono::duration<double>(arrival("total: ") - arrival("fused.ply: ")).count();
+  const nlohmann::json report = nlohmann::json::parse(ReadText(dir_ + "/out/sdmvs-report.json"));
+  const double after_fusion = report["seconds"]["clean"].get<double>() + report["seconds"]["mesh"].get<double>();
+  std::printf("the fusion line arrived %.3f s before the last line; cleanup and meshing took %.3f s\n",
+              gap, after_fusion);
+  ASSERT_GT(after_fusion, 0.02) << "too fast to tell line-buffered from block-buffered output";
+  EXPECT_GT(gap, 0.8 * after_fusion);
 }
 
 }  // namespace

@@ -13,6 +13,9 @@ struct View {
   std::string name;       // image name as the model spells it, e.g. "dslr_images/DSC_0001.JPG"
   std::string path;       // absolute or workspace-relative path of the image file
   Camera camera;          // calibration at the image file's resolution
+  // Position among the images of the input model file, which is COLMAP's image order (the
+  // image indices of fused.ply.vis); -1 = the view's own index (inputs without such a file).
+  int file_order = -1;
 };
 
 struct SparsePoint {

@@ -3,6 +3,7 @@
 // previews (depth and cost through a colour map, normals as (n * 0.5 + 0.5) -> RGB; invalid
 // pixels black). Every file is written atomically.
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -32,7 +33,9 @@ struct PreviewOptions {
   void Print() const;
 };
 
-// 8-bit colour PNG previews.
+// 8-bit colour PNG previews, as PNG file bytes or written to `path`.
+std::vector<uint8_t> EncodeDepthPreview(const DenseMap& depth, const PreviewOptions& options);
+std::vector<uint8_t> EncodeNormalPreview(const DenseMap& normal);
 void WriteDepthPreview(const std::string& path, const DenseMap& depth, const PreviewOptions& options);
 void WriteNormalPreview(const std::string& path, const DenseMap& normal);
 void WriteCostPreview(const std::string& path, const DenseMap& cost, const PreviewOptions& options);

@@ -16,6 +16,7 @@
 #include "sdmvs/mvs/depth/depth_stage.h"
 #include "sdmvs/mvs/depth/patch_match_options.h"
 #include "sdmvs/mvs/fusion/fusion.h"
+#include "sdmvs/render/point_splatter.h"
 
 namespace sdmvs {
 
@@ -36,6 +37,8 @@ struct ReconstructionOptions {
   std::string method = "acmmp";     // --method, as the banner names it
   std::string preset = "default";   // --preset, as the banner names it
   bool quiet = false;               // no banner, no per-view lines
+  bool verbose = false;             // the banner also prints every option in force
+  bool html_report = true;          // run: write <output>/report.html
 };
 
 // Parses "i:j" (first view, one past the last; either may be empty) into
@@ -89,6 +92,22 @@ struct ExportCommandOptions {
   std::string output_root;        // --output_path: where stereo/ is
 };
 int RunExportCommand(ExportCommandOptions& options);
+
+// sdmvs render: a point cloud drawn from one of a workspace's cameras into a PNG by the CPU
+// point splatter (sdmvs/render/point_splatter.h).
+struct RenderCommandOptions {
+  std::string cloud;                 // .ply point cloud (fused.ply, cleaned.ply)
+  std::string workspace;             // where the cameras come from ("" = the cloud's folder)
+  WorkspaceOptions workspace_options;  // --image_path, --sparse_path, --input_format
+  std::string view = "0";            // the camera: a view index or an image name
+  std::string output;                // .png ("" = <cloud without .ply>.<view>.png)
+  int width = 640;                   // pixels
+  int height = 0;                    // pixels; 0 = width times the camera's aspect ratio
+  bool fit = false;                  // zoom the camera onto the cloud (FitCameraToCloud)
+  double margin = 0.05;              // --fit: frame fraction left free on each side
+  SplatOptions splat;                // point size, background
+};
+int RunRenderCommand(RenderCommandOptions& options);
 
 // sdmvs devices: lists the OpenCL devices; `check` builds and runs a kernel on each, `peak`
 // measures each one's fp32 multiply-add rate. Returns 1 when none is found or a check fails.

@@ -237,6 +237,14 @@ void WriteFusedCloud(const Workspace& workspace, PointCloud* cloud, FusionReport
     report->support_plane = RemoveSupportPlane(cloud, workspace.model, workspace.roi_min, workspace.roi_max, support);
     report->support_plane_tested = true;
   }
+  // fused.ply.vis names images by their index in the model file (COLMAP's image order, which
+  // delaunay_mesher reads them in), not by sdmvs's view order (sorted by image id).
+  for (std::vector<uint32_t>& views : cloud->visibility) {
+    for (uint32_t& view : views) {
+      const int order = workspace.model.views[view].file_order;
+      if (order >= 0) view = static_cast<uint32_t>(order);
+    }
+  }
   WritePlyVisibility(report->path, *cloud);
   if (cloud->points.empty()) std::filesystem::remove(report->path + ".vis");
   report->num_points = cloud->points.size();
