@@ -21,6 +21,9 @@ int main(int argc, char** argv) {
   app.add_option("--scene", options.scene, "textured | textureless")
       ->check(CLI::IsMember({"textured", "textureless"}))
       ->capture_default_str();
+  app.add_option("--backdrop", options.backdrop,
+                 "room (closed) | sky (no ceiling, low walls, an untextured sky above them)")
+      ->capture_default_str();
   app.add_option("--num_views", options.num_views, "cameras on the arc")->capture_default_str();
   app.add_option("--width", options.width, "image width, pixels")->capture_default_str();
   app.add_option("--height", options.height, "image height, pixels")->capture_default_str();

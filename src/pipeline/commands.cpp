@@ -212,6 +212,10 @@ void PrintFusionReport(const FusionReport& report) {
     }
     std::cout << line.str() << "\n";
   }
+  if (report.sky_views > 0) {
+    std::cout << "sky: " << report.sky_pixels << " map pixels of " << report.sky_views
+              << " views are sky and make no point (--Fusion.sky keep keeps them)\n";
+  }
   std::cout << "fused.ply: " << report.path << " (" << report.num_points << " points";
   if (report.seconds > 0) std::cout << ", fused in " << Seconds(report.seconds);
   std::cout << ")\n";

@@ -15,6 +15,14 @@ Ray PixelRay(const Camera& camera, double x, double y) {
   return ray;
 }
 
+Eigen::Vector3d SkyColour(const Eigen::Vector3d& direction) {
+  const Eigen::Vector3d horizon(0.90, 0.92, 0.96), zenith(0.72, 0.80, 0.94);
+  // Elevation as sin(angle above the horizon); z is up.
+  const double up = std::clamp(direction.normalized().z(), 0.0, 1.0);
+  const double t = std::sqrt(up);
+  return (1 - t) * horizon + t * zenith;
+}
+
 Eigen::Vector3d ShadedColour(const SceneGeometry& geometry, const Hit& hit,
                              const Lighting& lighting) {
   const Primitive& p = geometry.primitives[hit.primitive];
@@ -34,9 +42,11 @@ void RenderPixel(const SceneGeometry& geometry, const Camera& camera, int s,
   for (int j = 0; j < s; ++j) {
     for (int i = 0; i < s; ++i) {
       Hit hit;
-      if (geometry.Intersect(PixelRay(camera, u + (i + 0.5) * inv_s, v + (j + 0.5) * inv_s),
-                             &hit)) {
+      const Ray ray = PixelRay(camera, u + (i + 0.5) * inv_s, v + (j + 0.5) * inv_s);
+      if (geometry.Intersect(ray, &hit)) {
         sum += ShadedColour(geometry, hit, lighting);
+      } else if (geometry.open_sky) {
+        sum += SkyColour(ray.direction);
       }
     }
   }

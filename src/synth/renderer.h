@@ -20,11 +20,14 @@ struct Lighting {
 // Ray through continuous image coordinates (x, y); its direction has camera-frame z = 1, so
 // the hit parameter t equals the camera-z depth.
 Ray PixelRay(const Camera& camera, double x, double y);
+// Display colour (0..1 per channel) of the sky along `direction` (world frame, any length):
+// an overcast sky, untextured, brightening smoothly from the zenith to the horizon.
+Eigen::Vector3d SkyColour(const Eigen::Vector3d& direction);
 // Display colour (0..1 per channel) of a hit.
 Eigen::Vector3d ShadedColour(const SceneGeometry& geometry, const Hit& hit,
                              const Lighting& lighting = Lighting());
 // Renders one view: rgb, depth, normal (camera frame, facing the camera) and labels.
-// Pixels whose centre ray misses (impossible inside the closed room) get depth 0, label 0.
+// Pixels whose centre ray misses (only with an open sky) get depth 0, label 0.
 SynthView RenderView(const SceneGeometry& geometry, const Camera& camera, int supersample,
                      const Lighting& lighting = Lighting());
 

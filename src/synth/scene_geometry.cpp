@@ -68,22 +68,25 @@ Material Constant(const Eigen::Vector3d& albedo) {
   return m;
 }
 
-// Floor, ceiling and four walls of the closed room, in this label order.
-void AddRoom(SceneGeometry* g, int floor, int ceiling, int back, int left, int right, int front) {
+// Floor, ceiling and four walls of the closed room, in this label order; open to the sky: no
+// ceiling and walls kSkyWallHeight high.
+void AddRoom(SceneGeometry* g, int floor, int ceiling, int back, int left, int right, int front,
+             bool open_sky) {
   using R = RoomBounds;
-  const double sx = R::kMaxX - R::kMinX, sy = R::kMaxY - R::kMinY, sz = R::kMaxZ - R::kMinZ;
+  const double sx = R::kMaxX - R::kMinX, sy = R::kMaxY - R::kMinY;
+  const double sz = open_sky ? R::kSkyWallHeight : R::kMaxZ - R::kMinZ;
   const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY(),
                         Z = Eigen::Vector3d::UnitZ();
   // Axis pairs are ordered so that axis_u x axis_v points into the room.
   g->AddRectangle("floor", {R::kMinX, R::kMinY, R::kMinZ}, X, Y, sx, sy, floor);
-  g->AddRectangle("ceiling", {R::kMinX, R::kMinY, R::kMaxZ}, Y, X, sy, sx, ceiling);
+  if (!open_sky) g->AddRectangle("ceiling", {R::kMinX, R::kMinY, R::kMaxZ}, Y, X, sy, sx, ceiling);
   g->AddRectangle("wall.back", {R::kMinX, R::kMinY, R::kMinZ}, Z, X, sz, sx, back);
   g->AddRectangle("wall.left", {R::kMinX, R::kMinY, R::kMinZ}, Y, Z, sy, sz, left);
   g->AddRectangle("wall.right", {R::kMaxX, R::kMinY, R::kMinZ}, Z, Y, sz, sy, right);
   g->AddRectangle("wall.front", {R::kMinX, R::kMaxY, R::kMinZ}, X, Z, sx, sz, front);
 }
 
-SceneGeometry TexturedScene(uint64_t seed) {
+SceneGeometry TexturedScene(uint64_t seed, bool open_sky) {
   SceneGeometry g;
   Material floor = Textured(Rgb(0.55, 0.42, 0.30), Rgb(0.85, 0.72, 0.55), Rgb(0.20, 0.14, 0.10),
                             0.25, seed, 1);
@@ -105,13 +108,13 @@ SceneGeometry TexturedScene(uint64_t seed) {
   const int m_floor = g.AddMaterial(floor), m_back = g.AddMaterial(back),
             m_side = g.AddMaterial(side), m_box = g.AddMaterial(box),
             m_sphere = g.AddMaterial(sphere), m_ceiling = g.AddMaterial(ceiling);
-  AddRoom(&g, m_floor, m_ceiling, m_back, m_side, m_side, m_side);
+  AddRoom(&g, m_floor, m_ceiling, m_back, m_side, m_side, m_side, open_sky);
   g.AddBox("box", {-0.55, -0.15, 0.0}, {0.40, 0.40, 0.35}, 30.0, m_box);
   g.AddSphere("sphere", {0.60, 0.25, 0.42}, 0.42, m_sphere);
   return g;
 }
 
-SceneGeometry TexturelessScene(uint64_t seed) {
+SceneGeometry TexturelessScene(uint64_t seed, bool open_sky) {
   SceneGeometry g;
   // Untextured room; the objects in front of it share its colours but stand at other depths.
   const Eigen::Vector3d wall_colour = Rgb(0.70, 0.70, 0.68);
@@ -123,7 +126,7 @@ SceneGeometry TexturelessScene(uint64_t seed) {
                                            Rgb(0.15, 0.15, 0.35), 0.15, seed, 4));
   const int m_sphere = g.AddMaterial(Constant(wall_colour));
   const int m_block = g.AddMaterial(Constant(floor_colour));
-  AddRoom(&g, m_floor, m_ceiling, m_wall, m_wall, m_wall, m_wall);
+  AddRoom(&g, m_floor, m_ceiling, m_wall, m_wall, m_wall, m_wall, open_sky);
   g.AddBox("box", {-0.55, -0.15, 0.0}, {0.40, 0.40, 0.35}, 30.0, m_box);
   g.AddSphere("sphere", {0.60, 0.25, 0.42}, 0.42, m_sphere);
   g.AddBox("block", {0.05, 0.95, 0.0}, {0.22, 0.22, 0.15}, -15.0, m_block);
@@ -243,15 +246,21 @@ SurfaceSample SceneGeometry::SampleSurface(SplitMix64& rng) const {
   return s;
 }
 
-SceneGeometry BuildSceneGeometry(const std::string& scene, uint64_t seed, double weak_texture) {
+SceneGeometry BuildSceneGeometry(const std::string& scene, uint64_t seed, double weak_texture,
+                                 const std::string& backdrop) {
+  if (backdrop != "room" && backdrop != "sky") {
+    throw Error("unknown synthetic backdrop '" + backdrop + "' (allowed: room, sky)");
+  }
+  const bool open_sky = backdrop == "sky";
   SceneGeometry g;
   if (scene == "textured") {
-    g = TexturedScene(seed);
+    g = TexturedScene(seed, open_sky);
   } else if (scene == "textureless") {
-    g = TexturelessScene(seed);
+    g = TexturelessScene(seed, open_sky);
   } else {
     throw Error("unknown synthetic scene '" + scene + "' (allowed: textured, textureless)");
   }
+  g.open_sky = open_sky;
   for (Material& m : g.materials) {
     if (!m.textured) m.weak_texture = weak_texture;
   }

@@ -19,6 +19,9 @@ struct RoomBounds {
   static constexpr double kMinX = -4.0, kMaxX = 4.0;
   static constexpr double kMinY = -1.6, kMaxY = 4.6;
   static constexpr double kMinZ = 0.0, kMaxZ = 3.2;
+  // backdrop = sky: the walls' height (below the cameras, so that every view sees sky above
+  // the back wall's top edge).
+  static constexpr double kSkyWallHeight = 1.2;
 };
 
 struct Ray {
@@ -63,6 +66,7 @@ class SceneGeometry {
   std::vector<Primitive> primitives;
   std::vector<Material> materials;
   std::vector<std::string> label_names;  // index = label id; [0] = "none"
+  bool open_sky = false;  // rays that miss every surface see the sky (SkyColour)
 
   // Adds one rectangle with a new label.
   void AddRectangle(const std::string& name, const Eigen::Vector3d& corner,
@@ -89,6 +93,8 @@ class SceneGeometry {
 
 // The named scene ("textured" | "textureless") with textures derived from seed.
 // weak_texture: see Material::weak_texture; applied to every untextured material.
-SceneGeometry BuildSceneGeometry(const std::string& scene, uint64_t seed, double weak_texture = 0);
+// backdrop "sky": no ceiling, walls kSkyWallHeight high, open_sky set.
+SceneGeometry BuildSceneGeometry(const std::string& scene, uint64_t seed, double weak_texture = 0,
+                                 const std::string& backdrop = "room");
 
 }  // namespace sdmvs::synth

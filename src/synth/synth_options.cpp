@@ -27,6 +27,9 @@ void SynthOptions::Check() const {
     throw Error("invalid synth option scene = '" + scene +
                 "': allowed values are textured, textureless");
   }
+  if (backdrop != "room" && backdrop != "sky") {
+    throw Error("invalid synth option backdrop = '" + backdrop + "': allowed values are room, sky");
+  }
   RequireRange("num_views", num_views, 2, 99, "view names have two digits");
   RequireRange("width", width, 8, 8192);
   RequireRange("height", height, 8, 8192);
@@ -50,6 +53,7 @@ void SynthOptions::Check() const {
 void SynthOptions::Print() const {
   std::cout << "SynthOptions:\n"
             << "  scene = " << scene << "\n"
+            << "  backdrop = " << backdrop << "\n"
             << "  num_views = " << num_views << "\n"
             << "  width = " << width << "\n"
             << "  height = " << height << "\n"

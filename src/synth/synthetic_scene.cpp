@@ -12,7 +12,8 @@ namespace sdmvs {
 
 SynthScene RenderSyntheticScene(const SynthOptions& options) {
   options.Check();
-  const synth::SceneGeometry geometry = synth::BuildSceneGeometry(options.scene, options.seed, options.weak_texture);
+  const synth::SceneGeometry geometry = synth::BuildSceneGeometry(
+      options.scene, options.seed, options.weak_texture, options.backdrop);
   const std::vector<Camera> cameras = synth::MakeRingCameras(options);
 
   SynthScene scene;

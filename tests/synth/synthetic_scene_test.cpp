@@ -154,6 +154,46 @@ TEST(SynthScene, EveryPixelHitsASurface) {
   }
 }
 
+TEST(SynthScene, SkyBackdropOpensTheRoomAboveTheWalls) {
+  SynthOptions o = SmallOptions();
+  o.backdrop = "sky";
+  o.supersample = 1;
+  const SynthScene scene = RenderSyntheticScene(o);
+  for (const std::string& name : scene.label_names) EXPECT_NE(name, "ceiling");
+  for (const SynthView& v : scene.views) {
+    const int w = v.camera.width, h = v.camera.height;
+    size_t sky = 0;
+    for (int x = 0; x < w; ++x) {
+      // In every column the sky is a run from the top row down to the walls' top edge: above a
+      // surface pixel there is never sky below it.
+      bool surface_seen = false;
+      for (int y = 0; y < h; ++y) {
+        const size_t i = static_cast<size_t>(y) * w + x;
+        const bool is_sky = v.labels[i] == 0;
+        ASSERT_EQ(is_sky, !(v.depth.data[i] > 0)) << v.name << " " << x << "," << y;
+        if (is_sky) {
+          ASSERT_FALSE(surface_seen) << v.name << " sky below a surface at " << x << "," << y;
+          ++sky;
+          // Bright and bluish white.
+          const uint8_t* rgb = &v.rgb[3 * i];
+          EXPECT_GE(rgb[2], 230) << v.name;
+          EXPECT_GE(rgb[2], rgb[0]) << v.name;
+        } else {
+          surface_seen = true;
+        }
+      }
+    }
+    // The walls' top edge crosses every view: some sky, most of the image scene.
+    EXPECT_GT(sky, static_cast<size_t>(w) * h / 20) << v.name;
+    EXPECT_LT(sky, static_cast<size_t>(w) * h / 2) << v.name;
+  }
+  // Sparse points and GT samples lie on surfaces, none in the sky.
+  for (const SparsePoint& p : scene.model.points) {
+    EXPECT_LE(p.xyz.z(), 1.2 + 1e-9);
+  }
+  for (const Eigen::Vector3f& p : scene.surface_points) EXPECT_LE(p.z(), 1.2f + 1e-5f);
+}
+
 TEST(SynthScene, PlaneDepthIsTheAnalyticRayPlaneIntersection) {
   const SynthScene& scene = TexturedScene();
   // The floor is z = 0 and the back wall y = -1.6 (synthetic_scene.h). Floor depth alone is

@@ -7,7 +7,13 @@
 // y in [-1.6, 4.6], z in [0, 3.2], so every camera ray hits a surface. Cameras sit on an arc
 // of radius ring_radius around the +y axis, all looking at (0, 0, 0.35). Each plane (floor,
 // ceiling, every wall, every box face) and the sphere is its own instance; the label names
-// are in SynthScene::label_names (index = label id, 0 = nothing hit, which cannot happen).
+// are in SynthScene::label_names (index = label id, 0 = nothing hit, which happens only with
+// backdrop = sky).
+//
+// backdrop = sky opens the room like an outdoor scene: no ceiling, every wall only
+// kSkyWallHeight high (a facade's roof line against the sky), and rays that miss every
+// surface see a smooth, untextured sky (brighter towards the horizon, like an overcast day):
+// GT depth 0, label 0, and no sparse points there, as SfM finds none in a sky.
 #pragma once
 #include <array>
 #include <cstdint>
@@ -35,6 +41,7 @@ struct SynthOptions {
   double ring_radius = 3.5;        // scene units, horizontal distance camera -> look-at point
   double camera_height = 1.6;      // scene units above the floor (mean over the views)
   double camera_height_step = 0.3; // scene units: odd views sit this much higher than even ones
+  std::string backdrop = "room";   // room (closed) | sky (open above the walls; see above)
 
   void Check() const;
   void Print() const;

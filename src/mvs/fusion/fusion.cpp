@@ -23,6 +23,7 @@
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/util/atomic_file.h"
 #include "sdmvs/mvs/fusion/fusion_candidates.h"
+#include "sdmvs/mvs/fusion/sky_mask.h"
 
 namespace sdmvs {
 namespace {
@@ -71,6 +72,8 @@ void FusionOptions::Check() const {
           "--Fusion.input_type '" + input_type + "': allowed values are geometric, photometric");
   Require(max_image_size >= 0,
           "--Fusion.max_image_size " + std::to_string(max_image_size) + ": must be >= 0");
+  Require(sky == "remove" || sky == "keep",
+          "--Fusion.sky '" + sky + "': allowed values are remove, keep");
 }
 
 void FusionOptions::Print() const {
@@ -171,9 +174,40 @@ PointCloud FuseDepthMaps(const std::vector<FusionView>& views, const std::vector
 
 namespace {
 
+// Per view, the sparse points it observes (world coordinates): where SfM found structure.
+using SparseObservations = std::vector<std::vector<Eigen::Vector3d>>;
+SparseObservations ObservedPoints(const Model& model) {
+  SparseObservations observed(model.views.size());
+  for (const SparsePoint& point : model.points) {
+    for (int v : point.views) {
+      if (v >= 0 && v < static_cast<int>(observed.size())) observed[v].push_back(point.xyz);
+    }
+  }
+  return observed;
+}
+
+// Sets the depth of the view's sky pixels (sky_mask.h) to 0, so that they make no point.
+void RemoveSky(const std::vector<Eigen::Vector3d>& observed, FusionView* view) {
+  if (view->rgb.empty()) return;
+  std::vector<Eigen::Vector2d> pixels;
+  pixels.reserve(observed.size());
+  for (const Eigen::Vector3d& X : observed) {
+    double z = 0;
+    const Eigen::Vector2d uv = view->camera.Project(X, &z);
+    if (z > 0) pixels.push_back(uv);
+  }
+  const std::vector<uint8_t> sky = SkyMask(view->depth.width, view->depth.height, view->rgb, pixels);
+  for (size_t i = 0; i < sky.size(); ++i) {
+    if (!sky[i]) continue;
+    ++view->sky_pixels;
+    view->depth.data[i] = 0;
+  }
+}
+
 // Loads one view's maps and colours at the maps' resolution. Views without sources may have
 // no maps (the depth stage had nothing to match them against); they come back empty.
-FusionView LoadFusionView(const Workspace& workspace, int index, const FusionOptions& options) {
+FusionView LoadFusionView(const Workspace& workspace, int index, const FusionOptions& options,
+                          const SparseObservations& observed) {
   FusionView view;
   const View& model_view = workspace.model.views[index];
   const std::string depth_path = workspace.DepthMapPath(index, options.input_type);
@@ -206,6 +240,7 @@ FusionView LoadFusionView(const Workspace& workspace, int index, const FusionOpt
     image = ResizeImage(image, view.depth.width, view.depth.height);
   }
   view.rgb = std::move(image.rgb);
+  if (options.sky == "remove") RemoveSky(observed[index], &view);
   return view;
 }
 
@@ -267,7 +302,10 @@ std::string CandidatesPath(const Workspace& workspace, int view) {
 class FusionViewCache {
  public:
   FusionViewCache(const Workspace& workspace, const FusionOptions& options, size_t capacity)
-      : workspace_(workspace), options_(options), capacity_(std::max<size_t>(1, capacity)) {}
+      : workspace_(workspace),
+        options_(options),
+        capacity_(std::max<size_t>(1, capacity)),
+        observed_(ObservedPoints(workspace.model)) {}
 
   const FusionView* Get(int view) {
     for (auto it = entries_.begin(); it != entries_.end(); ++it) {
@@ -276,7 +314,7 @@ class FusionViewCache {
         return &entries_.front().second;
       }
     }
-    entries_.emplace_front(view, LoadFusionView(workspace_, view, options_));
+    entries_.emplace_front(view, LoadFusionView(workspace_, view, options_, observed_));
     // Keep what this task still needs: eviction happens only beyond the capacity.
     while (entries_.size() > capacity_) entries_.pop_back();
     return &entries_.front().second;
@@ -286,6 +324,7 @@ class FusionViewCache {
   const Workspace& workspace_;
   const FusionOptions& options_;
   size_t capacity_;
+  SparseObservations observed_;
   std::list<std::pair<int, FusionView>> entries_;
 };
 
@@ -321,6 +360,7 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   CheckFolderWritable(workspace.output_root);
   const int num_views = static_cast<int>(workspace.model.views.size());
   std::vector<FusionView> views(num_views);
+  const SparseObservations observed = ObservedPoints(workspace.model);
 
   // Reading and decoding is independent per view; a few threads hide the disk and decoder.
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -335,7 +375,7 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   auto worker = [&]() {
     for (int i = next++; i < num_views; i = next++) {
       try {
-        views[i] = LoadFusionView(workspace, i, options);
+        views[i] = LoadFusionView(workspace, i, options, observed);
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (i < first_error_view) {
@@ -352,6 +392,10 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   for (std::thread& thread : threads) thread.join();
   if (first_error) std::rethrow_exception(first_error);
 
+  for (const FusionView& view : views) {
+    report.sky_pixels += view.sky_pixels;
+    report.sky_views += view.sky_pixels > 0;
+  }
   PointCloud cloud = FuseDepthMaps(views, workspace.problems, options);
   WriteFusedCloud(workspace, &cloud, &report);
   report.seconds =

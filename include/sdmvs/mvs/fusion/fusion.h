@@ -22,6 +22,8 @@ struct FusionOptions {
   double max_normal_error = 10.0;    // degrees
   std::string input_type = "geometric";  // geometric | photometric: which maps to fuse
   int max_image_size = 0;            // informational; maps carry their own size
+  // remove = pixels of each view's sky mask (sky_mask.h) make no point; keep = fuse them too.
+  std::string sky = "remove";
 
   void Check() const;
   void Print() const;
@@ -37,6 +39,9 @@ void VisitFusionOptions(Options& o, Visitor&& visit) {
   visit("max_normal_error", o.max_normal_error, "degrees between normals");
   visit("input_type", o.input_type, "which maps to fuse: geometric | photometric");
   visit("max_image_size", o.max_image_size, "informational; the maps carry their own size");
+  visit("sky", o.sky,
+        "remove (pixels of sky: smooth, sky-coloured, open to the top of the image, without sparse "
+        "points, make no point) | keep");
 }
 
 // One view's inputs to fusion, at the maps' resolution.
@@ -45,6 +50,7 @@ struct FusionView {
   DenseMap depth;                // 1 channel
   DenseMap normal;               // 3 channels, camera frame
   std::vector<uint8_t> rgb;      // width * height * 3, may be empty (grey points)
+  size_t sky_pixels = 0;         // pixels of the sky mask, their depth set to 0 (FusionOptions::sky)
 };
 
 // Pure fusion over in-memory maps: problems[i].srcs name the sources of view i.
@@ -60,6 +66,8 @@ struct FusionReport {
   // without a region of interest or when fusion was skipped (resume).
   bool support_plane_tested = false;
   SupportPlane support_plane;
+  size_t sky_pixels = 0;         // map pixels in the views' sky masks (one-process fusion)
+  int sky_views = 0;             // views with a sky mask
   double seconds = 0;
   std::string path;
 };
