@@ -176,9 +176,13 @@ int Main(int argc, char** argv) {
            "zoom onto the cloud from the camera's position (true | false)", "General");
   AddValue(render, "--margin", render_settings.margin, "--fit: frame fraction left free per side",
            "General");
+  AddValue(render, "--roll", render_settings.roll,
+           "degrees the camera is turned about its viewing axis (with --fit; e.g. 90 or -90 for "
+           "photos taken with the camera on its side)",
+           "General");
   AddValue(render, "--point_size", render_settings.splat.point_size,
            "pixels per point side; 0 = from the point spacing and depth", "General");
-  std::string background = "white";
+  std::string background = "40,40,40";
   AddValue(render, "--background", background, "white | black | r,g,b (0..255 each)", "General");
   render->footer("Example: sdmvs render out/fused.ply --workspace scene --view 3 --fit true "
                  "--output view3.png\n");

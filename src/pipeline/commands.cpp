@@ -490,6 +490,8 @@ int RunRenderCommand(RenderCommandOptions& r) {
   Require(r.height == 0 || (r.height >= 16 && r.height <= 16384),
           "--height " + std::to_string(r.height) + ": must be 0 (from the camera) or in 16..16384 pixels");
   r.splat.Check();
+  Require(std::isfinite(r.roll) && std::abs(r.roll) <= 360, "--roll must be in [-360, 360] degrees");
+  Require(r.margin >= 0 && r.margin < 0.5, "--margin must be in [0, 0.5)");
   WorkspaceOptions workspace_options = r.workspace_options;
   workspace_options.roi = "none";
   const Workspace workspace = LoadWorkspace(workspace_path.empty() ? "." : workspace_path, workspace_options);
@@ -509,7 +511,15 @@ int RunRenderCommand(RenderCommandOptions& r) {
   }
   const PointCloud cloud = ReadPly(r.cloud);
   Require(!cloud.points.empty(), "sdmvs render: '" + r.cloud + "' has no points");
-  const Camera& camera = workspace.model.views[view].camera;
+  Camera camera = workspace.model.views[view].camera;
+  if (r.roll != 0) {
+    // Turning the camera about its viewing axis by +roll turns the image by -roll.
+    const double a = r.roll * 3.14159265358979323846 / 180.0;
+    Eigen::Matrix3d turn;
+    turn << std::cos(a), std::sin(a), 0, -std::sin(a), std::cos(a), 0, 0, 0, 1;
+    camera.R = turn * camera.R;
+    camera.t = turn * camera.t;
+  }
   const int height = r.height > 0 ? r.height
                                   : std::max(16, static_cast<int>(std::lround(
                                                      static_cast<double>(camera.height) * r.width / camera.width)));

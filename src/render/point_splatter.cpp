@@ -140,7 +140,7 @@ std::vector<uint8_t> EncodeRgbPng(int width, int height, const std::vector<uint8
     }
   }
   std::vector<uchar> bytes;
-  Require(cv::imencode(".png", bgr, bytes), "PNG encoding failed");
+  Require(cv::imencode(".png", bgr, bytes, {cv::IMWRITE_PNG_COMPRESSION, 9}), "PNG encoding failed");
   return bytes;
 }
 

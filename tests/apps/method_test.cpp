@@ -53,11 +53,12 @@ std::string Slurp(const std::string& path) {
   return s.str();
 }
 
-// The banner (printed before the missing workspace is read) shows the options in force.
+// The --verbose banner (printed before the missing workspace is read) shows the options in
+// force.
 std::string Banner(const std::string& args, const std::string& dir, int* code) {
   const std::string out = dir + "/out.txt";
   *code = test::RunCommand("(cd '" + dir + "' && '" + test::BinaryPath("sdmvs") + "' " + args +
-                               " >'" + out + "' 2>/dev/null)",
+                               " --verbose >'" + out + "' 2>/dev/null)",
                            nullptr);
   return Slurp(out);
 }

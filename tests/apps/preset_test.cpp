@@ -89,12 +89,13 @@ std::string Slurp(const std::string& path) {
   return s.str();
 }
 
-// The banner (printed before the missing workspace is read) shows the options in force.
+// The --verbose banner (printed before the missing workspace is read) shows the options in
+// force.
 Output Banner(const std::string& args, const std::string& dir) {
   Output r;
   const std::string out = dir + "/out.txt", err = dir + "/err.txt";
   r.code = test::RunCommand("(cd '" + dir + "' && '" + test::BinaryPath("sdmvs") + "' " + args +
-                                " >'" + out + "' 2>'" + err + "')",
+                                " --verbose >'" + out + "' 2>'" + err + "')",
                             nullptr);
   r.out = Slurp(out);
   r.err = Slurp(err);

@@ -189,17 +189,21 @@ TEST_F(KillAndResume, KilledInTheDepthStageAndInFusionResumesToTheSameResult) {
       << last.out;
   EXPECT_NE(last.out.find("fused.ply: "), std::string::npos) << last.out;
 
-  // Byte-identical to the uninterrupted run: every map, intermediate file, preview, the cloud.
+  // Byte-identical to the uninterrupted run: every map, intermediate file, preview, the cloud,
+  // the COLMAP workspace files.
   int compared = 0;
   for (const std::string& file : test::FilesUnder(dir_ + "/reference")) {
-    if (file == "sdmvs-report.json") continue;  // holds timings
+    // The run's own records: timings (the reports) and the output folder's name (run.info).
+    if (file == "sdmvs-report.json" || file == "report.html" || file == "run.info") continue;
     SCOPED_TRACE(file);
     ASSERT_TRUE(fs::exists(out + "/" + file)) << "missing after resume";
     EXPECT_TRUE(test::ReadFileText(dir_ + "/reference/" + file) == test::ReadFileText(out + "/" + file))
         << "differs from the uninterrupted run";
     ++compared;
   }
-  EXPECT_EQ(compared, kViews * (3 * 2 + kPasses + 1) + 2);  // 3 kinds x 2 map sets, passes, preview; cloud + vis
+  // 3 kinds x 2 map sets, passes, preview; cloud + vis; COLMAP's fusion.cfg, patch-match.cfg
+  // and sparse/{cameras,images,points3D}.bin.
+  EXPECT_EQ(compared, kViews * (3 * 2 + kPasses + 1) + 2 + 5);
   // The killed runs may leave temporary files (never under a final name); nothing else differs.
   std::vector<std::string> extra;
   for (const std::string& file : test::FilesUnder(out)) {

@@ -93,7 +93,10 @@ const SharedRun& RunOnce() {
     SharedRun r;
     r.dir = test::TempDir();
     SynthOptions synth;
-    synth.num_views = 5;
+    // Six views over 100 degrees: the extreme views see different parts of the scene, so that
+    // a point's image list names a subset of the views (a permutation of the indices shows).
+    synth.num_views = 6;
+    synth.view_spacing = 20;
     synth.width = 160;
     synth.height = 120;
     synth.supersample = 1;
@@ -157,9 +160,9 @@ TEST_F(ColmapWorkspace, OutputFolderHoldsWhatColmapReads) {
   // fusion.cfg: every view; patch-match.cfg: every view and its sources, by name.
   const std::vector<std::string> fusion_cfg = Lines(out_ + "/stereo/fusion.cfg");
   const std::vector<std::string> patch_match_cfg = Lines(out_ + "/stereo/patch-match.cfg");
-  ASSERT_EQ(fusion_cfg.size(), 5u);
-  ASSERT_EQ(patch_match_cfg.size(), 10u);
-  for (int i = 0; i < 5; ++i) {
+  ASSERT_EQ(fusion_cfg.size(), 6u);
+  ASSERT_EQ(patch_match_cfg.size(), 12u);
+  for (int i = 0; i < 6; ++i) {
     const std::string name = "view_0" + std::to_string(i) + ".png";
     EXPECT_EQ(fusion_cfg[i], name);
     EXPECT_EQ(patch_match_cfg[2 * i], name);
@@ -169,14 +172,14 @@ TEST_F(ColmapWorkspace, OutputFolderHoldsWhatColmapReads) {
     EXPECT_TRUE(fs::exists(out_ + "/stereo/normal_maps/" + name + ".geometric.bin"));
   }
   // images/ is a link to the input's images; sparse/ the model at the images' resolution,
-  // its images in the input file's order (view_04 first).
+  // its images in the input file's order (view_05 first).
   ASSERT_TRUE(fs::is_symlink(out_ + "/images"));
   EXPECT_TRUE(fs::equivalent(out_ + "/images", dir_ + "/ws/images"));
   EXPECT_TRUE(fs::is_regular_file(out_ + "/images/view_02.png"));
   const Model written = ReadColmapModel(out_ + "/sparse", out_ + "/images");
-  ASSERT_EQ(written.views.size(), 5u);
-  for (int k = 0; k < 5; ++k) {
-    EXPECT_EQ(written.views[k].name, "view_0" + std::to_string(4 - k) + ".png");
+  ASSERT_EQ(written.views.size(), 6u);
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_EQ(written.views[k].name, "view_0" + std::to_string(5 - k) + ".png");
     EXPECT_EQ(written.views[k].camera.width, 160);
     EXPECT_EQ(written.views[k].camera.height, 120);
   }
@@ -207,6 +210,13 @@ TEST_F(ColmapWorkspace, VisibilityIndicesNameTheModelFilesImages) {
     }
   }
   EXPECT_GT(static_cast<double>(agreeing) / listed, 0.95) << agreeing << " of " << listed;
+  // The first image listed is the point's reference view. Fusion takes the references in
+  // sdmvs's view order, and the first one (view_00) consumes the most pixels: the image most
+  // often listed first must be view_00, the model file's last.
+  std::vector<size_t> first(written.views.size(), 0);
+  for (const std::vector<uint32_t>& views : fused_.visibility) ++first[views[0]];
+  const size_t most = std::max_element(first.begin(), first.end()) - first.begin();
+  EXPECT_EQ(written.views[most].name, "view_00.png") << "image " << most << " is listed first most often";
 }
 
 TEST_F(ColmapWorkspace, ColmapStereoFusionAndPoissonMesherReadIt) {
@@ -259,7 +269,7 @@ TEST_F(ColmapWorkspace, ColmapStereoFusionAndPoissonMesherReadIt) {
   std::printf("colmap stereo_fusion: %zu of its points within a pixel of an sdmvs point; median "
               "Jaccard overlap of their image lists %.2f\n",
               overlaps.size(), Median(overlaps));
-  EXPECT_GE(Median(overlaps), 0.5);
+  EXPECT_GE(Median(overlaps), 0.65);  // 0.75 measured; 0.50 with the indices in view order
 
   // Depth 9 and trim 4: the density values of a cloud this small (2..8) stay below COLMAP's
   // default trim of 10, which would cut every face.

@@ -71,7 +71,7 @@ TEST(PointSplatter, NearerPointsHideFartherOnesWhateverTheOrder) {
     // The near layer spans [45, 55) x [35, 45); the far one [40, 60) x [30, 50).
     EXPECT_EQ(Pixel(image, 50, 40), (std::array<uint8_t, 3>{0, 0, 255})) << near_first;
     EXPECT_EQ(Pixel(image, 42, 32), (std::array<uint8_t, 3>{255, 0, 0})) << near_first;
-    EXPECT_EQ(Pixel(image, 5, 5), (std::array<uint8_t, 3>{255, 255, 255})) << near_first;
+    EXPECT_EQ(Pixel(image, 5, 5), SplatOptions().background) << near_first;
   }
 }
 

@@ -105,6 +105,8 @@ struct RenderCommandOptions {
   int height = 0;                    // pixels; 0 = width times the camera's aspect ratio
   bool fit = false;                  // zoom the camera onto the cloud (FitCameraToCloud)
   double margin = 0.05;              // --fit: frame fraction left free on each side
+  double roll = 0;                   // degrees: the camera turned about its viewing axis
+                                     // (90 for images taken with the camera on its side)
   SplatOptions splat;                // point size, background
 };
 int RunRenderCommand(RenderCommandOptions& options);

@@ -18,7 +18,9 @@ struct SplatOptions {
   // point's depth: 1.5 x its footprint, rounded up, at most max_point_size.
   int point_size = 0;
   int max_point_size = 7;                                // pixels
-  std::array<uint8_t, 3> background = {255, 255, 255};  // RGB of pixels no point covers
+  // RGB of pixels no point covers: a dark grey, on which both dark points and bright ones
+  // (a pale object, a white speck of sky) stand out.
+  std::array<uint8_t, 3> background = {40, 40, 40};
 
   void Check() const;  // throws Error naming the field
 };
