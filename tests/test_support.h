@@ -31,6 +31,8 @@ const std::map<std::string, std::string>& TestKernelSources();
 std::string BinaryPath(const std::string& name);
 // Runs a shell command, returns its exit status; stdout+stderr captured into *output.
 int RunCommand(const std::string& command, std::string* output);
+// The whole content of a file ("" when it cannot be read).
+std::string ReadFileText(const std::string& path);
 // Three 32x24 views 0.4 apart on a line, looking at 12 sparse points around (0, 0, 4) that all
 // three see: the smallest model the readers, the workspace checks and view selection accept.
 Model TinyModel(const std::string& image_extension = ".png");

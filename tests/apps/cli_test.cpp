@@ -347,14 +347,7 @@ TEST_F(Cli, RunFuseAndResumeOnATinyScene) {
 // output arrives at once, when the run ends).
 TEST_F(Cli, OutputReachesAPipeLineByLine) {
   SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
-  SynthOptions synth;
-  synth.num_views = 3;
-  synth.width = 96;
-  synth.height = 72;
-  synth.supersample = 1;
-  synth.gt_surface_points = 100;
-  synth.num_sparse_points = 300;
-  WriteSyntheticScene(RenderSyntheticScene(synth), dir_ + "/ws");
+  test::WriteTinySyntheticScene(dir_, "ws", 3, 96, 72);
   const std::string command = "cd '" + dir_ + "' && '" + test::BinaryPath("sdmvs") +
                               "' run ws --output_path out --PatchMatch.num_iterations 1"
                               " --PatchMatch.num_geom_passes 1 --PatchMatch.num_geom_iterations 1"

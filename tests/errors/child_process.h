@@ -21,18 +21,12 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "sdmvs/core/error.h"
+#include "sdmvs/io/colmap_model.h"
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/io/ply.h"
 #include "test_support.h"
 
 namespace sdmvs::test {
-
-inline std::string ReadFileText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 inline void WriteFileText(const std::string& path, const std::string& text) {
   std::filesystem::create_directories(std::filesystem::path(path).parent_path());
@@ -147,7 +141,10 @@ inline std::string IncompleteFileProblem(const std::filesystem::path& path, int 
   if (size == 0) return "zero-length file: " + path.string();
   const std::string ext = path.extension().string();
   try {
-    if (ext == ".bin") {
+    if (ext == ".bin" && path.parent_path().filename() == "sparse") {
+      // The COLMAP model of the output folder: the three files read together.
+      ReadColmapModel(path.parent_path().string(), "");
+    } else if (ext == ".bin") {
       const DenseMap map = ReadDenseMap(path.string());
       if (map_width > 0 && (map.width != map_width || map.height != map_height)) {
         return "map of the wrong size " + std::to_string(map.width) + "x" +
@@ -162,6 +159,11 @@ inline std::string IncompleteFileProblem(const std::filesystem::path& path, int 
     } else if (ext == ".json") {
       const nlohmann::json parsed = nlohmann::json::parse(ReadFileText(path.string()));
       (void)parsed;
+    } else if (ext == ".html") {
+      const std::string text = ReadFileText(path.string());
+      if (text.size() < 8 || text.compare(text.size() - 8, 8, "</html>\n") != 0) {
+        return "HTML without its end: " + path.string();
+      }
     }
   } catch (const std::exception& e) {
     if (!fs::exists(path, ec)) return "";

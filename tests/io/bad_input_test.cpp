@@ -150,7 +150,7 @@ TEST(BadInput, ImageProblems) {
   // --image_path overrides the folder: an empty folder means missing images.
   WorkspaceOptions options;
   options.image_path = root + "/nowhere";
-  ExpectLoadError(MakeWorkspace(), {"cannot read image", "/nowhere/v0.png"}, options);
+  ExpectLoadError(MakeWorkspace(), {"images folder '", "/nowhere' does not exist"}, options);
 }
 
 TEST(BadInput, EmptyModelNeedsDepthRange) {

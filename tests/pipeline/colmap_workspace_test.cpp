@@ -30,16 +30,9 @@ namespace fs = std::filesystem;
 namespace sdmvs {
 namespace {
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 std::vector<std::string> Lines(const std::string& path) {
   std::vector<std::string> lines;
-  std::istringstream in(ReadText(path));
+  std::istringstream in(test::ReadFileText(path));
   for (std::string line; std::getline(in, line);) lines.push_back(line);
   return lines;
 }
@@ -278,7 +271,7 @@ TEST_F(ColmapWorkspace, ColmapStereoFusionAndPoissonMesherReadIt) {
                           " --PoissonMeshing.trim 4",
                           &output);
   ASSERT_EQ(code, 0) << output;
-  const std::string mesh = ReadText(out_ + "/colmap_poisson.ply");
+  const std::string mesh = test::ReadFileText(out_ + "/colmap_poisson.ply");
   const size_t faces = mesh.find("element face ");
   ASSERT_NE(faces, std::string::npos) << mesh.substr(0, 400);
   EXPECT_GT(std::stol(mesh.substr(faces + 13)), 100) << mesh.substr(0, 400);
@@ -292,7 +285,7 @@ TEST_F(ColmapWorkspace, ColmapStereoFusionAndPoissonMesherReadIt) {
     std::printf("colmap delaunay_mesher: this COLMAP is built without CGAL; not run\n");
   } else {
     ASSERT_EQ(code, 0) << output;
-    EXPECT_NE(ReadText(out_ + "/colmap_delaunay.ply").find("element face "), std::string::npos);
+    EXPECT_NE(test::ReadFileText(out_ + "/colmap_delaunay.ply").find("element face "), std::string::npos);
   }
 }
 

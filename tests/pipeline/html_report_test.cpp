@@ -10,20 +10,12 @@
 #include <regex>
 #include <sstream>
 
-#include "sdmvs/synth/synthetic_scene.h"
 #include "test_support.h"
 
 namespace fs = std::filesystem;
 
 namespace sdmvs {
 namespace {
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 size_t Count(const std::string& text, const std::string& what) {
   size_t count = 0;
@@ -50,14 +42,7 @@ TEST(HtmlReport, EveryViewIsThereAndChromiumLoadsThePage) {
   SDMVS_SKIP_IF_MISSING(!fs::exists(test::BinaryPath("sdmvs")), "sdmvs is not built");
   SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
   const std::string dir = test::TempDir();
-  SynthOptions synth;
-  synth.num_views = 4;
-  synth.width = 96;
-  synth.height = 72;
-  synth.supersample = 1;
-  synth.gt_surface_points = 100;
-  synth.num_sparse_points = 300;
-  WriteSyntheticScene(RenderSyntheticScene(synth), dir + "/ws");
+  test::WriteTinySyntheticScene(dir, "ws", 4, 96, 72);
   std::string output;
   ASSERT_EQ(test::RunCommand("cd '" + dir + "' && '" + test::BinaryPath("sdmvs") +
                                  "' run ws --output_path out --PatchMatch.num_iterations 1"
@@ -67,7 +52,7 @@ TEST(HtmlReport, EveryViewIsThereAndChromiumLoadsThePage) {
             0)
       << output;
   const std::string path = dir + "/out/report.html";
-  const std::string html = ReadText(path);
+  const std::string html = test::ReadFileText(path);
   ASSERT_FALSE(html.empty()) << output;
 
   // Self-contained: every picture a data: URI, nothing fetched from elsewhere.
@@ -93,7 +78,7 @@ TEST(HtmlReport, EveryViewIsThereAndChromiumLoadsThePage) {
                              &output),
             0)
       << output;
-  const std::string dom = ReadText(dir + "/dom.html");
+  const std::string dom = test::ReadFileText(dir + "/dom.html");
   std::smatch body;
   ASSERT_TRUE(std::regex_search(dom, body, std::regex("<body[^>]*>"))) << dom.substr(0, 2000);
   const std::string tag = body.str();
