@@ -15,6 +15,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -125,10 +126,13 @@ int Run(int argc, char** argv) {
   // results[row][scene] = (headline, seconds)
   std::map<std::string, std::map<std::string, std::pair<std::string, double>>> results;
   for (const Row& row : rows) {
-    // Every score is of fused.ply or of the depth maps: cleanup and meshing are not run.
-    std::vector<std::string> flags = {"--clean", "false", "--mesh", "false", "--method", "sdmvs"};
-    flags.insert(flags.end(), row.flags.begin(), row.flags.end());
     for (const sdmvs::bench::Scene& scene : scenes) {
+      // Every score is of fused.ply or of the depth maps: cleanup and meshing are not run.
+      std::vector<std::string> flags = {"--method", "sdmvs"};
+      if (std::find(scene.flags.begin(), scene.flags.end(), "--mesh") == scene.flags.end()) {
+        flags.insert(flags.begin(), {"--clean", "false", "--mesh", "false"});
+      }
+      flags.insert(flags.end(), row.flags.begin(), row.flags.end());
       const std::string output = scratch + "/" + row.key + "-" + scene.name;
       const sdmvs::bench::ChildRun run = sdmvs::bench::RunScene(sdmvs, scene, flags, output);
       nlohmann::json quality;
