@@ -36,12 +36,6 @@ std::string MiB(uint64_t bytes) {
   return text;
 }
 
-std::string Hex64(uint64_t value) {
-  char text[17];
-  std::snprintf(text, sizeof(text), "%016llx", static_cast<unsigned long long>(value));
-  return text;
-}
-
 std::string RangeText(const cl::NDRange& range) {
   if (range.dimensions() == 0) return "auto";
   std::string text;
@@ -134,14 +128,6 @@ bool IsAllocationFailure(cl_int code) {
 }
 
 }  // namespace
-
-uint64_t Fnv1a64(const std::string& data, uint64_t hash) {
-  for (unsigned char c : data) {
-    hash ^= c;
-    hash *= 1099511628211ull;
-  }
-  return hash;
-}
 
 std::string ErrorName(cl_int code) {
   // Literal numbers: with CL_TARGET_OPENCL_VERSION 120 the headers omit the 2.x/3.x codes.

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "sdmvs/cl/devices.h"
+#include "sdmvs/util/digest.h"
 
 namespace sdmvs::ocl {
 
@@ -42,8 +43,8 @@ cl::Device FindClDevice(const DeviceInfo& info, cl::Platform* platform = nullptr
 // $SDMVS_CACHE_DIR, $XDG_CACHE_HOME nor $HOME is set (the disk cache is then off).
 std::string DefaultKernelCacheDir();
 
-// 64-bit FNV-1a of `data`, continuing from `hash` (chain calls to hash several fields).
-uint64_t Fnv1a64(const std::string& data, uint64_t hash = 14695981039346656037ull);
+// The cache keys and checksums use the project's FNV-1a (sdmvs/util/digest.h).
+using ::sdmvs::Fnv1a64;
 
 class ClContext {
  public:

@@ -35,10 +35,11 @@ double BilateralSmooth(std::vector<Eigen::Vector3f>* points, std::vector<Eigen::
 
 // Surfaces, untrimmed; the parameters are MeshOptions' fields of the same names (passed one
 // by one so that editing surface.h does not rebuild the CGAL units). radius and distance
-// are in multiples of `spacing`.
+// are in multiples of `spacing`; `growth` scales the size bounds away from the points
+// (poisson_surface.cpp; 0 = uniform). CGAL's own failures come out as Error.
 Mesh PoissonSurface(const std::vector<Eigen::Vector3f>& points,
                     const std::vector<Eigen::Vector3f>& normals, double spacing, double angle,
-                    double radius, double distance);
+                    double radius, double distance, double growth);
 Mesh ScaleSpaceSurface(const std::vector<Eigen::Vector3f>& points, int iterations, int neighbors,
                        int samples, bool separate_shells, bool force_manifold);
 Mesh AdvancingFrontSurface(const std::vector<Eigen::Vector3f>& points, double radius_ratio_bound,

@@ -299,11 +299,21 @@ PointCloud CleanPointCloud(const PointCloud& cloud, const CleanupOptions& option
   return current;
 }
 
+DigestRecord CleanupRecord(const std::string& input_ply, const CleanupOptions& options) {
+  DigestRecord record = DigestRecord::ForOutput("cleaned cloud");
+  record.Add("input", InputDigest(input_ply));
+  record.AddOptions("Cleanup", options,
+                    [](const auto& o, auto&& visit) { VisitCleanupOptions(o, visit); });
+  return record;
+}
+
 CleanupReport RunCleanup(const std::string& input_ply, const std::string& output_ply,
                          const CleanupOptions& options) {
   options.Check();
   const Clock::time_point start = Clock::now();
   PointCloud cloud = ReadPly(input_ply);
+  const DigestRecord record = CleanupRecord(input_ply, options);
+  RemoveDigestRecord(output_ply);
   const std::string vis_path = input_ply + ".vis";
   if (std::filesystem::is_regular_file(vis_path)) {
     cloud.visibility = ReadPlyVisibility(vis_path);
@@ -318,6 +328,8 @@ CleanupReport RunCleanup(const std::string& input_ply, const std::string& output
   } else {
     WritePlyVisibility(output_ply, cleaned);
   }
+  WriteDigestRecord(output_ply, record);
+  report.digest = record.Digest();
   report.seconds = SecondsSince(start);
   report.Print();
   std::cout << "Wrote " << output_ply << "\n";

@@ -9,6 +9,7 @@
 #include "geometry/cgal_steps.h"
 #include "geometry/point_kd_tree.h"
 #include "sdmvs/core/error.h"
+#include "sdmvs/geometry/mesh_steps.h"
 
 namespace sdmvs {
 namespace {
@@ -18,25 +19,6 @@ namespace gi = geometry_internal;
 
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-// Drops vertices no face uses and renumbers the faces.
-void RemoveUnusedVertices(Mesh* mesh) {
-  constexpr uint32_t kUnused = UINT32_MAX;
-  std::vector<uint32_t> remap(mesh->vertices.size(), kUnused);
-  for (const auto& face : mesh->faces) {
-    for (uint32_t v : face) remap[v] = 0;
-  }
-  std::vector<Eigen::Vector3f> vertices;
-  for (size_t v = 0; v < mesh->vertices.size(); ++v) {
-    if (remap[v] == kUnused) continue;
-    remap[v] = static_cast<uint32_t>(vertices.size());
-    vertices.push_back(mesh->vertices[v]);
-  }
-  for (auto& face : mesh->faces) {
-    for (uint32_t& v : face) v = remap[v];
-  }
-  mesh->vertices = std::move(vertices);
 }
 
 // The surface mesher's output order follows memory addresses (it walks sets of cell handles),
@@ -75,6 +57,12 @@ void MeshOptions::Check() const {
           "--Mesh.trim_distance must be >= 0 (0 = no trimming), got " + std::to_string(trim_distance));
   Require(spacing_neighbors >= 1 && spacing_neighbors <= 100,
           "--Mesh.spacing_neighbors must be in 1..100, got " + std::to_string(spacing_neighbors));
+  Require(max_points == 0 || max_points >= 100,
+          "--Mesh.max_points must be 0 (all points) or >= 100, got " + std::to_string(max_points));
+  Require(std::isfinite(min_component) && min_component >= 0 && min_component < 1,
+          "--Mesh.min_component must be in [0, 1), got " + std::to_string(min_component));
+  Require(std::isfinite(poisson_growth) && poisson_growth >= 0 && poisson_growth <= 2,
+          "--Mesh.poisson_growth must be in [0, 2] (0 = uniform), got " + std::to_string(poisson_growth));
   // The surface mesher terminates for angle bounds up to 30 degrees.
   Require(std::isfinite(poisson_angle) && poisson_angle > 0 && poisson_angle <= 30,
           "--Mesh.poisson_angle must be in (0, 30] degrees, got " + std::to_string(poisson_angle));
@@ -94,26 +82,27 @@ void MeshOptions::Check() const {
 }
 
 void MeshOptions::Print() const {
-  std::cout << "MeshOptions:\n"
-            << "  method = " << method << "\n"
-            << "  trim_distance = " << trim_distance << "\n"
-            << "  spacing_neighbors = " << spacing_neighbors << "\n"
-            << "  poisson_angle = " << poisson_angle << "\n"
-            << "  poisson_radius = " << poisson_radius << "\n"
-            << "  poisson_distance = " << poisson_distance << "\n"
-            << "  scale_iterations = " << scale_iterations << "\n"
-            << "  scale_neighbors = " << scale_neighbors << "\n"
-            << "  scale_samples = " << scale_samples << "\n"
-            << "  scale_separate_shells = " << (scale_separate_shells ? "true" : "false") << "\n"
-            << "  scale_force_manifold = " << (scale_force_manifold ? "true" : "false") << "\n"
-            << "  front_radius_ratio_bound = " << front_radius_ratio_bound << "\n"
-            << "  front_beta = " << front_beta << "\n";
+  std::cout << "MeshOptions:\n";
+  VisitMeshOptions(*this, [](const char* name, const auto& value, const char*) {
+    std::cout << "  " << name << " = " << DigestValue(value) << "\n";
+  });
 }
 
 void MeshReport::Print() const {
-  std::cout << "Mesh (" << method << "): " << input_points << " points, average spacing "
-            << average_spacing << "; " << faces_before_trim << " faces, " << faces
-            << " after trimming, " << vertices << " vertices; reconstruction " << std::fixed
+  std::cout << "Mesh (" << method << "): " << input_points << " points";
+  if (unusable_points > 0) std::cout << ", " << unusable_points << " unusable";
+  if (duplicate_points > 0) std::cout << ", " << duplicate_points << " duplicates merged";
+  if (isolated_points > 0) std::cout << ", " << isolated_points << " isolated left out";
+  if (voxel > 0) std::cout << ", thinned to " << meshed_points << " (voxel " << voxel << ")";
+  std::cout << ", spacing " << spacing << "; " << faces_before_trim << " faces, "
+            << trimmed_faces << " trimmed";
+  if (removed_components > 0) {
+    std::cout << ", " << removed_components << " small pieces (" << removed_component_faces
+              << " faces) removed";
+  }
+  std::cout << ": " << faces << " faces, " << vertices << " vertices, " << std::fixed
+            << std::setprecision(1) << 100.0 * covered_share
+            << " % of the points within 2 spacings of the surface; reconstruction "
             << std::setprecision(2) << reconstruct_seconds << " s, trimming " << trim_seconds
             << " s, total " << seconds << " s\n";
   std::cout.unsetf(std::ios::floatfield);
@@ -160,7 +149,8 @@ Mesh ReconstructSurface(const PointCloud& cloud, const MeshOptions& options, dou
       normals.push_back(n.normalized());
     }
     Mesh mesh = gi::PoissonSurface(points, normals, average_spacing, options.poisson_angle,
-                                   options.poisson_radius, options.poisson_distance);
+                                   options.poisson_radius, options.poisson_distance,
+                                   options.poisson_growth);
     CanonicalizeOrder(&mesh);
     return mesh;
   }
@@ -233,6 +223,13 @@ std::vector<float> LocalSpacing(const std::vector<Eigen::Vector3f>& points, int 
   return spacing;
 }
 
+double MedianSpacing(const std::vector<Eigen::Vector3f>& points, int k) {
+  std::vector<float> spacing = LocalSpacing(points, k);
+  const auto middle = spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2);
+  std::nth_element(spacing.begin(), middle, spacing.end());
+  return *middle;
+}
+
 size_t TrimMesh(Mesh* mesh, const std::vector<Eigen::Vector3f>& points, double max_distance) {
   const double max_sq = max_distance * max_distance;
   return TrimFaces(mesh, points, [&](uint32_t, double sq) { return sq <= max_sq; });
@@ -249,36 +246,87 @@ size_t TrimMeshLocal(Mesh* mesh, const std::vector<Eigen::Vector3f>& points,
   });
 }
 
+DigestRecord MeshRecord(const std::string& input_ply, const MeshOptions& options) {
+  DigestRecord record = DigestRecord::ForOutput("mesh");
+  record.Add("input", InputDigest(input_ply));
+  record.AddOptions("Mesh", options, [](const auto& o, auto&& visit) { VisitMeshOptions(o, visit); });
+  return record;
+}
+
 MeshReport RunMeshing(const std::string& input_ply, const std::string& output_path,
                       const MeshOptions& options) {
   options.Check();
   const Clock::time_point start = Clock::now();
   const PointCloud cloud = ReadPly(input_ply);
-  Require(cloud.points.size() > static_cast<size_t>(options.spacing_neighbors),
-          "cannot mesh '" + input_ply + "': it has only " + std::to_string(cloud.points.size()) +
-              " points");
+  const DigestRecord record = MeshRecord(input_ply, options);
+  RemoveDigestRecord(output_path);
   MeshReport report;
   report.method = options.method;
   report.input_points = cloud.points.size();
-  report.average_spacing = AverageSpacing(cloud.points, options.spacing_neighbors);
+  const PointCloud usable = UsablePoints(cloud, options.method == "poisson", &report.unusable_points,
+                                         &report.duplicate_points);
+  Require(usable.points.size() > static_cast<size_t>(options.spacing_neighbors),
+          "cannot mesh '" + input_ply + "': it has only " + std::to_string(usable.points.size()) +
+              " usable points" +
+              (report.unusable_points > 0 ? " (the others lack a finite position or a normal)" : ""));
+  PointCloud meshed = ThinToBudget(usable, static_cast<size_t>(options.max_points), &report.voxel);
+  Require(meshed.points.size() > static_cast<size_t>(options.spacing_neighbors),
+          "cannot mesh '" + input_ply + "': " + std::to_string(meshed.points.size()) +
+              " points are left after thinning to --Mesh.max_points");
+  report.spacing = MedianSpacing(meshed.points, options.spacing_neighbors);
+  // A point whose neighbours are all more than kIsolated spacings away supports no surface. Left
+  // in, such strays give Poisson's global function small closed surfaces of their own and bend
+  // its zero set away from the cloud (measured: 50 stray points around a 100 x 100 grid left
+  // 30 to 45 % of the grid uncovered).
+  constexpr double kIsolated = 10;
+  const std::vector<float> local = LocalSpacing(meshed.points, options.spacing_neighbors);
+  std::vector<uint8_t> keep(local.size());
+  for (size_t i = 0; i < local.size(); ++i) keep[i] = local[i] <= kIsolated * report.spacing;
+  KeepPoints(&meshed, keep);
+  report.isolated_points = local.size() - meshed.points.size();
+  report.meshed_points = meshed.points.size();
+  Require(meshed.points.size() > static_cast<size_t>(options.spacing_neighbors),
+          "cannot mesh '" + input_ply + "': only " + std::to_string(meshed.points.size()) +
+              " points are not isolated");
 
   const Clock::time_point reconstruct_start = Clock::now();
-  Mesh mesh = ReconstructSurface(cloud, options, report.average_spacing);
+  Mesh mesh;
+  try {
+    mesh = ReconstructSurface(meshed, options, report.spacing);
+  } catch (const std::exception& e) {
+    // Error, or what CGAL throws (its messages span lines; the Poisson unit shortens its own).
+    std::string why = e.what();
+    std::replace(why.begin(), why.end(), '\n', ' ');
+    throw Error("cannot mesh '" + input_ply + "' with --Mesh.method " + options.method + ": " +
+                why + "; the cloud is complete: try another --Mesh.method (poisson, "
+                "scale_space, advancing_front), or --mesh false to stop before meshing");
+  }
   report.reconstruct_seconds = SecondsSince(reconstruct_start);
   report.faces_before_trim = mesh.faces.size();
 
   const Clock::time_point trim_start = Clock::now();
   if (options.trim_distance > 0) {
-    TrimMeshLocal(&mesh, cloud.points, LocalSpacing(cloud.points, options.spacing_neighbors),
-                  options.trim_distance);
+    report.trimmed_faces = TrimMeshLocal(
+        &mesh, meshed.points, LocalSpacing(meshed.points, options.spacing_neighbors),
+        options.trim_distance);
   } else {
     RemoveUnusedVertices(&mesh);
   }
+  const size_t before_components = mesh.faces.size();
+  // Support within 4 spacings: beyond the reach of the mesher's triangles (poisson_radius 3).
+  report.removed_components =
+      RemoveSmallComponents(&mesh, meshed.points, options.min_component, 4.0 * report.spacing);
+  report.removed_component_faces = before_components - mesh.faces.size();
   report.trim_seconds = SecondsSince(trim_start);
+  ComputeVertexNormals(&mesh);
+  TransferVertexColors(&mesh, usable);
+  report.covered_share = CoveredShare(mesh, meshed.points, 2.0 * report.spacing);
   report.vertices = mesh.vertices.size();
   report.faces = mesh.faces.size();
 
   WriteMesh(output_path, mesh);
+  WriteDigestRecord(output_path, record);
+  report.digest = record.Digest();
   report.path = output_path;
   report.seconds = SecondsSince(start);
   report.Print();

@@ -71,6 +71,22 @@ double Percentile(const std::vector<double>& sorted, double p) {
   return sorted[lo] + (pos - lo) * (sorted[hi] - sorted[lo]);
 }
 
+// Depths (camera z > 0) of every sparse point that projects into view r's image, observed
+// by it or not.
+std::vector<double> DepthsInImage(const Model& model, int r) {
+  const Camera& camera = model.views[r].camera;
+  std::vector<double> depths;
+  for (const SparsePoint& p : model.points) {
+    double z = 0;
+    const Eigen::Vector2d uv = camera.Project(p.xyz, &z);
+    if (z > 0 && std::isfinite(z) && uv.x() >= 0 && uv.y() >= 0 && uv.x() < camera.width &&
+        uv.y() < camera.height) {
+      depths.push_back(z);
+    }
+  }
+  return depths;
+}
+
 }  // namespace
 
 double PairScore(const Model& model, int a, int b, const ViewSelectionOptions& options) {
@@ -153,15 +169,19 @@ std::vector<Problem> SelectViews(const Model& model, const ViewSelectionOptions&
     if (given) {
       problem.depth_min = model.depth_min[r];
       problem.depth_max = model.depth_max[r];
-    } else if (!depths[r].empty()) {
+    } else {
+      // A view that observes no sparse point (its keypoints were dropped, or the model lists
+      // none) still looks at the scene: the points that project into its image give its range.
       std::vector<double>& z = depths[r];
+      if (z.empty()) z = DepthsInImage(model, r);
+      if (z.empty()) {
+        throw Error("view '" + model.views[r].name + "' (index " + std::to_string(r) +
+                    ") has no sparse point in front of it and the input gives no depth range; "
+                    "set --depth_min and --depth_max");
+      }
       std::sort(z.begin(), z.end());
       problem.depth_min = 0.75 * Percentile(z, 0.01);
       problem.depth_max = 1.25 * Percentile(z, 0.99);
-    } else {
-      throw Error("view '" + model.views[r].name + "' (index " + std::to_string(r) +
-                  ") has no sparse point in front of it and the input gives no depth range; "
-                  "set --depth_min and --depth_max");
     }
     if (!(problem.depth_min > 0 && problem.depth_max > problem.depth_min &&
           std::isfinite(problem.depth_max))) {

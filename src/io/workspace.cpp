@@ -14,6 +14,7 @@
 #include "sdmvs/io/mvsnet.h"
 #include "sdmvs/io/region_of_interest.h"
 #include "sdmvs/io/view_selection.h"
+#include "sdmvs/util/digest.h"
 
 namespace fs = std::filesystem;
 
@@ -191,6 +192,34 @@ std::string Workspace::CostMapPath(int view, const std::string& kind) const {
 }
 std::string Workspace::FusedPath() const { return output_root + "/fused.ply"; }
 
+std::string Workspace::MapsRecordName(int view, const std::string& kind) const {
+  return (fs::path(output_root) / "stereo" / "intermediate" / (model.views[view].name + "." + kind))
+      .string();
+}
+
+std::string Workspace::DescribeViewForDigest(int view) const {
+  const View& v = model.views[view];
+  const Camera& c = v.camera;
+  std::string text = v.name + " " +
+                     (static_cast<size_t>(view) < image_digests.size() ? image_digests[view]
+                                                                        : FileBytesDigest(v.path));
+  text += " camera " + std::to_string(c.width) + "x" + std::to_string(c.height);
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) text += " " + DigestValue(c.K(r, k));
+  }
+  text += " pose";
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) text += " " + DigestValue(c.R(r, k));
+  }
+  for (int r = 0; r < 3; ++r) text += " " + DigestValue(c.t(r));
+  if (static_cast<size_t>(view) < problems.size()) {
+    const Problem& p = problems[view];
+    text += " depth " + DigestValue(p.depth_min) + " " + DigestValue(p.depth_max) + " sources";
+    for (int s : p.srcs) text += " " + model.views[s].name;
+  }
+  return text;
+}
+
 Workspace LoadWorkspace(const std::string& root_in, const WorkspaceOptions& options) {
   options.Check();
   const std::string root = Trimmed(root_in);
@@ -209,7 +238,8 @@ Workspace LoadWorkspace(const std::string& root_in, const WorkspaceOptions& opti
   Model& model = ws.model;
   Require(model.views.size() >= 2, "workspace '" + root + "' has " +
                                        std::to_string(model.views.size()) +
-                                       " views; multi-view stereo needs at least 2");
+                                       (model.views.size() == 1 ? " view" : " views") +
+                                       "; multi-view stereo needs at least 2");
 
   for (View& view : model.views) {
     view.camera.Check("camera of image '" + view.name + "'");
@@ -226,6 +256,7 @@ Workspace LoadWorkspace(const std::string& root_in, const WorkspaceOptions& opti
       const int h = std::max(1, static_cast<int>(std::lround(height * scale)));
       view.camera = view.camera.Resized(w, h);
     }
+    ws.image_digests.push_back(FileBytesDigest(view.path));
   }
 
   ws.support_plane = options.support_plane;

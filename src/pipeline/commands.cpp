@@ -18,6 +18,9 @@
 #include "sdmvs/eval/depth_eval.h"
 #include "sdmvs/util/atomic_file.h"
 #include "sdmvs/util/byte_size.h"
+#include "sdmvs/util/digest.h"
+#include "sdmvs/util/folder_lock.h"
+#include "sdmvs/util/process_memory.h"
 #include "util/text_parse.h"
 
 namespace sdmvs {
@@ -86,14 +89,55 @@ std::string InRoot(const std::string& root, const char* name) {
   return (std::filesystem::path(root) / name).string();
 }
 
-// Resume: true when `output` exists and is not older than `input`.
-bool UpToDate(const std::string& output, const std::string& input) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(output, ec)) return false;
-  const auto out_time = std::filesystem::last_write_time(output, ec);
-  if (ec) return false;
-  const auto in_time = std::filesystem::last_write_time(input, ec);
-  return !ec && out_time >= in_time;
+// The output folder's lock (sdmvs/util/folder_lock.h), taken on rank 0 for the whole job: a
+// shard's lock when the run covers part of the views (--views), else the whole folder's.
+FolderLock LockOutputFolder(const ReconstructionOptions& s, const Workspace& workspace,
+                            Cluster& cluster, const std::string& command, bool shard) {
+  FolderLock lock;
+  RunOnRoot(cluster, [&] {
+    const int n = static_cast<int>(workspace.model.views.size());
+    const int end = s.stage.view_end < 0 ? n : std::min(s.stage.view_end, n);
+    lock = shard ? FolderLock::Acquire(workspace.output_root, command, s.stage.view_begin, end)
+                 : FolderLock::Acquire(workspace.output_root, command);
+    if (!lock.note().empty() && !s.quiet) std::cout << "lock: " << lock.note() << "\n" << std::flush;
+  });
+  return lock;
+}
+
+// What the report says about one output: where it is, the digest of its record and whether
+// this run computed it, reused it (its record matched) or left it as it was although its record
+// does not match (stale: e.g. mesh.ply of another cleaned.ply under --mesh false).
+nlohmann::json OutputJson(const std::string& path, const std::string& digest, const std::string& state,
+                          const std::string& why = "") {
+  nlohmann::json json = {{"path", path}, {"digest", digest}, {"state", state}};
+  if (!why.empty()) json["differs"] = why;
+  return json;
+}
+
+// Resume of a cloud or mesh made from one input file: true when `output` and a digest record
+// equal to `expected` are there. Prints why not when the output exists.
+bool OutputMatches(const std::string& stage, const std::string& output, const DigestRecord& expected,
+                   std::string* why) {
+  if (!std::filesystem::is_regular_file(output)) return false;
+  if (DigestMatches(output, expected, why)) {
+    std::cout << stage << ": skipped, " << output << " matches this run's inputs and options\n";
+    return true;
+  }
+  // A record names its input by digest: say which file changed rather than two digests.
+  const std::string what = why->rfind("input ", 0) == 0 ? "another input" : *why;
+  std::cout << stage << ": " << output << " was made from other inputs or options (" << what
+            << "), computing it again\n";
+  return false;
+}
+
+// The state of an output this run does not make (--clean false, --mesh false): absent,
+// matching what the run would make, or stale.
+void DescribeUnmade(nlohmann::json* outputs, const char* key, const std::string& path,
+                    const DigestRecord& expected) {
+  if (!std::filesystem::is_regular_file(path)) return;
+  std::string why;
+  const bool matches = DigestMatches(path, expected, &why);
+  (*outputs)[key] = OutputJson(path, expected.Digest(), matches ? "reused" : "stale", why);
 }
 
 // Where fusion crops, for the banner: the box, and where it came from.
@@ -133,7 +177,8 @@ Workspace LoadAndDescribe(const ReconstructionOptions& s) {
 // Flushed: whoever watches the log (or a test) knows that the depth stage is over.
 void PrintDepthReport(const DepthStageReport& report) {
   std::cout << "depth: " << report.views_computed << " view passes computed, "
-            << report.views_skipped << " skipped (outputs exist) in " << Seconds(report.seconds);
+            << report.views_skipped << " skipped (outputs exist and match) in "
+            << Seconds(report.seconds);
   if (report.ranks > 1) std::cout << " on " << report.ranks << " ranks";
   std::cout << std::endl;
 }
@@ -206,6 +251,11 @@ Workspace Prepare(const ReconstructionOptions& s, Cluster& cluster, bool depth, 
     const size_t n = workspace.model.views.size();
     PrintMemoryEstimate(s, *device, workspace, depth,
                         fusion && (!depth || CoversAllViews(s.stage, n)));
+    // A run that fuses checks fusion's memory before its depth stage, so that a workspace too
+    // large for this host stops before hours of depth maps, not after.
+    if (depth && fusion && CoversAllViews(s.stage, n) && cluster.size() == 1) {
+      CheckFusionHostMemory(workspace);
+    }
   });
   return workspace;
 }
@@ -213,7 +263,7 @@ Workspace Prepare(const ReconstructionOptions& s, Cluster& cluster, bool depth, 
 // Rank 0's end of `run`: the fusion summary, cleanup, meshing and the report.
 int FinishRun(const ReconstructionOptions& s, const std::vector<std::string>& command,
               const Workspace& workspace, const DepthStageReport& depth, const FusionReport* fused,
-              double load_seconds, Clock::time_point start) {
+              double load_seconds, Clock::time_point start, nlohmann::json peaks) {
   nlohmann::json report;
   report["version"] = SDMVS_VERSION;
   report["command"] = command;
@@ -234,6 +284,12 @@ int FinishRun(const ReconstructionOptions& s, const std::vector<std::string>& co
   report["seconds"]["depth"] = depth.seconds;
   report["depth"] = DepthStageJson(depth);
 
+  const std::string report_path =
+      (std::filesystem::path(workspace.output_root) / "sdmvs-report.json").string();
+  nlohmann::json& outputs = report["outputs"];
+  outputs["depth"] = {{"computed", depth.views_computed},
+                      {"reused", depth.views_skipped},
+                      {"stale_recomputed", depth.stale.size()}};
   if (fused != nullptr) {
     const FusionReport& fusion = *fused;
     PrintFusionReport(fusion);
@@ -244,30 +300,61 @@ int FinishRun(const ReconstructionOptions& s, const std::vector<std::string>& co
       report["roi"]["support_plane"] = SupportPlaneJson(fusion.support_plane);
     }
     report["fused_path"] = fusion.path;
-    // Clean and mesh; an output newer than its input is kept unless --overwrite.
+    outputs["fused"] = OutputJson(fusion.path, fusion.digest, fusion.reused ? "reused" : "computed",
+                                  fusion.stale);
+    // Clean and mesh; an output whose digest record matches is kept unless --overwrite.
     std::string surface_input = fusion.path;
+    const std::string cleaned = InRoot(workspace.output_root, "cleaned.ply");
     if (s.run_clean) {
-      const std::string cleaned = InRoot(workspace.output_root, "cleaned.ply");
-      if (!s.stage.overwrite && UpToDate(cleaned, fusion.path)) {
-        std::cout << "cleanup: skipped, " << cleaned << " is up to date\n";
+      const DigestRecord expected = CleanupRecord(fusion.path, s.cleanup);
+      std::string why;
+      if (!s.stage.overwrite && OutputMatches("cleanup", cleaned, expected, &why)) {
+        outputs["cleaned"] = OutputJson(cleaned, expected.Digest(), "reused");
       } else {
+        ResetPeakResidentBytes();
         const CleanupReport cleanup = RunCleanup(fusion.path, cleaned, s.cleanup);
+        peaks["clean"] = PeakResidentBytes();
         report["seconds"]["clean"] = cleanup.seconds;
         report["cleanup"] = CleanupJson(cleanup);
+        outputs["cleaned"] = OutputJson(cleaned, cleanup.digest, "computed", why);
       }
       report["cleaned_path"] = cleaned;
       surface_input = cleaned;
+    } else {
+      DescribeUnmade(&outputs, "cleaned", cleaned, CleanupRecord(fusion.path, s.cleanup));
     }
-    if (s.run_mesh) {
-      const std::string mesh_path = InRoot(workspace.output_root, "mesh.ply");
-      if (!s.stage.overwrite && UpToDate(mesh_path, surface_input)) {
-        std::cout << "mesh: skipped, " << mesh_path << " is up to date\n";
+    const std::string mesh_path = InRoot(workspace.output_root, "mesh.ply");
+    const DigestRecord mesh_expected = MeshRecord(surface_input, s.mesh);
+    const size_t surface_points = ReadPly(surface_input).points.size();
+    if (s.run_mesh && surface_points < kMinMeshPoints) {
+      std::cout << "mesh: skipped, " << surface_input << " has " << surface_points
+                << " points, fewer than the " << kMinMeshPoints << " a surface needs\n";
+      report["mesh"] = {{"skipped", "the cloud has " + std::to_string(surface_points) + " points"}};
+      DescribeUnmade(&outputs, "mesh", mesh_path, mesh_expected);
+    } else if (s.run_mesh) {
+      std::string why;
+      if (!s.stage.overwrite && OutputMatches("mesh", mesh_path, mesh_expected, &why)) {
+        outputs["mesh"] = OutputJson(mesh_path, mesh_expected.Digest(), "reused");
       } else {
-        const MeshReport mesh = RunMeshing(surface_input, mesh_path, s.mesh);
-        report["seconds"]["mesh"] = mesh.seconds;
-        report["mesh"] = MeshJson(mesh);
+        try {
+          ResetPeakResidentBytes();
+          const MeshReport mesh = RunMeshing(surface_input, mesh_path, s.mesh);
+          peaks["mesh"] = PeakResidentBytes();
+          report["seconds"]["mesh"] = mesh.seconds;
+          report["mesh"] = MeshJson(mesh);
+          outputs["mesh"] = OutputJson(mesh_path, mesh.digest, "computed", why);
+        } catch (const Error& e) {
+          // The outputs before the mesh are complete; the report says so, and what failed.
+          report["mesh"] = {{"error", e.what()}};
+          report["peak_host_bytes"] = peaks;
+          report["seconds"]["total"] = SecondsSince(start);
+          WriteFileAtomically(report_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; });
+          throw;
+        }
       }
       report["mesh_path"] = mesh_path;
+    } else {
+      DescribeUnmade(&outputs, "mesh", mesh_path, mesh_expected);
     }
   } else {
     std::cout << "fusion: skipped, --views " << s.views << " covers only part of the "
@@ -275,10 +362,11 @@ int FinishRun(const ReconstructionOptions& s, const std::vector<std::string>& co
               << " views; run 'sdmvs fuse' when every shard is done\n";
     report["points"] = nullptr;
   }
+  // Each stage's peak resident memory (the peak is reset when a stage starts; where the kernel
+  // refuses, the figures are cumulative).
+  report["peak_host_bytes"] = peaks;
   const double total = SecondsSince(start);
   report["seconds"]["total"] = total;
-  const std::string report_path =
-      (std::filesystem::path(workspace.output_root) / "sdmvs-report.json").string();
   WriteFileAtomically(report_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; });
   std::cout << "report: " << report_path << "\n"
             << "total: " << Seconds(total) << "\n";
@@ -341,6 +429,8 @@ void ParseViewRange(const std::string& text, DepthStageOptions* stage) {
 int RunDepthCommand(ReconstructionOptions& s, Cluster& cluster) {
   DeviceInfo device;
   const Workspace workspace = Prepare(s, cluster, true, false, &device);
+  const FolderLock lock = LockOutputFolder(s, workspace, cluster, "depth",
+                                           !CoversAllViews(s.stage, workspace.model.views.size()));
   const DepthStageReport report = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
   if (cluster.IsRoot()) PrintDepthReport(report);
   return 0;
@@ -349,6 +439,7 @@ int RunDepthCommand(ReconstructionOptions& s, Cluster& cluster) {
 int RunFuseCommand(ReconstructionOptions& s, Cluster& cluster) {
   DeviceInfo device;
   const Workspace workspace = Prepare(s, cluster, false, true, &device);
+  const FolderLock lock = LockOutputFolder(s, workspace, cluster, "fuse", false);
   const FusionReport report = Fuse(workspace, s, cluster);
   if (cluster.IsRoot()) PrintFusionReport(report);
   return 0;
@@ -359,34 +450,57 @@ int RunPipeline(ReconstructionOptions& s, const std::vector<std::string>& comman
   const auto start = Clock::now();
   DeviceInfo device;
   const Workspace workspace = Prepare(s, cluster, true, true, &device);
+  const bool all_views = CoversAllViews(s.stage, workspace.model.views.size());
+  const FolderLock lock = LockOutputFolder(s, workspace, cluster, "run", !all_views);
+  // The report describes the outputs of the run that wrote it: an older one goes before any of
+  // them changes (a run that fails half way then leaves none rather than a wrong one).
+  RunOnRoot(cluster, [&] {
+    std::error_code ignored;
+    std::filesystem::remove(InRoot(workspace.output_root, "sdmvs-report.json"), ignored);
+  });
   const double load_seconds = SecondsSince(start);
 
+  nlohmann::json peaks;
+  ResetPeakResidentBytes();
   const DepthStageReport depth = RunDepthStage(workspace, s.patch_match, s.stage, cluster);
+  peaks["depth"] = PeakResidentBytes();
   // Printed (and flushed) before fusion starts, so a log watcher knows which stage is running.
   if (cluster.IsRoot()) PrintDepthReport(depth);
-  if (CoversAllViews(s.stage, workspace.model.views.size())) {
+  if (all_views) {
+    ResetPeakResidentBytes();
     const FusionReport fusion = Fuse(workspace, s, cluster);
+    peaks["fusion"] = PeakResidentBytes();
     // Cleanup, meshing and the report are rank 0's; the other ranks are done.
     if (!cluster.IsRoot()) return 0;
-    return FinishRun(s, command, workspace, depth, &fusion, load_seconds, start);
+    return FinishRun(s, command, workspace, depth, &fusion, load_seconds, start, peaks);
   }
   if (!cluster.IsRoot()) return 0;
-  return FinishRun(s, command, workspace, depth, nullptr, load_seconds, start);
+  return FinishRun(s, command, workspace, depth, nullptr, load_seconds, start, peaks);
+}
+
+// The lock of the folder a clean or mesh output goes to.
+FolderLock LockFolderOf(const std::string& output, const std::string& command, bool quiet) {
+  const std::string folder = std::filesystem::path(output).parent_path().string();
+  FolderLock lock = FolderLock::Acquire(folder.empty() ? "." : folder, command);
+  if (!lock.note().empty() && !quiet) std::cout << "lock: " << lock.note() << "\n";
+  return lock;
 }
 
 int RunCleanCommand(const ReconstructionOptions& s) {
   if (!s.quiet) s.cleanup.Print();
   const std::string root = OutputRoot(s);
-  RunCleanup(s.input_path.empty() ? InRoot(root, "fused.ply") : s.input_path,
-             s.output_file.empty() ? InRoot(root, "cleaned.ply") : s.output_file, s.cleanup);
+  const std::string output = s.output_file.empty() ? InRoot(root, "cleaned.ply") : s.output_file;
+  const FolderLock lock = LockFolderOf(output, "clean", s.quiet);
+  RunCleanup(s.input_path.empty() ? InRoot(root, "fused.ply") : s.input_path, output, s.cleanup);
   return 0;
 }
 
 int RunMeshCommand(const ReconstructionOptions& s) {
   if (!s.quiet) s.mesh.Print();
   const std::string root = OutputRoot(s);
-  RunMeshing(s.input_path.empty() ? DefaultMeshInput(root) : s.input_path,
-             s.output_file.empty() ? InRoot(root, "mesh.ply") : s.output_file, s.mesh);
+  const std::string output = s.output_file.empty() ? InRoot(root, "mesh.ply") : s.output_file;
+  const FolderLock lock = LockFolderOf(output, "mesh", s.quiet);
+  RunMeshing(s.input_path.empty() ? DefaultMeshInput(root) : s.input_path, output, s.mesh);
   return 0;
 }
 

@@ -40,6 +40,10 @@ nlohmann::json DepthStageJson(const DepthStageReport& depth) {
   for (const ViewPassRecord& r : depth.skipped) {
     json["skipped"].push_back({{"view", r.view}, {"pass", r.pass}});
   }
+  json["stale"] = nlohmann::json::array();
+  for (const StalePass& r : depth.stale) {
+    json["stale"].push_back({{"view", r.view}, {"pass", r.pass}, {"differs", r.why}});
+  }
   json["weights"] = nlohmann::json::array();
   for (const PassWeights& w : depth.weights) {
     json["weights"].push_back({{"view", w.view}, {"pass", w.pass}, {"w_ms", w.w_ms},
@@ -78,10 +82,17 @@ nlohmann::json CleanupJson(const CleanupReport& report) {
 
 nlohmann::json MeshJson(const MeshReport& report) {
   return {{"method", report.method}, {"input_points", report.input_points},
-          {"average_spacing", report.average_spacing},
-          {"faces_before_trim", report.faces_before_trim}, {"vertices", report.vertices},
-          {"faces", report.faces}, {"reconstruct_seconds", report.reconstruct_seconds},
-          {"seconds", report.seconds}, {"path", report.path}};
+          {"unusable_points", report.unusable_points}, {"duplicate_points", report.duplicate_points},
+          {"isolated_points", report.isolated_points},
+          {"meshed_points", report.meshed_points}, {"voxel", report.voxel},
+          {"spacing", report.spacing}, {"faces_before_trim", report.faces_before_trim},
+          {"trimmed_faces", report.trimmed_faces},
+          {"removed_components", report.removed_components},
+          {"removed_component_faces", report.removed_component_faces},
+          {"vertices", report.vertices}, {"faces", report.faces},
+          {"covered_share", report.covered_share},
+          {"reconstruct_seconds", report.reconstruct_seconds}, {"seconds", report.seconds},
+          {"path", report.path}};
 }
 
 }  // namespace sdmvs

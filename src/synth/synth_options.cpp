@@ -27,7 +27,7 @@ void SynthOptions::Check() const {
     throw Error("invalid synth option scene = '" + scene +
                 "': allowed values are textured, textureless");
   }
-  RequireRange("num_views", num_views, 2, 99, "view names have two digits");
+  RequireRange("num_views", num_views, 2, 999, "view names have at most three digits");
   RequireRange("width", width, 8, 8192);
   RequireRange("height", height, 8, 8192);
   if (!std::isfinite(focal) || focal < 0) {

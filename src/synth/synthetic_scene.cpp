@@ -20,7 +20,9 @@ SynthScene RenderSyntheticScene(const SynthOptions& options) {
   for (size_t i = 0; i < cameras.size(); ++i) {
     SynthView view = synth::RenderView(geometry, cameras[i], options.supersample);
     char name[32];
-    std::snprintf(name, sizeof(name), "view_%02d.png", static_cast<int>(i));
+    // Two digits up to 100 views, three beyond: names sort in view order either way.
+    std::snprintf(name, sizeof(name), "view_%0*d.png", cameras.size() > 100 ? 3 : 2,
+                  static_cast<int>(i));
     view.name = name;
     View model_view;
     model_view.name = view.name;

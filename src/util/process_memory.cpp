@@ -1,5 +1,8 @@
 #include "sdmvs/util/process_memory.h"
 
+#include "sdmvs/util/byte_size.h"
+
+#include <cstdlib>
 #include <fstream>
 #include <string>
 
@@ -24,6 +27,23 @@ bool ResetPeakResidentBytes() {
   clear << "5";
   clear.flush();
   return static_cast<bool>(clear);
+}
+
+uint64_t AvailableHostBytes() {
+  if (const char* pretend = std::getenv("SDMVS_DEBUG_HOST_MEMORY")) {
+    return ParseByteSize(pretend, "SDMVS_DEBUG_HOST_MEMORY");
+  }
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  while (meminfo >> key) {
+    if (key == "MemAvailable:") {
+      uint64_t kib = 0;
+      meminfo >> kib;
+      return kib * 1024;
+    }
+    meminfo.ignore(1 << 20, '\n');
+  }
+  return 0;
 }
 
 }  // namespace sdmvs

@@ -12,6 +12,10 @@
 #include <functional>
 #include <opencv2/imgcodecs.hpp>
 
+#include <chrono>
+#include <opencv2/imgproc.hpp>
+#include <thread>
+
 #include "child_process.h"
 #include "sdmvs/io/colmap_model.h"
 #include "sdmvs/synth/synthetic_scene.h"
@@ -327,14 +331,14 @@ TEST_F(ErrorCatalogue, UnwritableOutputFolder) {
   // A regular file where a folder should be: fails for root as well.
   test::WriteFileText(dir_ + "/a_file", "x");
   ExpectCliError(dir_, Args({"run", ws, "--output_path", "a_file/out", "--quiet"}),
-                 {{"cannot write to output folder 'a_file/out/stereo'"}}, "a_file_is_no_folder");
+                 {{"cannot write to output folder 'a_file/out': Not a directory"}}, "a_file_is_no_folder");
   ExpectCliError(dir_, {"fuse", ws, "--output_path", "a_file/out", "--quiet"},
                  {{"a_file/out"}}, "a_file_is_no_folder");
   if (::geteuid() != 0) {
     fs::create_directories(dir_ + "/readonly");
     fs::permissions(dir_ + "/readonly", fs::perms::owner_read | fs::perms::owner_exec);
     ExpectCliError(dir_, Args({"run", ws, "--output_path", "readonly", "--quiet"}),
-                   {{"cannot write to output folder 'readonly/stereo'", "Permission denied"}}, "readonly");
+                   {{"cannot write to output folder 'readonly'", "Permission denied"}}, "readonly");
     fs::permissions(dir_ + "/readonly", fs::perms::owner_all);
   }
 }
@@ -433,6 +437,215 @@ TEST_F(ErrorCatalogue, DeviceProblems) {
   ExpectCliError(dir_, Args({"depth", ws, "--max_device_memory", "lots"}),
                  {{"--max_device_memory 'lots': expected a byte count"}, 2}, "out");
   ExpectCliError(dir_, Args({"depth", ws, "--views", "5:9"}), {{"--views 5:9", "has 3 views"}, 2}, "out");
+}
+
+// ---- inputs at the edges: each gives a result or a one-line error ---------------------------
+
+// The synthetic scene's model, edited by `edit`, written back as text.
+void EditModel(const std::string& ws, const std::function<void(Model*)>& edit) {
+  Model model = ReadColmapModel(ws + "/sparse", ws + "/images");
+  edit(&model);
+  fs::remove_all(ws + "/sparse");
+  WriteColmapModelText(model, ws + "/sparse");
+}
+
+// `sdmvs run` with the fast schedule into `out`: exit 0, a cloud, and no partial file.
+void ExpectRunResult(const std::string& dir, const std::string& ws, const std::string& out,
+                     const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> argv = {test::BinaryPath("sdmvs"), "run", ws, "--output_path", out, "--quiet"};
+  argv.insert(argv.end(), kFast.begin(), kFast.end());
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  test::ChildOptions options;
+  options.cwd = dir;
+  const test::ChildResult r = test::RunChild(argv, options, out + ".log");
+  EXPECT_EQ(r.signal, 0) << r.err;
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_TRUE(fs::exists(out + "/fused.ply")) << r.out << r.err;
+  EXPECT_TRUE(fs::exists(out + "/sdmvs-report.json")) << r.out << r.err;
+  for (const std::string& problem : test::IncompleteFiles(out)) ADD_FAILURE() << problem;
+}
+
+TEST_F(ErrorCatalogue, OneViewWorkspace) {
+  subcommand_ = "fuse";
+  const std::string ws = MakeColmap(dir_, "one_view", false);
+  EditModel(ws, [](Model* model) {
+    model->views.resize(1);
+    for (SparsePoint& p : model->points) p.views = {0};
+  });
+  ExpectRunError(ws, {{"workspace '" + ws + "' has 1 view; multi-view stereo needs at least 2"}});
+}
+
+// A view that observes no sparse point takes its depth range from the points that project into
+// its image; with no point in front of any view there is nothing to take it from.
+TEST_F(ErrorCatalogue, ViewsWithoutSparsePoints) {
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
+  const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
+  EditModel(ws, [](Model* model) {
+    for (SparsePoint& p : model->points) p.views.erase(std::remove(p.views.begin(), p.views.end(), 1), p.views.end());
+  });
+  ExpectRunResult(dir_, ws, dir_ + "/out_some");
+  EXPECT_TRUE(IsValidDenseMap(dir_ + "/out_some/stereo/depth_maps/view_01.png.photometric.bin"));
+  EditModel(ws, [](Model* model) { model->points.clear(); });
+  ExpectCliError(dir_, Args({"run", ws, "--output_path", "out_none", "--quiet"}),
+                 {{"view 'view_00.png'", "has no sparse point in front of it", "--depth_min"}}, "out_none");
+}
+
+TEST_F(ErrorCatalogue, OnePixelImage) {
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
+  const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
+  ASSERT_TRUE(cv::imwrite(ws + "/images/view_01.png", cv::Mat(1, 1, CV_8UC3, cv::Scalar(90, 90, 90))));
+  EditModel(ws, [](Model* model) { model->views[1].camera = model->views[1].camera.Resized(1, 1); });
+  ExpectRunResult(dir_, ws, dir_ + "/out");
+}
+
+TEST_F(ErrorCatalogue, ImagesOfDifferentSizes) {
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
+  const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 4, 64, 48);
+  cv::Mat image = cv::imread(ws + "/images/view_02.png");
+  cv::resize(image, image, cv::Size(40, 30), 0, 0, cv::INTER_AREA);
+  ASSERT_TRUE(cv::imwrite(ws + "/images/view_02.png", image));
+  EditModel(ws, [](Model* model) { model->views[2].camera = model->views[2].camera.Resized(40, 30); });
+  ExpectRunResult(dir_, ws, dir_ + "/out");
+  ExpectRunResult(dir_, ws, dir_ + "/out_sdmvs", {"--method", "sdmvs"});
+  EXPECT_TRUE(IsValidDenseMap(dir_ + "/out/stereo/depth_maps/view_02.png.photometric.bin", 40, 30, 1));
+}
+
+TEST_F(ErrorCatalogue, TwoHundredSmallViews) {
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
+  SynthOptions synth;
+  synth.num_views = 200;
+  synth.width = 64;
+  synth.height = 48;
+  synth.view_spacing = 0.6;  // 120 degrees of arc
+  synth.supersample = 1;
+  synth.gt_surface_points = 100;
+  synth.num_sparse_points = 600;
+  const std::string ws = dir_ + "/views200";
+  WriteSyntheticScene(RenderSyntheticScene(synth), ws);
+  ExpectRunResult(dir_, ws, dir_ + "/out", {"--max_src_images", "4"});
+  EXPECT_TRUE(IsValidDenseMap(dir_ + "/out/stereo/depth_maps/view_199.png.photometric.bin", 64, 48, 1));
+}
+
+// 12000 x 9000 images with the default limits on a host that pretends to have 8 GiB: the run
+// must stop before any work and name the --max_image_size that fits (a run that started would
+// be killed by the out-of-memory killer hours later).
+TEST_F(ErrorCatalogue, HugeImagesWithTheDefaultMemoryLimit) {
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
+  const std::string ws = MakeColmap(dir_, "huge", false);
+  const cv::Mat huge(9000, 12000, CV_8UC3, cv::Scalar(30, 60, 90));
+  EditModel(ws, [&](Model* model) {
+    for (View& v : model->views) {
+      v.camera = v.camera.Resized(12000, 9000);
+      ASSERT_TRUE(cv::imwrite(ws + "/images/" + v.name, huge));
+    }
+  });
+  test::ChildOptions small_host;
+  small_host.env["SDMVS_DEBUG_HOST_MEMORY"] = "8G";
+  // The host check, or on a device with less memory than 8 GiB the device check before it:
+  // either names the --max_image_size that fits.
+  for (const char* sub : {"run", "depth"}) {
+    ExpectCliError(dir_, {sub, ws, "--output_path", "out", "--quiet"},
+                   {{" needs ", " memory", "lower --max_image_size (", " fits"}}, "out", small_host);
+  }
+}
+
+TEST_F(ErrorCatalogue, BadFocalLengthsInMvsnetAndMiddleburyInputs) {
+  subcommand_ = "fuse";
+  for (const char* focal : {"nan", "0"}) {
+    const std::string ws = MakeMvsnet(dir_, "3\n0\n1 1 10\n1\n1 0 10\n2\n1 0 10\n");
+    Edit(ws + "/cams/00000001_cam.txt", "intrinsic\n40 0 20", std::string("intrinsic\n") + focal + " 0 20");
+    ExpectRunError(ws, {{"cams/00000001_cam.txt", "focal length fx = " + std::string(focal), "finite and positive"}});
+
+    const std::string mb = dir_ + "/middlebury";
+    fs::remove_all(mb);
+    fs::create_directories(mb);
+    std::string par = "3\n";
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_TRUE(cv::imwrite(mb + "/v" + std::to_string(i) + ".png", cv::Mat(30, 40, CV_8UC3, cv::Scalar(9, 9, 9))));
+      par += "v" + std::to_string(i) + ".png " + (i == 1 ? std::string(focal) : "40") +
+             " 0 20 0 40 15 0 0 1 1 0 0 0 1 0 0 0 1 " + std::to_string(-0.3 * i) + " 0 0\n";
+    }
+    test::WriteFileText(mb + "/scene_par.txt", par);
+    ExpectRunError(mb, {{"scene_par.txt line 3 (v1.png)", "focal length fx = " + std::string(focal)}},
+                   {"--depth_min", "1", "--depth_max", "10"});
+  }
+}
+
+// A workspace on a read-only file system (a read-only bind mount in a mount namespace of its
+// own): the outputs cannot go into it, and the message says to give --output_path; with one,
+// the run works.
+TEST_F(ErrorCatalogue, WorkspaceOnAReadOnlyFileSystem) {
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
+  const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
+  // unshare -m needs root; -r maps this user to root in a user namespace of its own.
+  const std::string unshare = ::geteuid() == 0 ? "unshare -m" : "unshare -rm";
+  std::string probe;
+  if (test::RunCommand(unshare + " sh -c 'mount --bind \"" + ws + "\" \"" + ws +
+                           "\" && mount -o remount,bind,ro \"" + ws + "\" \"" + ws + "\"'",
+                       &probe) != 0) {
+    GTEST_SKIP() << "this kernel gives no mount namespace to make a read-only file system: " << probe;
+  }
+  const auto read_only = [&](const std::string& args) {
+    return std::vector<std::string>{
+        "/bin/sh", "-c",
+        unshare + " sh -c 'mount --bind \"" + ws + "\" \"" + ws + "\" && mount -o remount,bind,ro \"" +
+            ws + "\" \"" + ws + "\" && exec \"" + test::BinaryPath("sdmvs") + "\" run \"" + ws +
+            "\" --quiet --PatchMatch.num_iterations 1 --PatchMatch.num_geom_passes 0 " + args + "'"};
+  };
+  ++g_bad_inputs;
+  test::ChildOptions options;
+  options.cwd = dir_;
+  test::ChildResult r = test::RunChild(read_only(""), options, dir_ + "/readonly");
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_EQ(r.err, "error: cannot write to output folder '" + ws +
+                       "': Read-only file system; the outputs go into the workspace unless "
+                       "--output_path names a writable folder\n");
+  EXPECT_FALSE(fs::exists(ws + "/stereo"));
+  r = test::RunChild(read_only("--output_path \"" + dir_ + "/out\""), options, dir_ + "/readonly_out");
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_TRUE(fs::exists(dir_ + "/out/fused.ply")) << r.out << r.err;
+}
+
+// ---- the output folder's lock ------------------------------------------------------------------
+
+// A second run into a folder that a live run holds stops with the holder's pid; after the
+// holder is killed with SIGKILL, the next run takes its lock over.
+TEST_F(ErrorCatalogue, SecondRunIntoALockedFolder) {
+  SDMVS_SKIP_IF_MISSING(test::TestDevices().empty(), "no OpenCL device");
+  const std::string ws = test::WriteTinySyntheticScene(dir_, "synth", 3, 64, 48);
+  test::ChildOptions options;
+  options.cwd = dir_;
+  // The scalar reference device takes seconds per view pass: long enough to be caught holding.
+  const test::Child holder = test::StartChild(
+      Args({test::BinaryPath("sdmvs"), "depth", ws, "--output_path", "out", "--quiet", "--device", "reference"}),
+      options, dir_ + "/holder");
+  const std::string lock = dir_ + "/out/.sdmvs.lock";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  int status = 0;
+  while (test::ReadFileText(lock).find("started") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline && test::ChildRunning(holder, &status)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_NE(test::ReadFileText(lock).find("pid " + std::to_string(holder.pid)), std::string::npos)
+      << test::ReadFileText(holder.err_path);
+  for (const bool fuse : {false, true}) {
+    // The holder's files being written are temporary ones: not this run's to judge.
+    const std::vector<std::string> args = {fuse ? "fuse" : "run", ws, "--output_path", "out", "--quiet"};
+    ExpectCliError(dir_, fuse ? args : Args(args),
+                   {{"output folder 'out' is in use by sdmvs depth (pid " + std::to_string(holder.pid),
+                     "--output_path"}, 1, false, ".tmp."},
+                   "out");
+  }
+  ::kill(holder.pid, SIGKILL);
+  const test::ChildResult killed = test::WaitChild(holder);
+  EXPECT_EQ(killed.signal, SIGKILL);
+  std::vector<std::string> argv = Args({test::BinaryPath("sdmvs"), "depth", ws, "--output_path", "out"});
+  const test::ChildResult next = test::RunChild(argv, options, dir_ + "/next");
+  EXPECT_EQ(next.exit_code, 0) << next.err;
+  EXPECT_NE(next.out.find("lock: took over the lock left by sdmvs depth (pid " + std::to_string(holder.pid)),
+            std::string::npos)
+      << next.out;
+  EXPECT_FALSE(fs::exists(lock)) << "released at the end";
 }
 
 }  // namespace

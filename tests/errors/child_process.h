@@ -23,6 +23,7 @@
 #include "sdmvs/core/error.h"
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/io/ply.h"
+#include "sdmvs/util/digest.h"
 #include "test_support.h"
 
 namespace sdmvs::test {
@@ -142,6 +143,8 @@ inline std::string IncompleteFileProblem(const std::filesystem::path& path, int 
   std::error_code ec;
   const std::string name = path.filename().string();
   if (name.find(".tmp.") != std::string::npos) return "temporary file left: " + path.string();
+  // The lock of a live run is no output (and is empty for a moment while its holder writes it).
+  if (name.rfind(".sdmvs.lock", 0) == 0) return "";
   const uint64_t size = fs::file_size(path, ec);
   if (ec) return "";  // gone meanwhile (renamed over or removed): nothing visible to judge
   if (size == 0) return "zero-length file: " + path.string();
@@ -159,6 +162,9 @@ inline std::string IncompleteFileProblem(const std::filesystem::path& path, int 
       ReadPlyVisibility(path.string());
     } else if (ext == ".png") {
       if (cv::imread(path.string(), cv::IMREAD_UNCHANGED).empty()) return "unreadable PNG: " + path.string();
+    } else if (ext == ".digest") {
+      DigestRecord record;
+      if (!DigestRecord::Parse(ReadFileText(path.string()), &record)) return "damaged digest record: " + path.string();
     } else if (ext == ".json") {
       const nlohmann::json parsed = nlohmann::json::parse(ReadFileText(path.string()));
       (void)parsed;

@@ -1,13 +1,17 @@
 // Written meshes read back by readers we did not write: CGAL's own PLY and OFF readers
-// (CGAL::IO::read_polygon_mesh into a Surface_mesh) and, for OBJ, a plain parse here.
+// (CGAL::IO::read_polygon_mesh into a Surface_mesh) and, for OBJ, a plain parse here; the
+// per-vertex normals and colours of PLY through the project's cloud reader (the properties
+// MeshLab, CloudCompare and Open3D look for: nx ny nz, red green blue).
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/boost/graph/IO/polygon_mesh_io.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
+#include "sdmvs/geometry/mesh_steps.h"
 #include "sdmvs/geometry/surface.h"
 #include "sphere_samples.h"
 #include "test_support.h"
@@ -18,11 +22,19 @@ namespace {
 using Point = CGAL::Simple_cartesian<double>::Point_3;
 using SurfaceMesh = CGAL::Surface_mesh<Point>;
 
+// A sphere mesh with normals and colours (a colour gradient along x).
 Mesh PoissonSphere() {
   PointCloud cloud;
   cloud.points = test::SampleSphere(4000, Eigen::Vector3f(1, 2, 3), 0.5f, 31, &cloud.normals);
+  for (const Eigen::Vector3f& p : cloud.points) {
+    const uint8_t red = static_cast<uint8_t>(std::lround(255 * (p.x() - 0.5f)));
+    cloud.colors.push_back({red, 40, static_cast<uint8_t>(255 - red)});
+  }
   MeshOptions options;
-  return ReconstructSurface(cloud, options, AverageSpacing(cloud.points, options.spacing_neighbors));
+  Mesh mesh = ReconstructSurface(cloud, options, AverageSpacing(cloud.points, options.spacing_neighbors));
+  ComputeVertexNormals(&mesh);
+  TransferVertexColors(&mesh, cloud);
+  return mesh;
 }
 
 // CGAL's reader may renumber vertices; compare as multisets of corner coordinates per face.
@@ -91,31 +103,66 @@ TEST_F(MeshReadback, PlyHeaderDeclaresUcharIntFaces) {
   EXPECT_NE(header.find("property list uchar int vertex_indices"), std::string::npos);
 }
 
+TEST_F(MeshReadback, PlyVertexNormalsAndColoursReadBack) {
+  const std::string path = test::TempDir() + "/sphere.ply";
+  WriteMesh(path, *mesh_);
+  const PointCloud read = ReadPly(path);  // the vertex element, faces ignored
+  ASSERT_EQ(read.points.size(), mesh_->vertices.size());
+  ASSERT_EQ(read.normals.size(), mesh_->vertices.size()) << "no nx ny nz";
+  ASSERT_EQ(read.colors.size(), mesh_->vertices.size()) << "no red green blue";
+  EXPECT_EQ(read.points, mesh_->vertices);
+  EXPECT_EQ(read.normals, mesh_->normals);
+  EXPECT_EQ(read.colors, mesh_->colors);
+  // The normals are the outward unit normals of the sphere; the colours follow the gradient.
+  for (size_t v = 0; v < read.points.size(); ++v) {
+    const Eigen::Vector3f radial = (read.points[v] - Eigen::Vector3f(1, 2, 3)).normalized();
+    EXPECT_GT(read.normals[v].dot(radial), 0.8f) << v;
+    EXPECT_NEAR(read.colors[v][0], 255 * (read.points[v].x() - 0.5f), 16.0f) << v;
+  }
+}
+
 TEST_F(MeshReadback, ObjParsedByHand) {
   const std::string path = test::TempDir() + "/sphere.obj";
   WriteMesh(path, *mesh_);
   std::ifstream in(path);
   std::string line;
   Mesh parsed;
+  std::vector<Eigen::Vector3f> colors;
   while (std::getline(in, line)) {
     std::istringstream s(line);
     std::string tag;
     s >> tag;
     if (tag == "v") {
-      Eigen::Vector3f v;
-      s >> v.x() >> v.y() >> v.z();
+      Eigen::Vector3f v, c;
+      s >> v.x() >> v.y() >> v.z() >> c.x() >> c.y() >> c.z();
       parsed.vertices.push_back(v);
+      colors.push_back(c);
+    } else if (tag == "vn") {
+      Eigen::Vector3f n;
+      s >> n.x() >> n.y() >> n.z();
+      parsed.normals.push_back(n);
     } else if (tag == "f") {
+      // "a//a b//b c//c": position and normal index per corner.
       std::array<uint32_t, 3> f{};
-      s >> f[0] >> f[1] >> f[2];
-      for (auto& i : f) i -= 1;  // OBJ counts from 1
+      for (uint32_t& i : f) {
+        std::string corner;
+        s >> corner;
+        const size_t slashes = corner.find("//");
+        ASSERT_NE(slashes, std::string::npos) << line;
+        ASSERT_EQ(corner.substr(0, slashes), corner.substr(slashes + 2)) << line;
+        i = static_cast<uint32_t>(std::stoul(corner.substr(0, slashes))) - 1;  // OBJ counts from 1
+      }
       parsed.faces.push_back(f);
     }
   }
   ASSERT_EQ(parsed.vertices.size(), mesh_->vertices.size());
   ASSERT_EQ(parsed.faces.size(), mesh_->faces.size());
   EXPECT_EQ(parsed.vertices, mesh_->vertices) << "%.9g must round-trip floats exactly";
+  EXPECT_EQ(parsed.normals, mesh_->normals);
   EXPECT_EQ(parsed.faces, mesh_->faces);
+  for (size_t v = 0; v < colors.size(); ++v) {
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(colors[v][k] * 255.0f, mesh_->colors[v][k], 0.01f) << v;
+  }
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sdmvs/io/ply.h"
+#include "sdmvs/util/digest.h"
 
 namespace sdmvs {
 
@@ -68,6 +69,7 @@ struct CleanupReport {
   size_t points_in = 0;
   size_t points_out = 0;
   double seconds = 0;
+  std::string digest;     // of the output's digest record
 
   void Print() const;   // one line per step, to stdout
 };
@@ -77,8 +79,12 @@ struct CleanupReport {
 PointCloud CleanPointCloud(const PointCloud& cloud, const CleanupOptions& options,
                            CleanupReport* report);
 
-// Reads input_ply, cleans it, writes output_ply (atomic, with .vis when the input had one),
-// prints the report and returns it.
+// The digest record of a cleaned cloud (sdmvs/util/digest.h): the cleanup options and the
+// input's digest (its own record's, else its bytes').
+DigestRecord CleanupRecord(const std::string& input_ply, const CleanupOptions& options);
+
+// Reads input_ply, cleans it, writes output_ply (atomic, with .vis when the input had one) and
+// then its digest record (CleanupRecord), prints the report and returns it.
 CleanupReport RunCleanup(const std::string& input_ply, const std::string& output_ply,
                          const CleanupOptions& options);
 

@@ -10,6 +10,7 @@
 
 #include "sdmvs/geometry/mesh.h"
 #include "sdmvs/io/ply.h"
+#include "sdmvs/util/digest.h"
 
 namespace sdmvs {
 
@@ -21,11 +22,23 @@ struct MeshOptions {
                                     // its spacing_neighbors neighbours (so sparse regions of a
                                     // fused cloud keep their faces); 0 = keep all faces
   int spacing_neighbors = 6;        // k of the average-spacing estimate
+  int max_points = 100000;          // the cloud is thinned to about this many points (the mean
+                                    // of each occupied voxel of a grid sized to fit) before
+                                    // meshing, which bounds the time and memory of every
+                                    // method; 0 = mesh every point
+  double min_component = 0.002;     // share of the meshed points: a connected piece of the
+                                    // trimmed mesh nearest to fewer of them goes (a blob
+                                    // supported by a few stray points); 0 = keep every piece
   // --- poisson (CGAL::poisson_surface_reconstruction_delaunay); needs oriented normals ---
   double poisson_angle = 20;        // degrees, minimum triangle angle of the surface mesher
   double poisson_radius = 3;        // multiples of the average spacing, maximum triangle size
                                     // (CGAL's example uses 30: far coarser than the cloud)
   double poisson_distance = 0.375;  // multiples of the average spacing, surface approximation
+  double poisson_growth = 1.0;      // away from the cloud, triangles may grow to this times
+                                    // their distance from the nearest point (the implicit
+                                    // surface closes far from the points, and trimming removes
+                                    // that part: meshing it coarsely bounds time and memory);
+                                    // 0 = the same size bounds everywhere
   // --- scale_space (CGAL::Scale_space_surface_reconstruction_3, alpha-shape mesher) ---
   int scale_iterations = 4;         // smoothing passes (scale increases)
   int scale_neighbors = 12;         // mean neighbours of the weighted-PCA smoother
@@ -48,9 +61,12 @@ void VisitMeshOptions(Options& o, Visitor&& visit) {
   visit("method", o.method, "poisson | scale_space | advancing_front");
   visit("trim_distance", o.trim_distance, "multiples of the average spacing: faces farther from the cloud go; 0 = keep all");
   visit("spacing_neighbors", o.spacing_neighbors, "k of the average-spacing estimate");
+  visit("max_points", o.max_points, "the cloud is thinned to about this many points (voxel means) before meshing; 0 = all");
+  visit("min_component", o.min_component, "share of the meshed points: mesh pieces nearest to fewer go; 0 = keep all");
   visit("poisson_angle", o.poisson_angle, "degrees, minimum triangle angle (<= 30)");
   visit("poisson_radius", o.poisson_radius, "multiples of the average spacing, maximum triangle size");
   visit("poisson_distance", o.poisson_distance, "multiples of the average spacing, surface approximation error");
+  visit("poisson_growth", o.poisson_growth, "away from the cloud triangles may grow to this times their distance from it (0..2); 0 = uniform");
   visit("scale_iterations", o.scale_iterations, "scale-space smoothing passes");
   visit("scale_neighbors", o.scale_neighbors, "scale-space smoother: mean neighbours");
   visit("scale_samples", o.scale_samples, "scale-space smoother: samples of the radius estimate");
@@ -63,14 +79,26 @@ void VisitMeshOptions(Options& o, Visitor&& visit) {
 struct MeshReport {
   std::string method;
   size_t input_points = 0;
-  double average_spacing = 0;       // scene units
+  size_t unusable_points = 0;       // dropped: a non-finite coordinate, or (poisson) no normal
+  size_t duplicate_points = 0;      // merged into another point at the same position
+  size_t isolated_points = 0;       // left out: no neighbour within 10 spacings
+  size_t meshed_points = 0;         // after thinning to max_points and leaving those out
+  double voxel = 0;                 // scene units, the thinning grid's cell (0 = not thinned)
+  double spacing = 0;               // scene units: over the meshed points, the median of each
+                                    // one's mean distance to its spacing_neighbors nearest (a
+                                    // mean would let a few stray points coarsen the mesh)
   size_t faces_before_trim = 0;
+  size_t trimmed_faces = 0;         // far from the points
+  size_t removed_components = 0;    // pieces below min_component
+  size_t removed_component_faces = 0;
   size_t vertices = 0;              // after trimming
   size_t faces = 0;                 // after trimming
+  double covered_share = 0;         // share of the meshed points within trim reach of a vertex
   double reconstruct_seconds = 0;
   double trim_seconds = 0;
   double seconds = 0;               // total including reading and writing
   std::string path;
+  std::string digest;               // of the output's digest record (MeshRecord)
 
   void Print() const;
 };
@@ -86,6 +114,9 @@ Mesh ReconstructSurface(const PointCloud& cloud, const MeshOptions& options,
 
 // Mean distance of every point to its k nearest neighbours (itself excluded).
 std::vector<float> LocalSpacing(const std::vector<Eigen::Vector3f>& points, int k);
+
+// The median over the points of LocalSpacing: robust to a few stray points far from the rest.
+double MedianSpacing(const std::vector<Eigen::Vector3f>& points, int k);
 
 // Removes faces with a vertex or the centroid farther than max_distance (scene units) from
 // every point of `points`, then the vertices no face uses. Returns the faces removed.
@@ -104,8 +135,17 @@ Mesh ReadMesh(const std::string& path);
 // True when `path` is an .obj/.off file or a PLY whose header declares faces (> 0).
 bool FileHasFaces(const std::string& path);
 
-// Reads input_ply, reconstructs, trims, writes output_path (format by extension), prints and
-// returns the report.
+// `sdmvs run` meshes a cloud of at least this many points and skips meshing (with a line
+// saying so) below: fewer make no surface worth the name, and a run whose fusion found almost
+// nothing should end with its cloud, not with a mesher's error.
+inline constexpr size_t kMinMeshPoints = 100;
+
+// The digest record of a mesh (sdmvs/util/digest.h): the mesh options and the input's digest
+// (its own record's, else its bytes').
+DigestRecord MeshRecord(const std::string& input_ply, const MeshOptions& options);
+
+// Reads input_ply, reconstructs, trims, writes output_path (format by extension) and then its
+// digest record (MeshRecord), prints and returns the report.
 MeshReport RunMeshing(const std::string& input_ply, const std::string& output_path,
                       const MeshOptions& options);
 

@@ -76,11 +76,22 @@ struct Workspace {
   int roi_points = 0;             // sparse points the "sparse" box came from
   Eigen::Vector3d roi_min = Eigen::Vector3d::Zero(), roi_max = Eigen::Vector3d::Zero();
   std::string support_plane = "auto";  // WorkspaceOptions::support_plane
+  // FileBytesDigest (sdmvs/util/digest.h) of each view's image file, same order as
+  // model.views: the digest records of the depth maps and the fused cloud name their images
+  // by content, so a replaced image is noticed wherever its file lives.
+  std::vector<std::string> image_digests;
 
   std::string DepthMapPath(int view, const std::string& kind) const;   // kind: photometric|geometric
   std::string NormalMapPath(int view, const std::string& kind) const;
   std::string CostMapPath(int view, const std::string& kind) const;
   std::string FusedPath() const;  // <output_root>/fused.ply
+  // <output_root>/stereo/intermediate/<name>.<kind>: its digest record ("<...>.digest") is
+  // the record of the depth pass that wrote the view's maps of `kind` (photometric or
+  // geometric).
+  std::string MapsRecordName(int view, const std::string& kind) const;
+  // One view as digest records name it: image name and digest, working camera, pose, depth
+  // range and source names.
+  std::string DescribeViewForDigest(int view) const;
 };
 
 // Parses "xmin,ymin,zmin,xmax,ymax,zmax"; throws Error naming --bbox.

@@ -13,4 +13,9 @@ uint64_t PeakResidentBytes();
 // refuses: the peak then stays cumulative.
 bool ResetPeakResidentBytes();
 
+// Host memory a run may count on: MemAvailable of /proc/meminfo (free memory plus what the
+// kernel can reclaim), or $SDMVS_DEBUG_HOST_MEMORY (a byte count such as "8G": tests pretend a
+// machine of that size). 0 when neither says.
+uint64_t AvailableHostBytes();
+
 }  // namespace sdmvs

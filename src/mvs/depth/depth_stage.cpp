@@ -28,12 +28,14 @@
 #include "sdmvs/dist/cluster.h"
 #include "sdmvs/io/dense_map_io.h"
 #include "mvs/depth/pass_inputs.h"
+#include "mvs/depth/pass_records.h"
 #include "mvs/reference/patch_match_reference.h"
 #include "sdmvs/mvs/depth/patch_match.h"
 #include "sdmvs/mvs/prior/planar_prior.h"
 #include "sdmvs/mvs/depth/source_agreement.h"
 #include "sdmvs/util/atomic_file.h"
 #include "sdmvs/util/byte_size.h"
+#include "sdmvs/util/process_memory.h"
 #include "sdmvs/util/progress.h"
 
 namespace fs = std::filesystem;
@@ -122,21 +124,44 @@ bool UserMapsValid(const Workspace& ws, int view, const std::string& kind, const
          IsValidDenseMap(ws.CostMapPath(view, kind), c.width, c.height, 1);
 }
 
-// A pass is done when its intermediate file (written last) and the maps it makes exist, are
-// complete and have the pass's size (PassCamera). (The preview is written before the
-// intermediate file too, but a missing preview alone is no reason to recompute a pass.)
-bool PassDone(const Workspace& ws, int view, int pass, const PatchMatchOptions& options) {
+// The user-facing maps pass `pass` writes: photometric (the last photometric pass), geometric
+// (the last pass, when it is geometric).
+std::vector<std::string> WrittenMapKinds(int pass, const PatchMatchOptions& options) {
+  std::vector<std::string> kinds;
+  if (pass == options.NumPhotometricPasses() - 1) kinds.push_back("photometric");
+  if (pass == options.num_geom_passes && options.IsGeometricPass(pass)) kinds.push_back("geometric");
+  return kinds;
+}
+
+// A pass is done when its intermediate file and the maps it makes exist, are complete and have
+// the pass's size (PassCamera), and its digest record (written last) and the records of the
+// user-facing maps it wrote equal what this run would write (`expected`). (The preview is
+// written before the intermediate file too, but a missing preview alone is no reason to
+// recompute a pass.) *why, when not null, says what is missing or differs.
+bool PassDone(const Workspace& ws, int view, int pass, const PatchMatchOptions& options,
+              const DigestRecord& expected, std::string* why = nullptr) {
+  const auto fail = [&](const std::string& reason) {
+    if (why != nullptr) *why = reason;
+    return false;
+  };
   const Camera c = PassCamera(ws, view, pass, options);
-  if (!IsValidDenseMap(IntermediateMapPath(ws, view, pass), c.width, c.height, 5)) return false;
+  if (!IsValidDenseMap(IntermediateMapPath(ws, view, pass), c.width, c.height, 5)) return fail("");
   // The later passes need the prior the photometric pass wrote before its maps.
   const Camera c0 = PassCamera(ws, view, 0, options);
-  if (options.planar_prior && !IsValidDenseMap(PriorMapPath(ws, view), c0.width, c0.height, 4)) return false;
+  if (options.planar_prior && !IsValidDenseMap(PriorMapPath(ws, view), c0.width, c0.height, 4)) return fail("");
   if (pass == options.NumPhotometricPasses() - 1 && !UserMapsValid(ws, view, "photometric", c)) {
-    return false;
+    return fail("");
   }
   const int last_pass = options.num_geom_passes;
   if (pass == last_pass && options.IsGeometricPass(pass) && !UserMapsValid(ws, view, "geometric", c)) {
-    return false;
+    return fail("");
+  }
+  std::string difference;
+  if (!DigestMatches(IntermediateMapPath(ws, view, pass), expected, &difference)) return fail(difference);
+  for (const std::string& kind : WrittenMapKinds(pass, options)) {
+    if (!DigestMatches(ws.MapsRecordName(view, kind), expected, &difference)) {
+      return fail(kind + " maps: " + difference);
+    }
   }
   return true;
 }
@@ -144,11 +169,12 @@ bool PassDone(const Workspace& ws, int view, int pass, const PatchMatchOptions& 
 // The view passes still to do, in the order the stage runs them.
 std::vector<std::pair<int, int>> PendingPasses(const Workspace& ws, int begin, int end,
                                                const PatchMatchOptions& options,
-                                               const DepthStageOptions& stage) {
+                                               const DepthStageOptions& stage,
+                                               const PassRecords& records) {
   std::vector<std::pair<int, int>> pending;
   for (int pass = 0; pass <= options.num_geom_passes; ++pass) {
     for (int view = begin; view < end; ++view) {
-      if (stage.overwrite || !PassDone(ws, view, pass, options)) {
+      if (stage.overwrite || !PassDone(ws, view, pass, options, records.Get(view, pass))) {
         pending.emplace_back(view, pass);
       }
     }
@@ -265,15 +291,22 @@ class ViewPassRunner {
  public:
   ViewPassRunner(const Workspace& ws, const PatchMatchOptions& options,
                  const DepthStageOptions& stage, const std::string& device_spec,
-                 const DeviceInfo& device)
+                 const DeviceInfo& device, const PassRecords& records)
       : ws_(ws), options_(options), stage_(stage), use_reference_(IsReferenceDevice(device_spec)),
-        device_(device), inputs_(ws, options, stage.segmentation) {}
+        device_(device), records_(records), inputs_(ws, options, stage.segmentation) {}
 
   // A new pass: the previous pass's maps are read afresh (they were all written by now).
   void StartPass(int pass) { inputs_.StartPass(pass); }
 
   ViewPassResult Run(int view, int pass) {
     const int last_pass = options_.num_geom_passes;
+    if (pass > 0) CheckPreviousPass(view, pass - 1);
+    // The records go first and come back last: a pass interrupted in between has none, so it
+    // is never taken for done beside maps of another run.
+    const std::string commit = IntermediateMapPath(ws_, view, pass);
+    const std::vector<std::string> kinds = WrittenMapKinds(pass, options_);
+    RemoveDigestRecord(commit);
+    for (const std::string& kind : kinds) RemoveDigestRecord(ws_.MapsRecordName(view, kind));
     // Created on first use: a fully resumed run (or an idle rank) needs no device.
     if (use_reference_ && !reference_) {
       reference_ = std::make_unique<reference::PatchMatchReference>(options_);
@@ -327,7 +360,10 @@ class ViewPassRunner {
                           options_.rescue_min_agreeing);
       }
     }
-    WriteDenseMap(IntermediateMapPath(ws_, view, pass), PackPassMaps(out));  // the commit record
+    WriteDenseMap(commit, PackPassMaps(out));
+    const DigestRecord& record = records_.Get(view, pass);
+    for (const std::string& kind : kinds) WriteDigestRecord(ws_.MapsRecordName(view, kind), record);
+    WriteDigestRecord(commit, record);  // the commit record
 
     ViewPassResult result;
     result.view = view;
@@ -346,8 +382,26 @@ class ViewPassRunner {
   const Workspace& ws_;
   const PatchMatchOptions& options_;
   const DepthStageOptions& stage_;
+  // With --views, the previous pass of a source may come from another shard: it must be the
+  // pass this run would have computed, else this pass would mix two runs' maps.
+  void CheckPreviousPass(int view, int pass) const {
+    std::vector<int> inputs = {view};
+    inputs.insert(inputs.end(), ws_.problems[view].srcs.begin(), ws_.problems[view].srcs.end());
+    for (int v : inputs) {
+      const std::string path = IntermediateMapPath(ws_, v, pass);
+      std::string why;
+      if (std::filesystem::exists(path) && !DigestMatches(path, records_.Get(v, pass), &why)) {
+        throw Error("view '" + ws_.model.views[v].name + "': its pass-" + std::to_string(pass) +
+                    " maps (" + path + ") come from other inputs or options (" + why +
+                    "); when sharding with --views, every shard must finish the earlier pass "
+                    "with the same options first (or rerun it with --overwrite)");
+      }
+    }
+  }
+
   const bool use_reference_;
   DeviceInfo device_;
+  const PassRecords& records_;
   PassInputs inputs_;
   std::unique_ptr<PatchMatch> patch_match_;
   std::unique_ptr<reference::PatchMatchReference> reference_;
@@ -424,12 +478,13 @@ std::string DepthStageMemory::Describe() const {
 DepthStageMemory EstimateDepthStageMemory(const Workspace& ws, const PatchMatchOptions& requested,
                                           const DepthStageOptions& stage,
                                           const DeviceMemoryBudget& budget) {
-  const PatchMatchOptions options = ResolvePhotometricScale(ws.model, requested);
+  const PatchMatchOptions options =
+      ResolvePhotometricScale(ws.model, ResolveDeformedOffset(ws, requested, stage.segmentation));
   const int num_views = static_cast<int>(ws.model.views.size());
   const int begin = std::max(0, stage.view_begin);
   const int end = stage.view_end < 0 ? num_views : std::min(stage.view_end, num_views);
   const std::vector<std::pair<int, int>> pending =
-      PendingPasses(ws, begin, end, options, stage);
+      PendingPasses(ws, begin, end, options, stage, PassRecords(ws, options, stage.segmentation));
   DepthStageMemory memory;
   memory.passes = static_cast<int>(pending.size());
   const PassBytes largest = LargestPass(ws, options, pending, 0, 0, budget);
@@ -467,7 +522,8 @@ void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& ws,
                            const PatchMatchOptions& requested, const DepthStageOptions& stage,
                            const DeviceInfo& device) {
   if (memory.passes == 0) return;
-  const PatchMatchOptions options = ResolvePhotometricScale(ws.model, requested);
+  const PatchMatchOptions options =
+      ResolvePhotometricScale(ws.model, ResolveDeformedOffset(ws, requested, stage.segmentation));
   const DeviceMemoryBudget budget = stage.DeviceBudget(device);
   const uint64_t limit = budget.total;
   const uint64_t max_allocation = budget.largest_buffer;
@@ -477,7 +533,7 @@ void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& ws,
   const int begin = std::max(0, stage.view_begin);
   const int end = stage.view_end < 0 ? num_views : std::min(stage.view_end, num_views);
   const std::vector<std::pair<int, int>> pending =
-      PendingPasses(ws, begin, end, options, stage);
+      PendingPasses(ws, begin, end, options, stage, PassRecords(ws, options, stage.segmentation));
   const auto fits = [&](int side_cap, int src_cap) {
     const PassBytes p = LargestPass(ws, options, pending, side_cap, src_cap, budget);
     return p.total <= limit && p.largest <= max_allocation;
@@ -527,6 +583,31 @@ void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& ws,
               source_advice + "), or raise --max_device_memory");
 }
 
+void CheckDepthStageHostMemory(const DepthStageMemory& memory, const Workspace& ws,
+                               const DeviceInfo& device) {
+  if (memory.passes == 0) return;
+  const uint64_t available = AvailableHostBytes();
+  // A CPU device (PoCL, the reference) allocates its buffers in host memory.
+  const bool device_on_host = device.type == "cpu";
+  const uint64_t needed = memory.host_bytes + (device_on_host ? memory.device_bytes : 0);
+  if (available == 0 || needed <= available) return;
+  int longest = 0;
+  for (const View& view : ws.model.views) {
+    longest = std::max({longest, view.camera.width, view.camera.height});
+  }
+  // Both parts grow with the pixel count, so with the square of the image side.
+  const int fits = static_cast<int>(longest * std::sqrt(0.9 * static_cast<double>(available) / needed));
+  std::string parts = FormatBytes(memory.host_bytes) + " for images and maps";
+  if (device_on_host) {
+    parts += ", " + FormatBytes(memory.device_bytes) + " for the buffers of view pass '" + memory.view +
+             "' on " + device.name + ", a CPU device that uses host memory";
+  }
+  throw Error("the depth stage needs " + FormatBytes(needed) + " of host memory (" + parts +
+              ") but " + FormatBytes(available) + " are available; lower --max_image_size (" +
+              (fits >= 16 ? "about " + std::to_string(fits) + " fits" : std::string("to below 16")) +
+              ") or --max_src_images");
+}
+
 DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& options,
                                const DepthStageOptions& stage) {
   const std::unique_ptr<Cluster> single = MakeSingleProcessCluster();
@@ -574,6 +655,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& req
   report.photometric_scale = options.PhotometricScale();
   if (options.cost_patch == "deformed") report.deformed_offset = options.deformed_offset;
   report.ranks = cluster.size();
+  const PassRecords records(ws, options, stage.segmentation);
   std::unique_ptr<ViewPassRunner> runner;
   RunOnEveryRank(cluster, [&] {
     // --device reference runs the scalar C++ twin of the kernels instead of an OpenCL device.
@@ -583,6 +665,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& req
     // Before any work: the memory it needs fits, the output folder takes files, the masks fit.
     report.memory = EstimateDepthStageMemory(ws, options, stage, stage.DeviceBudget(device));
     CheckDepthStageMemory(report.memory, ws, options, stage, device);
+    CheckDepthStageHostMemory(report.memory, ws, device);
     if (report.memory.passes > 0) CheckFolderWritable((fs::path(ws.output_root) / "stereo").string());
     if (options.UsesInstanceMasks()) {
       SegmentationOptions segmentation = stage.segmentation;
@@ -591,7 +674,7 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& req
         for (int view = begin; view < end; ++view) CheckInstanceMask(ws.root, ws.model.views[view], true);
       }
     }
-    runner = std::make_unique<ViewPassRunner>(ws, options, stage, spec, device);
+    runner = std::make_unique<ViewPassRunner>(ws, options, stage, spec, device, records);
   });
   const std::vector<std::string> devices = cluster.Gather(cluster.host() + ": " + report.device);
   if (root) report.rank_devices = devices;
@@ -603,14 +686,28 @@ DepthStageReport RunDepthStage(const Workspace& ws, const PatchMatchOptions& req
     // Rank 0 plans: the view passes whose outputs are all valid are skipped.
     std::vector<ClusterTask> tasks;
     if (root) {
+      std::vector<std::string> stale;  // "<view>: <what differs>" of outputs another run made
       for (int view = begin; view < end; ++view) {
         const std::string label = ws.model.views[view].name + " (" + PassLabel(pass, options) + ")";
-        if (!stage.overwrite && PassDone(ws, view, pass, options)) {
+        std::string why;
+        if (!stage.overwrite && PassDone(ws, view, pass, options, records.Get(view, pass), &why)) {
           report.skipped.push_back({ws.model.views[view].name, pass, 0, 0.0, 0.0});
-          progress.Done(label, 0.0, "skipped: outputs exist");
+          progress.Done(label, 0.0, "skipped: outputs exist and match");
           continue;
         }
+        if (!why.empty() && !stage.overwrite) {
+          stale.push_back(ws.model.views[view].name + ": " + why);
+          report.stale.push_back({ws.model.views[view].name, pass, why});
+        }
         tasks.push_back({view, label});
+      }
+      if (!stale.empty() && !stage.quiet) {
+        std::cout << "resume: " << stale.size() << " view pass" << (stale.size() == 1 ? "" : "es")
+                  << " (" << PassName(pass, options) << ") "
+                  << (stale.size() == 1 ? "was" : "were")
+                  << " made from other inputs or options and will be computed again (" << stale[0]
+                  << (stale.size() > 1 ? ", ..." : "") << ")\n"
+                  << std::flush;
       }
     }
     cluster.RunTasks(

@@ -22,6 +22,9 @@
 #include "sdmvs/dist/cluster.h"
 #include "sdmvs/io/dense_map_io.h"
 #include "sdmvs/util/atomic_file.h"
+#include "sdmvs/util/byte_size.h"
+#include "sdmvs/util/digest.h"
+#include "sdmvs/util/process_memory.h"
 #include "sdmvs/mvs/fusion/fusion_candidates.h"
 
 namespace sdmvs {
@@ -209,27 +212,51 @@ FusionView LoadFusionView(const Workspace& workspace, int index, const FusionOpt
   return view;
 }
 
-// Resume: true (and the point count in *report) when fused.ply and its .vis are there.
-bool FusedCloudExists(const FusionReport& report, size_t* num_points) {
-  if (!std::filesystem::exists(report.path)) return false;
+// The digest of the maps fusion reads for `view`: the record of the depth pass that wrote them,
+// else (maps another tool wrote) their bytes; "none" for a view without maps.
+std::string MapsDigest(const Workspace& workspace, int view, const std::string& kind) {
+  DigestRecord record;
+  if (ReadDigestRecord(workspace.MapsRecordName(view, kind), &record)) return record.Digest();
+  const std::string depth = workspace.DepthMapPath(view, kind);
+  const std::string normal = workspace.NormalMapPath(view, kind);
+  if (!std::filesystem::exists(depth) || !std::filesystem::exists(normal)) return "none";
+  return FileBytesDigest(depth) + " " + FileBytesDigest(normal);
+}
+
+// Resume: true (and the point count in *report) when fused.ply and its .vis are there and its
+// digest record equals `expected`.
+bool FusedCloudExists(const DigestRecord& expected, FusionReport* report) {
+  if (!std::filesystem::exists(report->path)) return false;
+  std::string why;
+  if (!DigestMatches(report->path, expected, &why)) {
+    report->stale = why;
+    std::cout << "fusion: " << report->path << " was made from other inputs or options (" << why
+              << "), fusing again\n";
+    return false;
+  }
   try {
-    *num_points = ReadPly(report.path).points.size();
-    const std::string vis = report.path + ".vis";
-    if (*num_points == 0 ||
-        (std::filesystem::exists(vis) && ReadPlyVisibility(vis).size() == *num_points)) {
-      std::cout << "fusion: " << report.path << " exists, skipped (use --overwrite to redo it)\n";
+    report->num_points = ReadPly(report->path).points.size();
+    const std::string vis = report->path + ".vis";
+    if (report->num_points == 0 ||
+        (std::filesystem::exists(vis) && ReadPlyVisibility(vis).size() == report->num_points)) {
+      std::cout << "fusion: " << report->path
+                << " exists, skipped (its digest record matches this run's inputs and options)\n";
+      report->reused = true;
       return true;
     }
     std::cout << "fusion: " << vis << " is missing or does not match, fusing again\n";
   } catch (const Error& e) {
-    std::cout << "fusion: " << report.path << " is unreadable, fusing again (" << e.what()
+    std::cout << "fusion: " << report->path << " is unreadable, fusing again (" << e.what()
               << ")\n";
   }
   return false;
 }
 
-// fused.ply and fused.ply.vis together; a stale .vis would not match an empty cloud.
-void WriteFusedCloud(const Workspace& workspace, PointCloud* cloud, FusionReport* report) {
+// fused.ply and fused.ply.vis together, then the digest record; a stale .vis would not match an
+// empty cloud, and a stale record would vouch for a half-rewritten cloud.
+void WriteFusedCloud(const Workspace& workspace, const DigestRecord& record, PointCloud* cloud,
+                     FusionReport* report) {
+  RemoveDigestRecord(report->path);
   if (workspace.has_roi) {
     CropToBox(cloud, workspace.roi_min.cast<float>(), workspace.roi_max.cast<float>());
     SupportPlaneOptions support;
@@ -239,7 +266,9 @@ void WriteFusedCloud(const Workspace& workspace, PointCloud* cloud, FusionReport
   }
   WritePlyVisibility(report->path, *cloud);
   if (cloud->points.empty()) std::filesystem::remove(report->path + ".vis");
+  WriteDigestRecord(report->path, record);
   report->num_points = cloud->points.size();
+  report->digest = record.Digest();
 }
 
 void CheckProblems(const Workspace& workspace) {
@@ -283,22 +312,70 @@ class FusionViewCache {
 
 }  // namespace
 
-uint64_t EstimateFusionHostBytes(const Workspace& workspace, const FusionOptions& options) {
-  uint64_t maps = 0, pixels = 0, decode = 0;
+namespace {
+
+// The host bytes fusion needs whatever it finds: every view's depth (1 float), normal (3
+// floats), RGB (3 bytes) and consumed mark (1 byte), and per loader thread one image being
+// decoded (gray float, RGB and OpenCV's float copy).
+uint64_t FusionMapBytes(const Workspace& workspace) {
+  uint64_t maps = 0, decode = 0;
   for (const View& view : workspace.model.views) {
     const uint64_t n = static_cast<uint64_t>(view.camera.width) * view.camera.height;
-    pixels += n;
-    // depth (1 float), normal (3 floats), RGB (3 bytes) and the consumed mark (1 byte).
     maps += n * (4 + 12 + 3 + 1);
-    // A loader thread decodes one image at a time: gray float, RGB and OpenCV's float copy.
     decode = std::max(decode, n * (4 + 3 + 16));
+  }
+  return maps + 4 * decode;
+}
+
+}  // namespace
+
+void CheckFusionHostMemory(const Workspace& workspace) {
+  const uint64_t available = AvailableHostBytes();
+  const uint64_t needed = FusionMapBytes(workspace);
+  if (available == 0 || needed <= available) return;
+  int longest = 0;
+  for (const View& view : workspace.model.views) {
+    longest = std::max({longest, view.camera.width, view.camera.height});
+  }
+  const int fits = static_cast<int>(longest * std::sqrt(0.9 * static_cast<double>(available) / needed));
+  throw Error("fusion needs " + FormatBytes(needed) + " of host memory for the maps and images of " +
+              std::to_string(workspace.model.views.size()) + " views (it holds all of them) but " +
+              FormatBytes(available) + " are available; lower --max_image_size (about " +
+              std::to_string(fits) + " fits)");
+}
+
+uint64_t EstimateFusionHostBytes(const Workspace& workspace, const FusionOptions& options) {
+  uint64_t pixels = 0;
+  for (const View& view : workspace.model.views) {
+    pixels += static_cast<uint64_t>(view.camera.width) * view.camera.height;
   }
   // Each point consumes its reference pixel and >= min_consistent source pixels, so there are
   // at most pixels / (min_consistent + 1) points. Per point: position, normal, colour and the
   // visibility list (vector + heap block) with growth slack 2x, then the PLY and .vis bytes.
   const uint64_t max_points = pixels / (options.min_consistent + 1);
   const uint64_t per_point = 2 * (12 + 12 + 3 + 24) + 32 + 27 + 8 + 4 * (options.min_consistent + 1);
-  return maps + 4 * decode + max_points * per_point;
+  return FusionMapBytes(workspace) + max_points * per_point;
+}
+
+DigestRecord FusionRecord(const Workspace& workspace, const FusionOptions& options) {
+  DigestRecord record = DigestRecord::ForOutput("fused.ply");
+  // max_image_size is informational: the maps carry their own size.
+  record.AddOptions("Fusion", options, [](const auto& o, auto&& visit) { VisitFusionOptions(o, visit); },
+                    {"max_image_size"});
+  std::string roi = "none";
+  if (workspace.has_roi) {
+    roi = workspace.roi_source;
+    for (int k = 0; k < 3; ++k) roi += " " + DigestValue(workspace.roi_min[k]);
+    for (int k = 0; k < 3; ++k) roi += " " + DigestValue(workspace.roi_max[k]);
+  }
+  record.Add("roi", roi);
+  record.Add("support_plane", workspace.support_plane);
+  for (size_t v = 0; v < workspace.model.views.size(); ++v) {
+    const int view = static_cast<int>(v);
+    record.Add("view " + std::to_string(v), workspace.DescribeViewForDigest(view) + " maps " +
+                                                MapsDigest(workspace, view, options.input_type));
+  }
+  return record;
 }
 
 FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options, bool overwrite) {
@@ -306,9 +383,12 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   const auto start = std::chrono::steady_clock::now();
   FusionReport report;
   report.path = workspace.FusedPath();
-  if (!overwrite && FusedCloudExists(report, &report.num_points)) return report;
-
   CheckProblems(workspace);
+  const DigestRecord record = FusionRecord(workspace, options);
+  report.digest = record.Digest();
+  if (!overwrite && FusedCloudExists(record, &report)) return report;
+  CheckFusionHostMemory(workspace);
+
   // Before reading every map: the output folder must take the cloud.
   CheckFolderWritable(workspace.output_root);
   const int num_views = static_cast<int>(workspace.model.views.size());
@@ -345,7 +425,7 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   if (first_error) std::rethrow_exception(first_error);
 
   PointCloud cloud = FuseDepthMaps(views, workspace.problems, options);
-  WriteFusedCloud(workspace, &cloud, &report);
+  WriteFusedCloud(workspace, record, &cloud, &report);
   report.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
@@ -358,9 +438,12 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
   FusionReport report;
   report.path = workspace.FusedPath();
   bool skip = false;
+  DigestRecord record;
   RunOnRoot(cluster, [&] {
-    skip = !overwrite && FusedCloudExists(report, &report.num_points);
     CheckProblems(workspace);
+    record = FusionRecord(workspace, options);
+    report.digest = record.Digest();
+    skip = !overwrite && FusedCloudExists(record, &report);
     if (!skip) CheckFolderWritable(workspace.output_root);
   });
   if (cluster.Broadcast(skip ? "skip" : "") == "skip") return report;
@@ -410,7 +493,7 @@ FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options,
       merger.Add(ReadFusionCandidates(path));
     }
     PointCloud cloud = merger.Take();
-    WriteFusedCloud(workspace, &cloud, &report);
+    WriteFusedCloud(workspace, record, &cloud, &report);
     std::error_code ignored;
     for (int ref = 0; ref < num_views; ++ref) {
       std::filesystem::remove(CandidatesPath(workspace, ref), ignored);

@@ -94,6 +94,14 @@ void CheckDepthStageMemory(const DepthStageMemory& memory, const Workspace& work
                            const PatchMatchOptions& options, const DepthStageOptions& stage,
                            const DeviceInfo& device);
 
+// Throws Error when the depth stage's host memory (memory.host_bytes, plus the largest pass's
+// device buffers on a CPU device, whose buffers are host memory) exceeds AvailableHostBytes
+// (sdmvs/util/process_memory.h): such a run would be killed half way by the kernel's
+// out-of-memory killer. The message names the --max_image_size that fits about. RunDepthStage
+// calls it before any work.
+void CheckDepthStageHostMemory(const DepthStageMemory& memory, const Workspace& workspace,
+                               const DeviceInfo& device);
+
 // The weights one pass of one view ran with (after its M-step when EM is on).
 struct PassWeights {
   std::string view;   // image name
@@ -111,6 +119,14 @@ struct ViewPassRecord {
   double evaluations = 0;  // hypothesis x source cost evaluations that sample (see PatchMatchOutput); 0 when skipped
 };
 
+// A view pass whose outputs existed but whose digest record differs from this run's: it is
+// computed again.
+struct StalePass {
+  std::string view;    // image name
+  int pass = 0;
+  std::string why;     // the first difference, e.g. "PatchMatch.window_radius 5 -> 3"
+};
+
 struct DepthStageReport {
   std::string device;                 // DeviceInfo::Describe() (of this rank)
   int views_computed = 0;
@@ -126,7 +142,8 @@ struct DepthStageReport {
   // The fields below, like the per-view ones above, cover every rank on rank 0 of an MPI job
   // and are empty on the other ranks; "in order" means by pass, then view.
   std::vector<ViewPassRecord> computed;  // in order
-  std::vector<ViewPassRecord> skipped;   // resumed (outputs already valid), in order
+  std::vector<ViewPassRecord> skipped;   // resumed (outputs valid, digest records match), in order
+  std::vector<StalePass> stale;          // outputs found but made from other inputs or options
   int ranks = 1;                         // processes of the job
   std::vector<std::string> rank_devices;  // per rank: "<host>: <device>"
   std::string deformed_offset;  // the deformed cost patch's offset rule used (auto resolved), or ""

@@ -12,6 +12,7 @@
 #include "sdmvs/io/ply.h"
 #include "sdmvs/io/workspace.h"
 #include "sdmvs/mvs/fusion/support_plane.h"
+#include "sdmvs/util/digest.h"
 
 namespace sdmvs {
 
@@ -62,14 +63,29 @@ struct FusionReport {
   SupportPlane support_plane;
   double seconds = 0;
   std::string path;
+  std::string digest;   // of the digest record of fused.ply (FusionRecord)
+  bool reused = false;  // resume: fused.ply existed with this run's record
+  std::string stale;    // resume: what differed from the record of the fused.ply found, or ""
 };
+
+// The digest record of fused.ply (sdmvs/util/digest.h): the fusion options, the region of
+// interest and support-plane mode, and per view its image, camera, sources and the record of
+// the maps fused (or their bytes, for maps another tool wrote).
+DigestRecord FusionRecord(const Workspace& workspace, const FusionOptions& options);
 
 // Host bytes RunFusion needs at most: it holds every view's depth, normal and colour maps and
 // the growing cloud in memory (the cloud bounded by pixels / (min_consistent + 1) points).
 uint64_t EstimateFusionHostBytes(const Workspace& workspace, const FusionOptions& options);
 
+// Throws Error when the maps and images fusion holds in one process (every view's) exceed
+// AvailableHostBytes (sdmvs/util/process_memory.h): such a run would be killed half way by the
+// kernel's out-of-memory killer. The message names the --max_image_size that fits about.
+// RunFusion calls it before reading any map, `sdmvs run` before the depth stage.
+void CheckFusionHostMemory(const Workspace& workspace);
+
 // Reads the workspace's maps, fuses, writes <output>/fused.ply and fused.ply.vis (atomic; the
-// .vis first, so a fused.ply whose .vis has the same point count is complete: resume skips it).
+// .vis first), then fused.ply.digest. Resume skips fusion when fused.ply, a .vis with its point
+// count and a digest record equal to FusionRecord are there.
 FusionReport RunFusion(const Workspace& workspace, const FusionOptions& options, bool overwrite);
 
 class Cluster;
