@@ -30,7 +30,7 @@ void SynthOptions::Check() const {
   if (backdrop != "room" && backdrop != "sky") {
     throw Error("invalid synth option backdrop = '" + backdrop + "': allowed values are room, sky");
   }
-  RequireRange("num_views", num_views, 2, 99, "view names have two digits");
+  RequireRange("num_views", num_views, 2, 999, "view names have at most three digits");
   RequireRange("width", width, 8, 8192);
   RequireRange("height", height, 8, 8192);
   if (!std::isfinite(focal) || focal < 0) {

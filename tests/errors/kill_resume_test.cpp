@@ -201,9 +201,10 @@ TEST_F(KillAndResume, KilledInTheDepthStageAndInFusionResumesToTheSameResult) {
         << "differs from the uninterrupted run";
     ++compared;
   }
-  // 3 kinds x 2 map sets, passes, preview; cloud + vis; COLMAP's fusion.cfg, patch-match.cfg
-  // and sparse/{cameras,images,points3D}.bin.
-  EXPECT_EQ(compared, kViews * (3 * 2 + kPasses + 1) + 2 + 5);
+  // Per view 3 kinds x 2 map sets, the passes, the preview, and the digest records of the passes
+  // and of the two map sets; cloud + vis + its record; COLMAP's fusion.cfg, patch-match.cfg and
+  // sparse/{cameras,images,points3D}.bin.
+  EXPECT_EQ(compared, kViews * (3 * 2 + kPasses + 1 + kPasses + 2) + 3 + 5);
   // The killed runs may leave temporary files (never under a final name); nothing else differs.
   std::vector<std::string> extra;
   for (const std::string& file : test::FilesUnder(out)) {

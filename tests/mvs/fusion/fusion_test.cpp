@@ -372,13 +372,18 @@ TEST(Fusion, RunFusionReadsScalesWritesAndResumes) {
   }
   EXPECT_EQ(ReadPlyVisibility(ws.FusedPath() + ".vis"), expected.visibility);
 
-  // Resume: an existing fused.ply is kept (its count reported), unless overwrite.
+  // Resume: fused.ply made with the same maps and options is kept (its count reported); other
+  // options make it again; overwrite makes it again whatever its record says.
   testing::internal::CaptureStdout();
+  EXPECT_EQ(RunFusion(ws, options, false).num_points, expected.points.size());
+  EXPECT_NE(testing::internal::GetCapturedStdout().find("skipped"), std::string::npos);
   FusionOptions strict = options;
   strict.min_consistent = 3;
-  EXPECT_EQ(RunFusion(ws, strict, false).num_points, expected.points.size());
-  EXPECT_NE(testing::internal::GetCapturedStdout().find("skipped"), std::string::npos);
-  EXPECT_LT(RunFusion(ws, strict, true).num_points, expected.points.size());
+  testing::internal::CaptureStdout();
+  const size_t strict_points = RunFusion(ws, strict, false).num_points;
+  EXPECT_EQ(testing::internal::GetCapturedStdout().find("skipped"), std::string::npos);
+  EXPECT_LT(strict_points, expected.points.size());
+  EXPECT_EQ(RunFusion(ws, strict, true).num_points, strict_points);
 }
 
 TEST(Fusion, RunFusionNamesTheMissingMap) {
