@@ -99,14 +99,19 @@ TEST(Surface, PoissonOnAHemisphereIsTrimmedToTheData) {
   MeshOptions options;
   const double spacing = AverageSpacing(half.points, options.spacing_neighbors);
   Mesh mesh = ReconstructSurface(half, options, spacing);
-  const size_t before = mesh.faces.size();
   const double max_distance = options.trim_distance * spacing;
+  // Poisson closes the open side (with triangles that grow away from the data, so few of them);
+  // trimming must cut it off.
+  auto below = [&] {
+    size_t count = 0;
+    for (const auto& v : mesh.vertices) count += v.z() < kCentre.z() - max_distance ? 1 : 0;
+    return count;
+  };
+  EXPECT_GT(below(), 20u) << "no closing side to trim";
   const size_t removed = TrimMesh(&mesh, half.points, max_distance);
-  EXPECT_GT(removed, before / 5) << "Poisson closes the open side; trimming must cut it off";
+  EXPECT_GT(removed, 20u);
   // What is left lies on the sampled cap, within the trim distance of the data.
-  size_t below = 0;
-  for (const auto& v : mesh.vertices) below += v.z() < kCentre.z() - max_distance ? 1 : 0;
-  EXPECT_EQ(below, 0u);
+  EXPECT_EQ(below(), 0u);
   EXPECT_GT(ShareNearSphere(mesh.vertices, 0.01), 0.95);
   // Every vertex is used after trimming.
   std::vector<bool> used(mesh.vertices.size(), false);
