@@ -1,5 +1,7 @@
 #include "test_support.h"
 
+#include "sdmvs/core/error.h"
+
 #include <Eigen/Geometry>
 
 #include <gtest/gtest.h>
@@ -57,6 +59,15 @@ std::vector<DeviceInfo> TestDevices() {
     if (MissingPrerequisiteFails()) ADD_FAILURE() << "no OpenCL device: " << e.what();
     return {};
   }
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 std::string BinaryPath(const std::string& name) {

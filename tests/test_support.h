@@ -1,6 +1,7 @@
 // Helpers shared by the tests: where the shared real data is, temporary folders, and the
 // OpenCL devices every kernel test runs on (SDMVS_DEVICES=all => every device present).
 #pragma once
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -33,6 +34,9 @@ std::string BinaryPath(const std::string& name);
 int RunCommand(const std::string& command, std::string* output);
 // The whole content of a file ("" when it cannot be read).
 std::string ReadFileText(const std::string& path);
+
+// The message of the Error that `f` throws ("" when it throws none).
+std::string ErrorOf(const std::function<void()>& f);
 // Three 32x24 views 0.4 apart on a line, looking at 12 sparse points around (0, 0, 4) that all
 // three see: the smallest model the readers, the workspace checks and view selection accept.
 Model TinyModel(const std::string& image_extension = ".png");

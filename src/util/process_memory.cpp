@@ -8,19 +8,26 @@
 
 namespace sdmvs {
 
-uint64_t PeakResidentBytes() {
-  std::ifstream status("/proc/self/status");
+namespace {
+
+// The bytes of a "<key> <n> kB" line of a /proc file (0 when it has none).
+uint64_t ProcKibField(const char* path, const std::string& wanted) {
+  std::ifstream file(path);
   std::string key;
-  while (status >> key) {
-    if (key == "VmHWM:") {
+  while (file >> key) {
+    if (key == wanted) {
       uint64_t kib = 0;
-      status >> kib;
+      file >> kib;
       return kib * 1024;
     }
-    status.ignore(1 << 20, '\n');
+    file.ignore(1 << 20, '\n');
   }
   return 0;
 }
+
+}  // namespace
+
+uint64_t PeakResidentBytes() { return ProcKibField("/proc/self/status", "VmHWM:"); }
 
 bool ResetPeakResidentBytes() {
   std::ofstream clear("/proc/self/clear_refs");
@@ -33,17 +40,7 @@ uint64_t AvailableHostBytes() {
   if (const char* pretend = std::getenv("SDMVS_DEBUG_HOST_MEMORY")) {
     return ParseByteSize(pretend, "SDMVS_DEBUG_HOST_MEMORY");
   }
-  std::ifstream meminfo("/proc/meminfo");
-  std::string key;
-  while (meminfo >> key) {
-    if (key == "MemAvailable:") {
-      uint64_t kib = 0;
-      meminfo >> kib;
-      return kib * 1024;
-    }
-    meminfo.ignore(1 << 20, '\n');
-  }
-  return 0;
+  return ProcKibField("/proc/meminfo", "MemAvailable:");
 }
 
 }  // namespace sdmvs

@@ -19,16 +19,7 @@ namespace {
 
 using ocl::ClContext;
 
-// Message of the Error that `f` throws ("" if it throws none).
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::ErrorOf;
 
 // Points SDMVS_CACHE_DIR at `dir` for the lifetime of the object.
 class ScopedCacheDir {

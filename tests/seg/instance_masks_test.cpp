@@ -26,14 +26,7 @@ namespace sdmvs {
 namespace {
 namespace fs = std::filesystem;
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::ErrorOf;
 
 std::set<uint16_t> LabelSet(const LabelMap& map) {
   return std::set<uint16_t>(map.labels.begin(), map.labels.end());

@@ -18,14 +18,7 @@ namespace fs = std::filesystem;
 namespace sdmvs {
 namespace {
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::ErrorOf;
 
 TEST(FolderLock, ASecondHolderIsRefusedWithTheFirstsPid) {
   const std::string dir = test::TempDir() + "/out";

@@ -22,10 +22,12 @@ struct MeshOptions {
                                     // its spacing_neighbors neighbours (so sparse regions of a
                                     // fused cloud keep their faces); 0 = keep all faces
   int spacing_neighbors = 6;        // k of the average-spacing estimate
-  int max_points = 100000;          // the cloud is thinned to about this many points (the mean
+  int max_points = 60000;           // the cloud is thinned to about this many points (the mean
                                     // of each occupied voxel of a grid sized to fit) before
                                     // meshing, which bounds the time and memory of every
-                                    // method; 0 = mesh every point
+                                    // method (Middlebury Art, alone: 23.6 s and 245 MiB at
+                                    // 60,000, 45.2 s and 350 MiB at 100,000, the same 99.4 % of
+                                    // the points within 2 spacings); 0 = mesh every point
   double min_component = 0.002;     // share of the meshed points: a connected piece of the
                                     // trimmed mesh nearest to fewer of them goes (a blob
                                     // supported by a few stray points); 0 = keep every piece
