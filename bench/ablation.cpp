@@ -128,7 +128,10 @@ int Run(int argc, char** argv) {
   for (const Row& row : rows) {
     for (const sdmvs::bench::Scene& scene : scenes) {
       // Every score is of fused.ply or of the depth maps: cleanup and meshing are not run.
-      std::vector<std::string> flags = {"--method", "sdmvs"};
+      // A row that names its own method (the baseline) runs that one instead of the full method.
+      const bool own_method = std::find(row.flags.begin(), row.flags.end(), "--method") != row.flags.end();
+      std::vector<std::string> flags;
+      if (!own_method) flags = {"--method", "sdmvs"};
       if (std::find(scene.flags.begin(), scene.flags.end(), "--mesh") == scene.flags.end()) {
         flags.insert(flags.begin(), {"--clean", "false", "--mesh", "false"});
       }
