@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <sstream>
 
 #include "sdmvs/core/error.h"
@@ -416,6 +417,21 @@ PointCloud ReadPly(const std::string& path) {
     throw Error("cannot read PLY: " + std::string(e.what()));
   }
   return ReadPlyFromBytes(bytes, path);
+}
+
+uint64_t ReadPlyVertexCount(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot read PLY: cannot open '" + path + "'");
+  // The header's lines up to end_header, as ParseHeader reads them (it stops there).
+  std::string header;
+  for (std::string line; header.size() < (1u << 20) && std::getline(in, line);) {
+    header += line + "\n";
+    if (text::Trim(line) == "end_header") break;
+  }
+  for (const PlyElement& element : ParseHeader(header, path).elements) {
+    if (element.name == "vertex") return element.count;
+  }
+  return 0;
 }
 
 PointCloud ReadPlyFromBytes(const std::string& bytes, const std::string& name) {

@@ -354,7 +354,8 @@ int FinishRun(const ReconstructionOptions& s, const std::vector<std::string>& co
     }
     const std::string mesh_path = InRoot(workspace.output_root, "mesh.ply");
     const DigestRecord mesh_expected = MeshRecord(surface_input, s.mesh);
-    const size_t surface_points = ReadPly(surface_input).points.size();
+    // The header's count: the mesh stage reads the cloud itself.
+    const uint64_t surface_points = s.run_mesh ? ReadPlyVertexCount(surface_input) : 0;
     if (s.run_mesh && surface_points < kMinMeshPoints) {
       std::cout << "mesh: skipped, " << surface_input << " has " << surface_points
                 << " points, fewer than the " << kMinMeshPoints << " a surface needs\n";

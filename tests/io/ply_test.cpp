@@ -113,6 +113,32 @@ TEST(Ply, ReadsAsciiWithFacesAndOtherTypes) {
   EXPECT_EQ(cloud.colors[2], (std::array<uint8_t, 3>{9, 8, 7}));
 }
 
+TEST(Ply, VertexCountFromTheHeaderAlone) {
+  const std::string dir = test::TempDir();
+  const std::string written = dir + "/written.ply";
+  WritePly(written, MakeCloud());
+  EXPECT_EQ(ReadPlyVertexCount(written), 5u);
+  EXPECT_EQ(ReadPlyVertexCount(written), ReadPly(written).points.size());
+  // CRLF lines, faces after the vertices, and a body the count does not read.
+  const std::string ascii = dir + "/ascii.ply";
+  std::ofstream(ascii) << "ply\r\nformat ascii 1.0\r\nelement vertex 3\r\nproperty float x\r\n"
+                       << "property float y\r\nproperty float z\r\nelement face 7\r\n"
+                       << "property list uchar int vertex_indices\r\nend_header\r\nnot read\r\n";
+  EXPECT_EQ(ReadPlyVertexCount(ascii), 3u);
+  const std::string faces_only = dir + "/faces.ply";
+  std::ofstream(faces_only) << "ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n";
+  EXPECT_EQ(ReadPlyVertexCount(faces_only), 0u);
+  const std::string bad = dir + "/bad.ply";
+  std::ofstream(bad) << "ply\nformat ascii 1.0\nelement vertex 3\n";  // no end_header
+  try {
+    ReadPlyVertexCount(bad);
+    FAIL() << "a header without end_header was counted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ReadPlyVertexCount(dir + "/missing.ply"), Error);
+}
+
 void AppendBE(std::string* s, const void* p, size_t n) {
   const auto* b = static_cast<const unsigned char*>(p);
   for (size_t i = 0; i < n; ++i) s->push_back(static_cast<char>(b[n - 1 - i]));  // host is LE

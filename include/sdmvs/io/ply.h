@@ -22,6 +22,10 @@ void WritePly(const std::string& path, const PointCloud& cloud);       // atomic
 // uint32 n and n uint32 view indices (COLMAP's fused.ply.vis layout). Atomic.
 void WritePlyVisibility(const std::string& path, const PointCloud& cloud);
 PointCloud ReadPly(const std::string& path);  // throws Error naming path
+// The vertex count the header of the PLY at `path` declares (0 without a vertex element), read
+// from the header alone; throws Error naming path when there is no valid header. The body is
+// not checked: ReadPly does that.
+uint64_t ReadPlyVertexCount(const std::string& path);
 // The same over a file's bytes already in memory (the path version reads the file and calls
 // this; fuzzing and tests call it directly); `name` is what error messages call it.
 PointCloud ReadPlyFromBytes(const std::string& bytes, const std::string& name);
