@@ -243,19 +243,60 @@ inline float3 ApplyHomography(const float* h, float u, float v) {
   return (float3)((h[0] * u + h[1] * v + h[2]) * iw, (h[3] * u + h[4] * v + h[5]) * iw, w);
 }
 
-// Bilinear sample at continuous (u, v) of a width x height image at `image`, clamped to the edge.
-inline float SampleBilinear(__global const float* image, int width, int height, float u, float v) {
+// The four texels and weights of a bilinear sample at continuous (u, v) (pixel centres at
+// half-integers) of a width x height image, clamped to the edge: corners (x0, y0) .. (x1, y1),
+// weights ax, ay towards x1, y1.
+typedef struct {
+  int x0, y0, x1, y1;
+  float ax, ay;
+} BilinearCorners;
+
+inline BilinearCorners BilinearCornersAt(int width, int height, float u, float v) {
+  BilinearCorners c;
   const float px = clamp(u - 0.5f, 0.0f, (float)(width - 1));
   const float py = clamp(v - 0.5f, 0.0f, (float)(height - 1));
-  const int x0 = min((int)px, width - 1);
-  const int y0 = min((int)py, height - 1);
-  const int x1 = min(x0 + 1, width - 1);
-  const int y1 = min(y0 + 1, height - 1);
-  const float ax = px - (float)x0;
-  const float ay = py - (float)y0;
-  const float top = image[y0 * width + x0] * (1.0f - ax) + image[y0 * width + x1] * ax;
-  const float bottom = image[y1 * width + x0] * (1.0f - ax) + image[y1 * width + x1] * ax;
-  return top * (1.0f - ay) + bottom * ay;
+  c.x0 = min((int)px, width - 1);
+  c.y0 = min((int)py, height - 1);
+  c.x1 = min(c.x0 + 1, width - 1);
+  c.y1 = min(c.y0 + 1, height - 1);
+  c.ax = px - (float)c.x0;
+  c.ay = py - (float)c.y0;
+  return c;
+}
+
+// The bilinear blend of the corner values a (x0, y0), b (x1, y0), c (x0, y1), d (x1, y1).
+inline float BilinearBlend(const BilinearCorners* k, float a, float b, float c, float d) {
+  const float top = a * (1.0f - k->ax) + b * k->ax;
+  const float bottom = c * (1.0f - k->ax) + d * k->ax;
+  return top * (1.0f - k->ay) + bottom * k->ay;
+}
+
+// Bilinear sample at continuous (u, v) of a width x height image at `image`, clamped to the edge.
+inline float SampleBilinear(__global const float* image, int width, int height, float u, float v) {
+  const BilinearCorners k = BilinearCornersAt(width, height, u, v);
+  return BilinearBlend(&k, image[k.y0 * width + k.x0], image[k.y0 * width + k.x1],
+                       image[k.y1 * width + k.x0], image[k.y1 * width + k.x1]);
+}
+
+// The 4-neighbour Laplacian of the image at pixel (x, y), neighbours clamped into the image.
+// Computed where it is needed from the image itself: the pixels around a projected window
+// centre are in the lines the window's samples have just read, while a Laplacian image of its
+// own doubles the bytes the sources occupy (C++ twin: reference::LaplacianAt).
+inline float LaplacianAt(__global const float* image, int width, int height, int x, int y) {
+  const int xm = max(x - 1, 0), xp = min(x + 1, width - 1);
+  const int ym = max(y - 1, 0), yp = min(y + 1, height - 1);
+  return image[ym * width + x] + image[yp * width + x] + image[y * width + xm] +
+         image[y * width + xp] - 4.0f * image[y * width + x];
+}
+
+// SampleBilinear of the image's Laplacian (LaplacianAt at the four corners).
+inline float SampleLaplacianBilinear(__global const float* image, int width, int height, float u,
+                                     float v) {
+  const BilinearCorners k = BilinearCornersAt(width, height, u, v);
+  return BilinearBlend(&k, LaplacianAt(image, width, height, k.x0, k.y0),
+                       LaplacianAt(image, width, height, k.x1, k.y0),
+                       LaplacianAt(image, width, height, k.x0, k.y1),
+                       LaplacianAt(image, width, height, k.x1, k.y1));
 }
 
 // The 2 x 2 neighbourhoods of 8 lanes, each read by two vload2 from one base index (there is

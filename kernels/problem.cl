@@ -23,7 +23,6 @@ typedef struct {
   __global const int* view_info;     // 1 + NUM_SOURCES blocks of VIEW_INFO_STRIDE
   __global const uchar4* boundaries; // reference boundary distances, all levels
   __global const float* src_depths;  // source depth maps (geometric passes)
-  __global const float* laplacians;  // level-0 Laplacians, same offsets as images
   int geometric;                     // 1 in geometric passes
   float w_ms;                        // weight of the multi-scale NCC cost
   float geom_weight;                 // w_rp, weight of the reprojection term
@@ -49,12 +48,13 @@ inline float PlaneDepthForTerms(const Problem* pb, int x, int y, float4 plane) {
 }
 
 // C_pc at (x, y) against source j of the plane whose projected pixel centre there is `centre`
-// (PlaneInSource.centre; C++ twin: reference::SourcePhotoConsistency, which projects itself).
+// (PlaneInSource.centre; C++ twin: reference::SourcePhotoConsistency, which projects itself):
+// the level-0 Laplacians of both images, computed from the images (LaplacianAt).
 FORCE_INLINE float SourcePhotoConsistencyAt(const Problem* pb, int x, int y, float3 centre, int j) {
   __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
   if (!(centre.z > 0.0f)) return PHOTO_CONSISTENCY_CAP;
-  const float ls = SampleBilinear(pb->laplacians + si[2], si[0], si[1], centre.x, centre.y);
-  const float lr = pb->laplacians[pb->view_info[2] + y * pb->width + x];
+  const float ls = SampleLaplacianBilinear(pb->images + si[2], si[0], si[1], centre.x, centre.y);
+  const float lr = LaplacianAt(pb->images + pb->view_info[2], pb->width, pb->height, x, y);
   return fmin(fabs(ls - lr) * (1.0f / 255.0f), PHOTO_CONSISTENCY_CAP);
 }
 
@@ -79,11 +79,11 @@ FORCE_INLINE float AggregatedFromTerms(const Problem* pb, float ms, float rp, fl
   return pb->w_ms * ms + extra;
 }
 
-// Cache hints for ExtraCost. Each of its terms reads one or two pixels far from anything the
-// matching window touches (the source Laplacian at the projected centre, the source depth at
-// the projected point), and on a CPU those reads miss the caches: perf put ~10 % of the full
-// method's photometric pass on the stall after the Laplacian read. Touching the lines of every
-// source before the sources are scored overlaps those misses with the window's samples. A hint
+// Cache hints for ExtraCost's reprojection term: it reads the source depth at the projected
+// point, far from anything the matching window touches, and on a CPU that read misses the
+// caches. Touching the line of every source before the sources are scored overlaps those
+// misses with the window's samples. (C_pc reads the source image around the projected centre,
+// whose lines the window's samples have just loaded: LaplacianAt, common.cl.) A hint
 // only: no value depends on it (the C++ twin has none). The host defines CACHE_HINTS for CPU
 // devices (CacheHintOption, src/mvs/patch_match.cpp); elsewhere, or without __builtin_prefetch,
 // the hints compile to nothing.
@@ -96,10 +96,9 @@ FORCE_INLINE float AggregatedFromTerms(const Problem* pb, float ms, float rp, fl
 // Before the sources scored under `weights` (0: every source) are scored: where C_pc is on,
 // projects `plane` into each of them once (views[j]) for both the NCC and C_pc, and returns
 // views; otherwise returns 0 and SourceCost projects per source itself (an array filled ahead
-// cost the default method 5 % of its photometric pass). With CACHE_HINT it also touches the
-// lines ExtraCost will read: the Laplacian pair at the projected centre (clamped into the
-// image, so no hint points outside a buffer) and, in geometric passes, the source depth at
-// the projected point as GeometricCost computes it.
+// cost the default method 5 % of its photometric pass). With CACHE_HINT, in geometric passes,
+// it also touches the source depth at the projected point as GeometricCost computes it
+// (clamped into the image, so no hint points outside a buffer).
 inline const PlaneInSource* ProjectIntoSources(const Problem* pb, int x, int y, float4 plane,
                                                float depth, const float* weights,
                                                PlaneInSource* views) {
@@ -119,13 +118,6 @@ inline const PlaneInSource* ProjectIntoSources(const Problem* pb, int x, int y, 
 #ifdef CACHE_HINT
     __global const int* si = pb->view_info + (j + 1) * VIEW_INFO_STRIDE;
     const int w = si[0], h = si[1];
-    if (share) {
-      const int x0 = (int)clamp(views[j].centre.x - 0.5f, 0.0f, (float)(w - 1));
-      const int y0 = (int)clamp(views[j].centre.y - 0.5f, 0.0f, (float)(h - 1));
-      __global const float* lap = pb->laplacians + si[2] + y0 * w + x0;
-      CACHE_HINT(lap);
-      CACHE_HINT(lap + (y0 + 1 < h ? w : 0));
-    }
     if (pb->geometric && depth > 0.0f) {
       const float3 q = ProjectToSource(sp, u, v, depth);
       const int xs = (int)clamp(q.x, 0.0f, (float)(w - 1)), ys = (int)clamp(q.y, 0.0f, (float)(h - 1));
@@ -262,8 +254,7 @@ inline bool DepthInRange(const Problem* pb, float depth) {
   __global const float *images, int width, int height, float4 K,                        \
       __global const float *src_params, __global const int *view_info,                  \
       __global const uchar4 *boundaries, __global const float *src_depths,              \
-      __global const float *laplacians, int geometric, float w_ms, float geom_weight,   \
-      float w_pc,                                                                        \
+      int geometric, float w_ms, float geom_weight, float w_pc,                         \
       float geom_max_cost, float depth_min, float depth_max,                           \
       __global const float4 *priors
 
@@ -271,7 +262,7 @@ inline bool DepthInRange(const Problem* pb, float depth) {
   Problem pb;                                                                            \
   pb.images = images; pb.width = width; pb.height = height; pb.K = K;                   \
   pb.src_params = src_params; pb.view_info = view_info; pb.boundaries = boundaries;     \
-  pb.src_depths = src_depths; pb.laplacians = laplacians;                                \
+  pb.src_depths = src_depths;                                                            \
   pb.geometric = geometric; pb.w_ms = w_ms; pb.geom_weight = geom_weight; pb.w_pc = w_pc; \
   pb.geom_max_cost = geom_max_cost;                                                      \
   pb.depth_min = depth_min; pb.depth_max = depth_max; pb.priors = priors

@@ -29,12 +29,11 @@ TEST(MemoryEstimate, PyramidAndBufferSizesByHand) {
   options.cost_patch = "deformed";
   options.weight_pc = 0.2f;
   const PatchMatchPassShape shape = PatchMatchPassShape::For(64, 48, {{64, 48}, {32, 24}}, 1, options);
-  EXPECT_TRUE(shape.geometric && shape.use_init && shape.laplacians && !shape.em_step);
+  EXPECT_TRUE(shape.geometric && shape.use_init && !shape.em_step);
   const PatchMatchBuffers b = PatchMatchBuffers::For(shape, options);
   const uint64_t ref_levels = 64 * 48 + 32 * 24 + 16 * 12, small_levels = 32 * 24 + 16 * 12 + 8 * 6;
   // + 1 float: the tail that keeps SampleCorner8's paired last-column read inside the buffer.
   EXPECT_EQ(b.images, (2 * ref_levels + small_levels + 1) * 4);
-  EXPECT_EQ(b.laplacians, b.images);
   EXPECT_EQ(b.depths, (64 * 48 + 32 * 24) * 4u);
   EXPECT_EQ(b.labels, ref_levels * 2);
   EXPECT_EQ(b.boundaries, ref_levels * 4);
@@ -45,7 +44,8 @@ TEST(MemoryEstimate, PyramidAndBufferSizesByHand) {
   const uint64_t n = 64 * 48;
   EXPECT_EQ(b.prior, 16u);  // one unused float4 without --PatchMatch.planar_prior
   // The parameter blocks: 2 sources x SRC_PARAM_STRIDE (32) floats; view info 3 x 12 ints.
-  EXPECT_EQ(b.Total(), b.images + b.laplacians + b.depths + b.labels + b.boundaries +
+  // C_pc (weight_pc 0.2) reads the images themselves: no buffer of its own.
+  EXPECT_EQ(b.Total(), b.images + b.depths + b.labels + b.boundaries +
                            n * (16 + 4 + 4 + 4 + 2 + 32 + 4 + 12 + 4 + 12 + 4) + 2 * 32 * 4 + 3 * 12 * 4 + 16);
   // The planar prior: one float4 per pixel, and the photometric pass's second run has init maps.
   options.planar_prior = true;

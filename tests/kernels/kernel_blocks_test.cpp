@@ -265,6 +265,57 @@ TEST(KernelBlocks, HomographyDepthAndBilinearMatchTwinAndDoublePrecision) {
   EXPECT_EQ(reference::SampleBilinear(image.data(), 64, 48, 10.5f, 20.5f), image[20 * 64 + 10]);
 }
 
+// C_pc's Laplacians (common.cl LaplacianAt, SampleLaplacianBilinear) against the twin, bit for
+// bit, and against the analytic Laplacian of a quadratic: f = x^2 + 2 y^2 has the 4-neighbour
+// Laplacian 2 + 4 = 6 at every interior pixel, so its bilinear samples away from the border
+// are 6 too; at the left border the clamped neighbour gives f(1) - f(0) + 4 = 5 at x = 0.
+TEST(KernelBlocks, LaplacianMatchesTwinAndTheAnalyticCase) {
+  const int W = 64, H = 48, n = 256;
+  std::mt19937 rng(7);
+  std::vector<cl_float2> pts(n), inner(n);
+  std::uniform_real_distribution<float> wide(-5, 70);
+  for (auto& pt : pts) pt = {{wide(rng), wide(rng) * 0.75f}};
+  std::uniform_real_distribution<float> u(1.5f, W - 2.5f), v(1.5f, H - 2.5f);
+  for (auto& pt : inner) pt = {{u(rng), v(rng)}};
+  const std::vector<float> textured = TexturedImage(W, H, 3);
+  std::vector<float> quadratic(W * H);
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) quadratic[y * W + x] = static_cast<float>(x * x + 2 * y * y);
+  }
+  EXPECT_EQ(reference::LaplacianAt(quadratic.data(), W, H, 0, 10), 5.0f);
+  for (const DeviceInfo& device : test::TestDevices()) {
+    ocl::ClContext ctx(device);
+    cl::Program& program = ctx.Program(kFiles, Options(), test::TestKernelSources());
+    auto run = [&](const std::vector<float>& image, const std::vector<cl_float2>& at) {
+      cl::Buffer d_img = Upload(ctx, image);
+      cl::Buffer d_pts = Upload(ctx, at);
+      cl::Buffer out(ctx.context(), CL_MEM_WRITE_ONLY, 2 * at.size() * sizeof(float));
+      cl::Kernel k = ctx.Kernel(program, "TestLaplacian");
+      k.setArg(0, d_img);
+      k.setArg(1, W);
+      k.setArg(2, H);
+      k.setArg(3, d_pts);
+      k.setArg(4, out);
+      ctx.Launch(k, cl::NDRange(at.size()), cl::NDRange(64));
+      return Download<float>(ctx, out, 2 * at.size());
+    };
+    // Gray levels: the values reach a few hundred, so 1e-3 is a few float ulps.
+    const auto got = run(textured, pts);
+    for (int i = 0; i < n; ++i) {
+      const int x = std::clamp(static_cast<int>(pts[i].s[0]), 0, W - 1);
+      const int y = std::clamp(static_cast<int>(pts[i].s[1]), 0, H - 1);
+      EXPECT_NEAR(got[2 * i], reference::SampleLaplacianBilinear(textured.data(), W, H, pts[i].s[0], pts[i].s[1]), 1e-3f)
+          << device.name << " " << i;
+      EXPECT_NEAR(got[2 * i + 1], reference::LaplacianAt(textured.data(), W, H, x, y), 1e-3f) << device.name << " " << i;
+    }
+    const auto analytic = run(quadratic, inner);
+    for (int i = 0; i < n; ++i) {
+      EXPECT_NEAR(analytic[2 * i], 6.0f, 1e-3f) << inner[i].s[0] << ", " << inner[i].s[1];
+      EXPECT_EQ(analytic[2 * i + 1], 6.0f);
+    }
+  }
+}
+
 TEST(KernelBlocks, BilateralNccAndGeometricCostMatchTwin) {
   const TwoViews views;
   const auto params = PackSourceParams(views.ref, views.src);

@@ -513,7 +513,7 @@ DepthStageMemory EstimateDepthStageMemory(const Workspace& ws, const PatchMatchO
     if (options.UsesInstanceMasks()) memory.host_bytes += n * sizeof(uint16_t);
   }
   const PatchMatchBuffers& b = largest.buffers;
-  memory.host_bytes += b.images + b.laplacians + b.depths + b.init_depth + b.init_normal +
+  memory.host_bytes += b.images + b.depths + b.init_depth + b.init_normal +
                        3 * (b.out_depth + b.out_normal + b.out_cost);
   return memory;
 }

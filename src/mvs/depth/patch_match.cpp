@@ -143,7 +143,6 @@ PatchMatchPassShape PatchMatchPassShape::For(int width, int height,
   // The planar prior's second photometric run starts from the first one.
   shape.use_init = pass > 0 || options.planar_prior;
   shape.em_step = shape.geometric && options.em == "on";
-  shape.laplacians = options.weight_pc > 0 || shape.em_step;
   shape.keep_source_costs = shape.em_step;
   shape.FitToBudget(options, budget);
   return shape;
@@ -182,7 +181,6 @@ PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
   b.params = num_sources * kSourceParamStride * sizeof(float);
   b.info = (1 + num_sources) * kViewInfoStride * sizeof(int);
   b.depths = std::max<uint64_t>(depth_floats, 1) * sizeof(float);
-  b.laplacians = (shape.laplacians ? image_floats : 1) * sizeof(float);
   b.planes = n * sizeof(cl_float4);
   b.costs = n * sizeof(float);
   b.selected = n * sizeof(cl_uint);
@@ -203,13 +201,13 @@ PatchMatchBuffers PatchMatchBuffers::For(const PatchMatchPassShape& shape,
 }
 
 uint64_t PatchMatchBuffers::Total() const {
-  return images + params + info + depths + laplacians + planes + costs + selected + evals +
+  return images + params + info + depths + planes + costs + selected + evals +
          sample_lanes + winners + labels + boundaries + init_depth + init_normal + out_depth + out_normal +
          out_cost + terms + source_costs + prior;
 }
 
 uint64_t PatchMatchBuffers::Largest() const {
-  return std::max({images, params, info, depths, laplacians, planes, costs, selected, evals,
+  return std::max({images, params, info, depths, planes, costs, selected, evals,
                    sample_lanes, winners, labels, boundaries, init_depth, init_normal, out_depth, out_normal,
                    out_cost, terms, source_costs, prior});
 }
@@ -221,7 +219,6 @@ std::string PatchMatchBuffers::Describe() const {
     return std::string(text);
   };
   std::string text = "image pyramids " + mib(images);
-  if (laplacians > sizeof(float)) text += ", Laplacians " + mib(laplacians);
   text += ", hypotheses and costs " + mib(planes + costs + selected + evals + sample_lanes + winners);
   if (depths > sizeof(float)) text += ", source depth maps " + mib(depths);
   if (init_depth > sizeof(float)) text += ", previous pass " + mib(init_depth + init_normal);

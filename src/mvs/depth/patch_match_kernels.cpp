@@ -18,7 +18,7 @@ const std::vector<std::string> kPatchMatchFiles = {
     "common.cl", "cost.cl",      "problem.cl", "view_selection.cl",
     "refine.cl", "propagate.cl", "init.cl",    "filter.cl", "terms.cl"};
 
-constexpr int kFirst = 17;  // first kernel-specific argument after PROBLEM_ARGS
+constexpr int kFirst = 16;  // first kernel-specific argument after PROBLEM_ARGS
 
 size_t RoundUp(size_t value, size_t multiple) { return (value + multiple - 1) / multiple * multiple; }
 
@@ -58,7 +58,6 @@ KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, 
   agrees(plan_.params, Bytes(p.params), "camera parameters");
   agrees(plan_.info, Bytes(p.info), "the view table");
   agrees(plan_.depths, Bytes(p.depths), "source depth maps");
-  agrees(plan_.laplacians, Bytes(p.laplacians), "Laplacian images");
   agrees(plan_.labels, Bytes(p.labels), "instance labels");
   agrees(plan_.init_depth, Bytes(p.init_depth), "initial depths");
   agrees(plan_.init_normal, Bytes(p.init_normal), "initial normals");
@@ -69,7 +68,6 @@ KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, 
   params_ = Make(plan_.params, "camera parameters");
   info_ = Make(plan_.info, "view table");
   depths_ = Make(plan_.depths, "source depth maps");
-  laplacians_ = Make(plan_.laplacians, "Laplacian images");
   planes_ = Make(plan_.planes, "plane hypotheses");
   costs_ = Make(plan_.costs, "costs");
   selected_ = Make(plan_.selected, "selected views");
@@ -91,7 +89,6 @@ KernelSteps::KernelSteps(ocl::ClContext& ctx, const PatchMatchOptions& options, 
     q.enqueueWriteBuffer(params_, CL_FALSE, 0, Bytes(p.params), p.params.data());
     q.enqueueWriteBuffer(info_, CL_FALSE, 0, Bytes(p.info), p.info.data());
     q.enqueueWriteBuffer(depths_, CL_FALSE, 0, Bytes(p.depths), p.depths.data());
-    q.enqueueWriteBuffer(laplacians_, CL_FALSE, 0, Bytes(p.laplacians), p.laplacians.data());
     q.enqueueWriteBuffer(init_depth_, CL_FALSE, 0, Bytes(p.init_depth), p.init_depth.data());
     q.enqueueWriteBuffer(init_normal_, CL_FALSE, 0, Bytes(p.init_normal), p.init_normal.data());
     q.enqueueWriteBuffer(prior_, CL_FALSE, 0, Bytes(p.prior), p.prior.data());
@@ -131,7 +128,6 @@ PatchMatchPassShape KernelSteps::PassShape(const PackedProblem& p) {
   }
   shape.geometric = p.geometric;
   shape.use_init = p.use_init;
-  shape.laplacians = p.need_laplacians;
   shape.em_step = p.m_step;
   shape.keep_source_costs = p.keep_source_costs;
   return shape;
@@ -139,7 +135,7 @@ PatchMatchPassShape KernelSteps::PassShape(const PackedProblem& p) {
 
 std::string KernelSteps::Name() const { return ctx_.info().Id() + " " + ctx_.info().name; }
 
-// Arguments 0..16 of every PatchMatch kernel (PROBLEM_ARGS in kernels/problem.cl).
+// Arguments 0..15 of every PatchMatch kernel (PROBLEM_ARGS in kernels/problem.cl).
 void KernelSteps::SetProblemArgs(cl::Kernel& k) {
   const cl_float4 K = {{p_.K[0], p_.K[1], p_.K[2], p_.K[3]}};
   k.setArg(0, images_);
@@ -150,15 +146,14 @@ void KernelSteps::SetProblemArgs(cl::Kernel& k) {
   k.setArg(5, info_);
   k.setArg(6, boundaries_);
   k.setArg(7, depths_);
-  k.setArg(8, laplacians_);
-  k.setArg(9, cl_int(p_.geometric ? 1 : 0));
-  k.setArg(10, w_ms_);
-  k.setArg(11, w_rp_);
-  k.setArg(12, w_pc_);
-  k.setArg(13, options_.geom_max_cost);
-  k.setArg(14, p_.depth_min);
-  k.setArg(15, p_.depth_max);
-  k.setArg(16, prior_);
+  k.setArg(8, cl_int(p_.geometric ? 1 : 0));
+  k.setArg(9, w_ms_);
+  k.setArg(10, w_rp_);
+  k.setArg(11, w_pc_);
+  k.setArg(12, options_.geom_max_cost);
+  k.setArg(13, p_.depth_min);
+  k.setArg(14, p_.depth_max);
+  k.setArg(15, prior_);
 }
 
 void KernelSteps::SetWeights(float w_ms, float w_rp, float w_pc) {

@@ -58,7 +58,7 @@ class KernelSteps : public PatchMatchSteps {
   uint64_t bytes_before_ = 0;     // the context's allocated bytes before this object's buffers
   std::vector<std::pair<cl::Buffer, size_t>> owned_;
   cl::Kernel init_, rescore_, update_, filter_, export_, terms_, domain_;
-  cl::Buffer images_, params_, info_, depths_, laplacians_, planes_, costs_, selected_, evals_,
+  cl::Buffer images_, params_, info_, depths_, planes_, costs_, selected_, evals_,
       sample_lanes_, winners_, labels_, boundaries_, init_depth_, init_normal_, prior_, out_depth_, out_normal_, out_cost_,
       terms_buffer_, source_costs_;
 };

@@ -75,25 +75,7 @@ PackedProblem PackProblem(const PatchMatchInput& in, const PatchMatchOptions& op
                in.weights[2] >= 0 ? in.weights[2] : opt.weight_pc};
   p.m_step = in.em_pixels != nullptr && in.init != nullptr && in.geometric;
   p.keep_source_costs = p.m_step;
-  p.need_laplacians = p.weights[2] > 0 || p.m_step;
-  // Level-0 Laplacians for C_pc, at the same offsets as the images (other levels unused).
-  if (p.need_laplacians) {
-    p.laplacians.assign(p.images.size(), 0.0f);
-    for (int v = 0; v <= S; ++v) {
-      const int w = p.info[v * kViewInfoStride], h = p.info[v * kViewInfoStride + 1];
-      const float* g = p.images.data() + p.info[v * kViewInfoStride + 2];
-      float* out = p.laplacians.data() + p.info[v * kViewInfoStride + 2];
-      for (int y = 0; y < h; ++y) {
-        const int ym = std::max(y - 1, 0), yp = std::min(y + 1, h - 1);
-        for (int x = 0; x < w; ++x) {
-          const int xm = std::max(x - 1, 0), xp = std::min(x + 1, w - 1);
-          out[y * w + x] = g[ym * w + x] + g[yp * w + x] + g[y * w + xm] + g[y * w + xp] - 4.0f * g[y * w + x];
-        }
-      }
-    }
-  } else {
-    p.laplacians.assign(1, 0.0f);
-  }
+  p.photo_consistency = p.weights[2] > 0 || p.m_step;
   p.depths.assign(std::max<size_t>(depth_floats, 1), 0.0f);
   if (in.geometric) {
     for (int j = 0; j < S; ++j) {

@@ -1,6 +1,6 @@
 // The bytes one PatchMatch pass hands to its compute device (DESIGN §3.1): the image pyramids
 // of the reference and the sources back to back, the view table, the source camera blocks,
-// the sources' depth maps, level-0 Laplacians, the reference's instance labels of every level
+// the sources' depth maps, the reference's instance labels of every level
 // and the previous pass's depth and normals. Built once on the host by PackProblem; the OpenCL
 // driver (patch_match_steps.h) uploads these arrays as they are, and the scalar C++ reference
 // (reference/patch_match_reference.h) reads the very same arrays, so both start from
@@ -55,8 +55,7 @@ struct PackedProblem {
   std::vector<float> images;      // every level of every view, back to back, + 1 tail float
   std::vector<float> params;      // num_sources blocks of kSourceParamStride
   std::vector<float> depths;      // sources' depth maps (geometric passes), >= 1 float
-  bool need_laplacians = false;   // w_pc > 0 or an M-step
-  std::vector<float> laplacians;  // same layout as images when needed (levels > 0 zero), else 1 float
+  bool photo_consistency = false;  // C_pc is computed: w_pc > 0 or an M-step
   bool use_init = false;
   std::vector<float> init_depth;   // width * height when use_init, else 1 float
   std::vector<float> init_normal;  // 3 planes of width * height when use_init, else 3 floats

@@ -82,7 +82,7 @@ std::vector<StepAgreement> CompareSteps(PatchMatchSteps& a, PatchMatchSteps& b, 
     }
     result.push_back(r);
   };
-  if (p.need_laplacians) {
+  if (p.photo_consistency) {
     compare_terms("cost_terms", a.CostTerms(), b.CostTerms());
     // The M-step's path: init keeping every source's C_ms, then the init rescored under other
     // weights, both from the packed problem alone; then back to the state of a plain init.

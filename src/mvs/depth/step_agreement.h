@@ -33,8 +33,8 @@ struct StepAgreement {
   double SelectedShare() const { return pixels ? static_cast<double>(same_selected) / pixels : 1.0; }
 };
 
-// Runs init, cost terms, init keeping terms and rescore (those three when the problem has
-// Laplacians), `warmup_sweeps` red/black sweeps on
+// Runs init, cost terms, init keeping terms and rescore (those three when the problem computes
+// C_pc), `warmup_sweeps` red/black sweeps on
 // `a` alone (so the compared steps see converging hypotheses, where near-ties are common), then
 // domain argmin, update, median filter and export of both colours, each from a's state.
 // Leaves both implementations in an unspecified state.

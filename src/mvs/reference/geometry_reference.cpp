@@ -51,18 +51,54 @@ Vec3 ApplyHomography(const Mat3& h, float u, float v) {
   return {(h[0] * u + h[1] * v + h[2]) * iw, (h[3] * u + h[4] * v + h[5]) * iw, w};
 }
 
-float SampleBilinear(const float* image, int width, int height, float u, float v) {
+namespace {
+
+// The four texels and weights of a bilinear sample (common.cl BilinearCorners).
+struct BilinearCorners {
+  int x0, y0, x1, y1;
+  float ax, ay;
+};
+
+BilinearCorners BilinearCornersAt(int width, int height, float u, float v) {
+  BilinearCorners c;
   const float px = std::clamp(u - 0.5f, 0.0f, static_cast<float>(width - 1));
   const float py = std::clamp(v - 0.5f, 0.0f, static_cast<float>(height - 1));
-  const int x0 = std::min(static_cast<int>(px), width - 1);
-  const int y0 = std::min(static_cast<int>(py), height - 1);
-  const int x1 = std::min(x0 + 1, width - 1);
-  const int y1 = std::min(y0 + 1, height - 1);
-  const float ax = px - static_cast<float>(x0);
-  const float ay = py - static_cast<float>(y0);
-  const float top = image[y0 * width + x0] * (1.0f - ax) + image[y0 * width + x1] * ax;
-  const float bottom = image[y1 * width + x0] * (1.0f - ax) + image[y1 * width + x1] * ax;
-  return top * (1.0f - ay) + bottom * ay;
+  c.x0 = std::min(static_cast<int>(px), width - 1);
+  c.y0 = std::min(static_cast<int>(py), height - 1);
+  c.x1 = std::min(c.x0 + 1, width - 1);
+  c.y1 = std::min(c.y0 + 1, height - 1);
+  c.ax = px - static_cast<float>(c.x0);
+  c.ay = py - static_cast<float>(c.y0);
+  return c;
+}
+
+float BilinearBlend(const BilinearCorners& k, float a, float b, float c, float d) {
+  const float top = a * (1.0f - k.ax) + b * k.ax;
+  const float bottom = c * (1.0f - k.ax) + d * k.ax;
+  return top * (1.0f - k.ay) + bottom * k.ay;
+}
+
+}  // namespace
+
+float SampleBilinear(const float* image, int width, int height, float u, float v) {
+  const BilinearCorners k = BilinearCornersAt(width, height, u, v);
+  return BilinearBlend(k, image[k.y0 * width + k.x0], image[k.y0 * width + k.x1],
+                       image[k.y1 * width + k.x0], image[k.y1 * width + k.x1]);
+}
+
+float LaplacianAt(const float* image, int width, int height, int x, int y) {
+  const int xm = std::max(x - 1, 0), xp = std::min(x + 1, width - 1);
+  const int ym = std::max(y - 1, 0), yp = std::min(y + 1, height - 1);
+  return image[ym * width + x] + image[yp * width + x] + image[y * width + xm] +
+         image[y * width + xp] - 4.0f * image[y * width + x];
+}
+
+float SampleLaplacianBilinear(const float* image, int width, int height, float u, float v) {
+  const BilinearCorners k = BilinearCornersAt(width, height, u, v);
+  return BilinearBlend(k, LaplacianAt(image, width, height, k.x0, k.y0),
+                       LaplacianAt(image, width, height, k.x1, k.y0),
+                       LaplacianAt(image, width, height, k.x0, k.y1),
+                       LaplacianAt(image, width, height, k.x1, k.y1));
 }
 
 Vec3 RandomNormal(RandomStream* rng, const Vec3& ray) {

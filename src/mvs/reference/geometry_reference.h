@@ -30,6 +30,10 @@ float PlaneDistance(const Intrinsics& K, const Vec3& normal, float u, float v, f
 Mat3 PlaneHomography(const float* source_params, const Vec4& plane);
 Vec3 ApplyHomography(const Mat3& h, float u, float v);
 float SampleBilinear(const float* image, int width, int height, float u, float v);
+// The 4-neighbour Laplacian at pixel (x, y), neighbours clamped into the image (common.cl).
+float LaplacianAt(const float* image, int width, int height, int x, int y);
+// SampleBilinear of the image's Laplacian: LaplacianAt at the four corners, blended.
+float SampleLaplacianBilinear(const float* image, int width, int height, float u, float v);
 Vec3 RandomNormal(RandomStream* rng, const Vec3& ray);
 // Rodrigues' rotation of v about the unit axis k by theta (full formula, norm-preserving).
 Vec3 RotateRodrigues(const Vec3& v, const Vec3& k, float theta);

@@ -42,8 +42,8 @@ const float* ProblemView::SourceDepth(int j) const {
 }
 int ProblemView::SourceWidth(int j) const { return Info(*packed, j + 1)[0]; }
 int ProblemView::SourceHeight(int j) const { return Info(*packed, j + 1)[1]; }
-const float* ProblemView::Laplacian(int view) const {
-  return packed->laplacians.data() + Info(*packed, view)[2];
+const float* ProblemView::Image(int view) const {
+  return packed->images.data() + Info(*packed, view)[2];
 }
 
 ProblemView MakeProblemView(const PackedProblem& p, const PatchMatchOptions& o) {
@@ -101,8 +101,8 @@ float SourcePhotoConsistency(const ProblemView& pb, int x, int y, const Vec4& pl
   const Mat3 h = PlaneHomography(pb.SourceParams(j), plane);
   const Vec3 c = ApplyHomography(h, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
   if (!(c.z > 0.0f)) return kPhotoConsistencyCap;
-  const float ls = SampleBilinear(pb.Laplacian(j + 1), pb.SourceWidth(j), pb.SourceHeight(j), c.x, c.y);
-  const float lr = pb.Laplacian(0)[y * pb.width + x];
+  const float ls = SampleLaplacianBilinear(pb.Image(j + 1), pb.SourceWidth(j), pb.SourceHeight(j), c.x, c.y);
+  const float lr = LaplacianAt(pb.Image(0), pb.width, pb.height, x, y);
   return std::fmin(std::fabs(ls - lr) * (1.0f / 255.0f), kPhotoConsistencyCap);
 }
 

@@ -1,5 +1,5 @@
 // Scalar C++ twin of kernels/problem.cl: the packed problem as the kernels see it (the view
-// table's pyramids, source camera blocks, source depth maps, Laplacians and the reference's
+// table's pyramids, source camera blocks, source depth maps and the reference's
 // boundary distances), the extra cost terms C_rp and C_pc of §3.5, the weighted multi-view cost
 // of one plane and the depth-range test. Same float operations in the same order as the
 // kernels.
@@ -40,7 +40,7 @@ struct ProblemView {
   const float* SourceDepth(int j) const;      // source j's depth map (geometric passes)
   int SourceWidth(int j) const;               // level 0
   int SourceHeight(int j) const;
-  const float* Laplacian(int view) const;     // level-0 Laplacian of view (0 = reference)
+  const float* Image(int view) const;         // level-0 image of view (0 = reference)
 };
 
 ProblemView MakeProblemView(const PackedProblem& packed, const PatchMatchOptions& options);

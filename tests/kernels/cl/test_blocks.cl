@@ -47,6 +47,15 @@ __kernel void TestBilinear(__global const float* image, int width, int height,
   out[i] = SampleBilinear(image, width, height, uv[i].x, uv[i].y);
 }
 
+// C_pc's Laplacian: bilinear at uv[i], and at the pixel (int) uv[i] itself.
+__kernel void TestLaplacian(__global const float* image, int width, int height,
+                            __global const float2* uv, __global float* out) {
+  const int i = get_global_id(0);
+  out[2 * i] = SampleLaplacianBilinear(image, width, height, uv[i].x, uv[i].y);
+  const int x = clamp((int)uv[i].x, 0, width - 1), y = clamp((int)uv[i].y, 0, height - 1);
+  out[2 * i + 1] = LaplacianAt(image, width, height, x, y);
+}
+
 // Cost of planes[i] at pixels[i] against source 0 (photometric) and its geometric term.
 __kernel void TestCosts(__global const float* images, float4 K, __global const float* src_params,
                         __global const int* view_info, __global const uchar4* boundaries,

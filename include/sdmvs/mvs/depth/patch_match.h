@@ -91,7 +91,6 @@ struct PatchMatchPassShape {
   std::vector<std::array<int, 2>> sources;  // (width, height) of each source, pixels
   bool geometric = false;                  // the sources' depth maps are uploaded
   bool use_init = false;                   // the reference's previous-pass maps are uploaded
-  bool laplacians = false;                 // Laplacian images (w_pc > 0 or an EM M-step)
   bool em_step = false;                    // the M-step's cost-term buffer
   // The M-step keeps every source's C_ms of the init hypotheses (PatchMatchBuffers::
   // source_costs), so they are scored once; without it they are scored three times (Init,
@@ -117,7 +116,6 @@ struct PatchMatchBuffers {
   uint64_t params = 0;       // per-source camera parameters
   uint64_t info = 0;         // view table
   uint64_t depths = 0;       // sources' depth maps (geometric passes)
-  uint64_t laplacians = 0;   // Laplacian images (C_pc, EM)
   uint64_t planes = 0;       // plane hypotheses
   uint64_t costs = 0;
   uint64_t selected = 0;     // selected-view bit masks
