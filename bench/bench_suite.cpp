@@ -45,18 +45,8 @@ using sdmvs::Error;
 using sdmvs::Require;
 using sdmvs::bench::ChildRun;
 using sdmvs::bench::CommandLine;
+using sdmvs::bench::CommandOutput;
 using sdmvs::bench::Scene;
-
-// Everything `command` prints on stdout.
-std::string CommandOutput(const std::string& command) {
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return "";
-  std::string out;
-  char buffer[4096];
-  for (size_t got; (got = fread(buffer, 1, sizeof(buffer), pipe)) > 0;) out.append(buffer, got);
-  pclose(pipe);
-  return out;
-}
 
 std::string Format(const char* format, double a) {
   char text[64];

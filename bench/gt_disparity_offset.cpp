@@ -18,33 +18,20 @@
 // One JSON line on stdout, a table on stderr.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sdmvs/core/error.h"
+#include "sdmvs/core/image.h"
 #include "sdmvs/io/dense_map_io.h"
 
 namespace {
-
-cv::Mat ReadGray(const std::string& path) {
-  const cv::Mat colour = cv::imread(path, cv::IMREAD_COLOR);
-  sdmvs::Require(!colour.empty(), "cannot read image '" + path + "'");
-  cv::Mat gray(colour.rows, colour.cols, CV_64F);
-  for (int y = 0; y < colour.rows; ++y) {
-    for (int x = 0; x < colour.cols; ++x) {
-      const cv::Vec3b p = colour.at<cv::Vec3b>(y, x);  // B, G, R
-      gray.at<double>(y, x) = 0.299 * p[2] + 0.587 * p[1] + 0.114 * p[0];
-    }
-  }
-  return gray;
-}
 
 double Median(std::vector<double> v) {
   if (v.empty()) return NAN;
@@ -66,19 +53,24 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     const std::string disp_path = scene + "/disp" + std::to_string(view) + ".png";
-    const cv::Mat disp = cv::imread(disp_path, cv::IMREAD_GRAYSCALE);
-    sdmvs::Require(!disp.empty(), "cannot read GT disparity '" + disp_path + "'");
-    const cv::Mat ref = ReadGray(scene + "/images/view" + std::to_string(view) + ".png");
-    sdmvs::Require(ref.size() == disp.size(), "'" + disp_path + "' and the view differ in size");
-    const int W = ref.cols, H = ref.rows;
+    // The images' gray values as the depth stage sees them (LoadImage); D is an 8-bit gray PNG.
+    const sdmvs::Image disp = sdmvs::LoadImage(disp_path);
+    const sdmvs::Image ref = sdmvs::LoadImage(scene + "/images/view" + std::to_string(view) + ".png");
+    sdmvs::Require(ref.width == disp.width && ref.height == disp.height,
+                   "'" + disp_path + "' and the view differ in size");
+    const int W = ref.width, H = ref.height;
+    const auto D = [&](int x, int y) { return static_cast<double>(disp.gray[static_cast<size_t>(y) * W + x]); };
+    const auto at = [&](const sdmvs::Image& image, int x, int y) {
+      return static_cast<double>(image.gray[static_cast<size_t>(y) * W + x]);
+    };
     if (scale <= 0) scale = 8.0 * W;  // f = W, adjacent baseline 1 (the shared workspaces)
 
     // GT-valid, textured pixels: the warp error says nothing where the image is flat.
-    std::vector<cv::Point> pixels;
+    std::vector<std::pair<int, int>> pixels;
     for (int y = 0; y < H; ++y) {
       for (int x = 1; x + 1 < W; ++x) {
-        const double gx = 0.5 * std::abs(ref.at<double>(y, x + 1) - ref.at<double>(y, x - 1));
-        if (disp.at<uchar>(y, x) > 0 && gx > 4.0) pixels.emplace_back(x, y);
+        const double gx = 0.5 * std::abs(at(ref, x + 1, y) - at(ref, x - 1, y));
+        if (D(x, y) > 0 && gx > 4.0) pixels.emplace_back(x, y);
       }
     }
     sdmvs::Require(!pixels.empty(), "'" + disp_path + "' has no valid textured pixel");
@@ -88,20 +80,20 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "view%d -> k   best delta   error there   at 0      at +0.5\n", view);
     for (int k = 0; k < 7; ++k) {
       if (k == view) continue;
-      const cv::Mat src = ReadGray(scene + "/images/view" + std::to_string(k) + ".png");
-      sdmvs::Require(src.size() == ref.size(), "view" + std::to_string(k) + " differs in size");
+      const sdmvs::Image src = sdmvs::LoadImage(scene + "/images/view" + std::to_string(k) + ".png");
+      sdmvs::Require(src.width == W && src.height == H, "view" + std::to_string(k) + " differs in size");
       double best_error = INFINITY, best_delta = 0, at_zero = 0, at_half = 0;
       for (int step = -10; step <= 10; ++step) {
         const double delta = 0.1 * step;
         double sum = 0;
         size_t n = 0;
-        for (const cv::Point& p : pixels) {
-          const double xk = p.x - (k - view) * (disp.at<uchar>(p.y, p.x) + delta) / 8.0;
+        for (const auto& [px, py] : pixels) {
+          const double xk = px - (k - view) * (D(px, py) + delta) / 8.0;
           if (!(xk >= 0 && xk <= W - 2)) continue;
           const int x0 = static_cast<int>(xk);
           const double t = xk - x0;
-          const double v = src.at<double>(p.y, x0) * (1 - t) + src.at<double>(p.y, x0 + 1) * t;
-          sum += std::abs(v - ref.at<double>(p.y, p.x));
+          const double v = at(src, x0, py) * (1 - t) + at(src, x0 + 1, py) * t;
+          sum += std::abs(v - at(ref, px, py));
           ++n;
         }
         const double error = n ? sum / n : INFINITY;
@@ -127,9 +119,9 @@ int main(int argc, char** argv) {
       sdmvs::Require(map.width == W && map.height == H,
                      "'" + depth_map + "' is not the size of the view");
       std::vector<double> offsets;
-      for (const cv::Point& p : pixels) {
-        const double z = map.data[static_cast<size_t>(p.y) * W + p.x];
-        if (z > 0) offsets.push_back(scale / z - disp.at<uchar>(p.y, p.x));
+      for (const auto& [px, py] : pixels) {
+        const double z = map.data[static_cast<size_t>(py) * W + px];
+        if (z > 0) offsets.push_back(scale / z - D(px, py));
       }
       const double median = Median(offsets);
       out["depth_map"] = depth_map;

@@ -121,14 +121,20 @@ std::string ReadText(const std::string& path) {
   return text.str();
 }
 
-std::string CommandLine(const std::string& command) {
+std::string CommandOutput(const std::string& command) {
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return "";
-  char buffer[512] = {0};
-  const char* got = fgets(buffer, sizeof(buffer), pipe);
+  std::string out;
+  char buffer[4096];
+  for (size_t got; (got = fread(buffer, 1, sizeof(buffer), pipe)) > 0;) out.append(buffer, got);
   pclose(pipe);
-  std::string line = got ? buffer : "";
-  while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+  return out;
+}
+
+std::string CommandLine(const std::string& command) {
+  std::string line = CommandOutput(command);
+  line = line.substr(0, line.find('\n'));
+  while (!line.empty() && line.back() == '\r') line.pop_back();
   return line;
 }
 

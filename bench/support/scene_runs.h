@@ -26,6 +26,8 @@ std::string ReadText(const std::string& path);
 
 // A benchmark's main: runs `run`, prints an exception as one "error: ..." line and returns 1.
 int RunMain(int (*run)(int, char**), int argc, char** argv);
+// Everything a shell command prints on stdout ("" when it cannot be started).
+std::string CommandOutput(const std::string& command);
 // The first line a shell command prints ("" when it fails).
 std::string CommandLine(const std::string& command);
 
